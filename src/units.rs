@@ -29,6 +29,12 @@ pub enum Dimension {
     Force,
     /// Pa s
     Viscosity,
+    /// J
+    Energy,
+    /// m³
+    Volume,
+    /// W/(m² K)
+    HeatTransfer,
     /// pure number
     Dimensionless,
 }
@@ -97,6 +103,12 @@ fn unit_factor(dim: Dimension, unit: &str) -> Option<f64> {
         (Force, "kN") => 1e3,
         (Viscosity, "Pa s" | "Pa·s" | "Pas") => 1.0,
         (Viscosity, "mPa s" | "mPa·s" | "cP") => 1e-3,
+        (Energy, "J") => 1.0,
+        (Energy, "kJ") => 1e3,
+        (Volume, "m3" | "m³") => 1.0,
+        (Volume, "cm3" | "cm³" | "cc") => 1e-6,
+        (Volume, "mm3" | "mm³") => 1e-9,
+        (HeatTransfer, "W/m2K" | "W/(m2 K)" | "W/(m² K)") => 1.0,
         (Dimensionless, "" | "1") => 1.0,
         (Dimensionless, "%") => 0.01,
         _ => return None,
@@ -116,6 +128,9 @@ fn example(dim: Dimension) -> &'static str {
         Stiffness => "2.5 N/mm",
         Force => "30 N",
         Viscosity => "10 mPa s",
+        Energy => "8 kJ",
+        Volume => "2.5 cm3",
+        HeatTransfer => "800 W/m2K",
         Dimensionless => "0.12",
     }
 }
@@ -181,6 +196,261 @@ pub fn load_config<T>(
             path: path.to_path_buf(),
             detail: other.to_string(),
         },
+    })
+}
+
+/// A table of a configuration file being read key by key: every value is looked up by its dotted path, so a
+/// missing key, a wrong unit or a value out of range is an error naming the file, the key and the expected
+/// unit; [`Section::finish`] rejects keys nobody read (typos).
+#[derive(Debug)]
+pub struct Section<'a> {
+    file: &'a std::path::Path,
+    path: String,
+    table: &'a toml::Table,
+    used: std::cell::RefCell<Vec<String>>,
+}
+
+impl<'a> Section<'a> {
+    /// The top level of a parsed file.
+    pub fn root(file: &'a std::path::Path, table: &'a toml::Table) -> Self {
+        Section {
+            file,
+            path: String::new(),
+            table,
+            used: Default::default(),
+        }
+    }
+
+    /// Dotted path of `key` in this section.
+    pub fn key(&self, key: &str) -> String {
+        if self.path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.path)
+        }
+    }
+
+    fn err(&self, key: &str, detail: String) -> ConfigError {
+        ConfigError::File {
+            path: self.file.to_path_buf(),
+            detail: format!("{}: {detail}", self.key(key)),
+        }
+    }
+
+    fn get(&self, key: &str) -> Option<&'a toml::Value> {
+        self.used.borrow_mut().push(key.to_string());
+        self.table.get(key)
+    }
+
+    /// Whether `key` is present.
+    pub fn has(&self, key: &str) -> bool {
+        self.table.contains_key(key)
+    }
+
+    /// A required dimensional value (`"130 mm"`), SI.
+    ///
+    /// # Errors
+    /// Missing key, not a string with a unit of `dim`, or not finite: [`ConfigError::File`] naming the key.
+    pub fn quantity(&self, key: &str, dim: Dimension) -> Result<f64, ConfigError> {
+        match self.get(key) {
+            None => Err(self.err(key, format!("missing (expected a {dim:?}, e.g. \"{}\")", example(dim)))),
+            Some(toml::Value::String(v)) => {
+                parse_quantity(&self.key(key), v, dim).map_err(|e| self.err(key, e.to_string()))
+            }
+            Some(toml::Value::Float(x)) if dim == Dimension::Dimensionless => Ok(*x),
+            Some(toml::Value::Integer(i)) if dim == Dimension::Dimensionless => Ok(*i as f64),
+            Some(other) => Err(self.err(
+                key,
+                format!(
+                    "{other} has no unit (expected a {dim:?} as a string, e.g. \"{}\")",
+                    example(dim)
+                ),
+            )),
+        }
+    }
+
+    /// A required dimensional value that must lie in `[lo, hi]` (SI).
+    ///
+    /// # Errors
+    /// As [`Section::quantity`], or the value is outside the range.
+    pub fn quantity_in(&self, key: &str, dim: Dimension, lo: f64, hi: f64) -> Result<f64, ConfigError> {
+        let v = self.quantity(key, dim)?;
+        if v < lo || v > hi {
+            return Err(self.err(
+                key,
+                format!("{v:e} (SI) is outside the physical range [{lo:e}, {hi:e}] (SI)"),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// An optional dimensional value with a default (SI).
+    ///
+    /// # Errors
+    /// As [`Section::quantity`] when present.
+    pub fn quantity_or(&self, key: &str, dim: Dimension, default: f64) -> Result<f64, ConfigError> {
+        if self.has(key) {
+            self.quantity(key, dim)
+        } else {
+            self.used.borrow_mut().push(key.to_string());
+            Ok(default)
+        }
+    }
+
+    /// A required plain number.
+    ///
+    /// # Errors
+    /// Missing or not a number.
+    pub fn number(&self, key: &str) -> Result<f64, ConfigError> {
+        match self.get(key) {
+            Some(toml::Value::Float(x)) if x.is_finite() => Ok(*x),
+            Some(toml::Value::Integer(i)) => Ok(*i as f64),
+            None => Err(self.err(key, "missing (expected a number)".into())),
+            Some(other) => Err(self.err(key, format!("{other} is not a finite number"))),
+        }
+    }
+
+    /// An optional boolean with a default.
+    ///
+    /// # Errors
+    /// Present but not a boolean.
+    pub fn flag_or(&self, key: &str, default: bool) -> Result<bool, ConfigError> {
+        match self.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Boolean(b)) => Ok(*b),
+            Some(other) => Err(self.err(key, format!("{other} is not true/false"))),
+        }
+    }
+
+    /// A required string.
+    ///
+    /// # Errors
+    /// Missing or not a string.
+    pub fn string(&self, key: &str) -> Result<&'a str, ConfigError> {
+        match self.get(key) {
+            Some(toml::Value::String(s)) => Ok(s),
+            None => Err(self.err(key, "missing (expected a string)".into())),
+            Some(other) => Err(self.err(key, format!("{other} is not a string"))),
+        }
+    }
+
+    /// An optional string.
+    ///
+    /// # Errors
+    /// Present but not a string.
+    pub fn string_opt(&self, key: &str) -> Result<Option<&'a str>, ConfigError> {
+        if self.has(key) {
+            self.string(key).map(Some)
+        } else {
+            self.used.borrow_mut().push(key.to_string());
+            Ok(None)
+        }
+    }
+
+    /// A required sub-table.
+    ///
+    /// # Errors
+    /// Missing or not a table.
+    pub fn table(&self, key: &str) -> Result<Section<'a>, ConfigError> {
+        match self.get(key) {
+            Some(toml::Value::Table(t)) => Ok(Section {
+                file: self.file,
+                path: self.key(key),
+                table: t,
+                used: Default::default(),
+            }),
+            None => Err(self.err(key, "missing section".into())),
+            Some(other) => Err(self.err(key, format!("{other} is not a table"))),
+        }
+    }
+
+    /// A required array of tables (`[[key]]`).
+    ///
+    /// # Errors
+    /// Missing, empty, or not an array of tables.
+    pub fn tables(&self, key: &str) -> Result<Vec<Section<'a>>, ConfigError> {
+        let Some(toml::Value::Array(items)) = self.get(key) else {
+            return Err(self.err(key, "missing (expected one or more [[...]] tables)".into()));
+        };
+        if items.is_empty() {
+            return Err(self.err(key, "is empty".into()));
+        }
+        items
+            .iter()
+            .enumerate()
+            .map(|(i, v)| match v {
+                toml::Value::Table(t) => Ok(Section {
+                    file: self.file,
+                    path: format!("{}[{i}]", self.key(key)),
+                    table: t,
+                    used: Default::default(),
+                }),
+                other => Err(self.err(key, format!("item {i} ({other}) is not a table"))),
+            })
+            .collect()
+    }
+
+    /// Mark keys as read without using them (settings of an alternative that is switched off).
+    pub fn ignore(&self, keys: &[&str]) {
+        self.used.borrow_mut().extend(keys.iter().map(|k| k.to_string()));
+    }
+
+    /// Wrap an error of a value of this section so that it names the file.
+    pub fn wrap(&self, e: ConfigError) -> ConfigError {
+        match e {
+            ConfigError::File { .. } => e,
+            other => ConfigError::File {
+                path: self.file.to_path_buf(),
+                detail: other.to_string(),
+            },
+        }
+    }
+
+    /// A required array of strings (`["230 degC", "180 degC"]`).
+    ///
+    /// # Errors
+    /// Missing, or not an array of strings.
+    pub fn string_list(&self, key: &str) -> Result<Vec<&'a str>, ConfigError> {
+        let Some(toml::Value::Array(items)) = self.get(key) else {
+            return Err(self.err(key, "missing (expected an array of strings with units)".into()));
+        };
+        items
+            .iter()
+            .map(|v| match v {
+                toml::Value::String(s) => Ok(s.as_str()),
+                other => Err(self.err(key, format!("{other} is not a string with a unit"))),
+            })
+            .collect()
+    }
+
+    /// Reject keys of this section that were never read (misspelt or unsupported).
+    ///
+    /// # Errors
+    /// The first unknown key.
+    pub fn finish(&self) -> Result<(), ConfigError> {
+        let used = self.used.borrow();
+        match self.table.keys().find(|k| !used.iter().any(|u| u == *k)) {
+            None => Ok(()),
+            Some(k) => Err(self.err(
+                k,
+                "unknown key (misspelt? see the commented defaults in pipelines/)".into(),
+            )),
+        }
+    }
+}
+
+/// Parse a TOML file into a table, errors naming the file.
+///
+/// # Errors
+/// [`ConfigError::File`] when it cannot be read or parsed.
+pub fn read_toml(path: &std::path::Path) -> Result<toml::Table, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::File {
+        path: path.to_path_buf(),
+        detail: format!("cannot read: {e}"),
+    })?;
+    text.parse::<toml::Table>().map_err(|e| ConfigError::File {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
     })
 }
 

@@ -5,7 +5,9 @@
 //! * [`lubricant`]: Vogel/Roelands viscosity, density, liner temperature profile (thesis 2.13–2.15);
 //! * [`kinematics`]: slider-crank with pin offset (thesis 3.1);
 //! * [`reynolds`]: the averaged Reynolds film solver with JFO cavitation (thesis 2.2–2.12, 2.26–2.28);
-//! * [`ring_cycle`]: one ring in quasi-static radial equilibrium over an engine cycle.
+//! * [`ring_cycle`]: one ring in quasi-static radial equilibrium over an engine cycle;
+//! * [`liner_film`]: the oil film on the liner along the stroke (one ring's film is the next one's supply);
+//! * [`oil_consumption`]: evaporation, throw-off, blow-up (thesis 2.22–2.24).
 //!
 //! Implementations come from the characterisation stage (`characterise::flow_factors`,
 //! `characterise::contact`); the simulator only sees these traits.
@@ -15,6 +17,8 @@ pub mod lubricant;
 pub mod kinematics;
 pub mod reynolds;
 pub mod ring_cycle;
+pub mod liner_film;
+pub mod oil_consumption;
 
 pub use contact::ContactCurve;
 pub use flow_factors::FlowFactors;

@@ -1,0 +1,581 @@
+//! The simulation model as read from `pipelines/`: engine, ring pack, lubricant, load map and stage
+//! settings, every value resolved to SI and checked, every error naming the file, the key and the unit.
+use crate::physics::lubricant::Lubricant;
+use crate::physics::reynolds::Supply;
+use crate::units::{read_toml, ConfigError, Dimension, Section};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// The cylinder-pressure model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Combustion {
+    /// Single-zone Wiebe heat release (physics.md §1).
+    Wiebe(WiebeSettings),
+    /// Measured traces, one CSV per load point (`trace` in the load map).
+    Trace,
+}
+
+/// Wiebe combustion settings (full-load values; the load point scales heat and boost).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WiebeSettings {
+    /// Pressure at BDC at full load, Pa.
+    pub p_bdc: f64,
+    /// Pressure at BDC at 25 % load, Pa (linear in the load fraction in between).
+    pub p_bdc_part_load: f64,
+    /// Polytropic exponent of compression and expansion.
+    pub polytropic: f64,
+    /// Start of combustion, rad after firing TDC.
+    pub start: f64,
+    /// Combustion duration, rad.
+    pub duration: f64,
+    /// Heat released per cycle at 100 % load, J.
+    pub heat_full_load: f64,
+    /// Wiebe efficiency parameter a.
+    pub a: f64,
+    /// Wiebe form factor m.
+    pub m: f64,
+    /// Charge temperature at BDC, K.
+    pub t_bdc: f64,
+}
+
+/// Engine geometry, combustion and temperatures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineConfig {
+    /// Bore, m.
+    pub bore: f64,
+    /// Stroke, m.
+    pub stroke: f64,
+    /// Connecting rod length, m.
+    pub conrod: f64,
+    /// Piston-pin offset, m.
+    pub pin_offset: f64,
+    /// Compression ratio.
+    pub compression_ratio: f64,
+    /// Cylinder-pressure model.
+    pub combustion: Combustion,
+    /// Liner temperature at the top ring's TDC position (full load), K.
+    pub liner_top: f64,
+    /// Liner temperature at the top ring's BDC position (full load), K.
+    pub liner_bottom: f64,
+    /// Drop of both liner temperatures at 25 % load, K.
+    pub part_load_drop: f64,
+    /// Groove temperatures behind each ring, K.
+    pub groove: Vec<f64>,
+    /// Crankcase gas temperature, K.
+    pub crankcase_temperature: f64,
+    /// Crankcase pressure, Pa.
+    pub crankcase_pressure: f64,
+}
+
+/// A ring's running-face profile.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Face {
+    /// Parabola with `drop` (m) at the farther edge, apex `apex_offset` (m) below the face centre.
+    Barrel {
+        /// Drop at the farther edge, m.
+        drop: f64,
+        /// Apex below the face centre, m.
+        apex_offset: f64,
+    },
+    /// Linear taper: `drop` (m) at the top edge, zero at the bottom edge.
+    Taper {
+        /// Drop at the top edge, m.
+        drop: f64,
+    },
+    /// Two lands of `land_width` (m) at the face ends, each a barrel of `drop` (m), relief between.
+    TwoLand {
+        /// Width of each land, m.
+        land_width: f64,
+        /// Barrel drop over each land, m.
+        drop: f64,
+        /// Depth of the relief between the lands, m.
+        relief_depth: f64,
+    },
+    /// Measured profile: CSV of x (mm from the top edge) and gap (um).
+    Measured(PathBuf),
+}
+
+/// One ring of the pack.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingSpec {
+    /// Name (`top`, `second`, `oil`).
+    pub name: String,
+    /// Top edge below the piston crown, m.
+    pub position: f64,
+    /// Axial height (face width) b, m.
+    pub height: f64,
+    /// Radial wall thickness a, m.
+    pub radial_width: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Tangential tension F_t, N.
+    pub tangential_tension: f64,
+    /// Cold end gap, m.
+    pub end_gap: f64,
+    /// Young's modulus of the ring, Pa.
+    pub youngs_modulus: f64,
+    /// Static pre-twist, rad.
+    pub pre_twist: f64,
+    /// Axial clearance of the ring in its groove, m.
+    pub groove_axial_clearance: f64,
+    /// Radial groove depth, m.
+    pub groove_depth: f64,
+    /// Face profile.
+    pub face: Face,
+}
+
+/// Piston-land radial clearances, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lands {
+    /// Top land (crown to top ring).
+    pub top: f64,
+    /// Second land.
+    pub second: f64,
+    /// Third land.
+    pub third: f64,
+}
+
+/// Empirical lube-oil-consumption constants (thesis 2.22–2.24).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocConstants {
+    /// Mass-transfer coefficient k_c, m/s.
+    pub mass_transfer: f64,
+    /// Molar mass of the evaporating fraction, kg/mol.
+    pub molar_mass: f64,
+    /// Saturation vapour pressure at 200 °C, Pa.
+    pub vapour_pressure_200c: f64,
+    /// Molar enthalpy of vaporisation, J/mol.
+    pub vaporisation_enthalpy: f64,
+    /// Throw-off factor f_thrw.
+    pub throw_off_factor: f64,
+    /// Blow-up factor f_blw.
+    pub blow_up_factor: f64,
+}
+
+/// Lubricant, supply and oil-consumption constants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LubricantConfig {
+    /// The oil's laws.
+    pub lubricant: Lubricant,
+    /// Supply at the oil ring's bottom edge on the downstroke.
+    pub oil_ring_supply: Supply,
+    /// Oil film on the liner before the first cycle, m.
+    pub initial_liner_film: f64,
+    /// LOC constants.
+    pub loc: LocConstants,
+}
+
+/// One operating point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadPoint {
+    /// 1-based index in the load map.
+    pub index: usize,
+    /// Engine speed, rad/s.
+    pub speed: f64,
+    /// Load fraction (1 = 100 %).
+    pub load: f64,
+    /// Measured cylinder-pressure trace for `combustion.model = "trace"`.
+    pub trace: Option<PathBuf>,
+}
+
+impl LoadPoint {
+    /// Engine speed in rpm.
+    pub fn rpm(&self) -> f64 {
+        self.speed * 30.0 / std::f64::consts::PI
+    }
+}
+
+/// Optional effects, each a value composed into the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Effects {
+    /// Axial ring dynamics in the groove (lift, flutter).
+    pub ring_lift: bool,
+    /// Static twist acting on the film.
+    pub twist: bool,
+    /// End gaps from thermal expansion.
+    pub end_gap_thermal: bool,
+    /// Ring temperature lever z (thesis 3.3).
+    pub ring_temperature_z: f64,
+    /// Liner temperature gradient along the stroke (off: the mean).
+    pub liner_temperature_gradient: bool,
+    /// Starved oil-ring supply (`Some(film)`), else the lubricant's supply.
+    pub starvation: Option<f64>,
+    /// Feed the worn liner profile back into the gap.
+    pub wear_feedback: bool,
+    /// Wear time-acceleration factor t_acc (thesis 2.19).
+    pub wear_time_acceleration: f64,
+}
+
+/// Archard wear and boundary friction settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearSettings {
+    /// Ring Archard coefficient k (dimensionless).
+    pub ring_coefficient: f64,
+    /// Ring hardness, Pa.
+    pub ring_hardness: f64,
+    /// Liner Archard coefficient.
+    pub liner_coefficient: f64,
+    /// Liner hardness, Pa.
+    pub liner_hardness: f64,
+    /// Boundary friction coefficient (thesis 2.27).
+    pub boundary_friction: f64,
+}
+
+/// Numerics and effects of the simulate stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulateSettings {
+    /// Crank-angle step, rad.
+    pub crank_step: f64,
+    /// Finite volumes per ring face.
+    pub cells_per_ring: usize,
+    /// Cells of the liner film record.
+    pub liner_cells: usize,
+    /// Maximum cycles.
+    pub max_cycles: usize,
+    /// Periodicity tolerance (relative change of the minimum films between cycles).
+    pub periodic_tolerance: f64,
+    /// Optional effects.
+    pub effects: Effects,
+    /// Wear and friction constants.
+    pub wear: WearSettings,
+}
+
+/// The whole model configuration of `pipelines/`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelConfig {
+    /// Engine.
+    pub engine: EngineConfig,
+    /// Rings, top first.
+    pub rings: Vec<RingSpec>,
+    /// Land clearances.
+    pub lands: Lands,
+    /// Lubricant.
+    pub lubricant: LubricantConfig,
+    /// Operating map.
+    pub load_map: Vec<LoadPoint>,
+    /// Stage settings.
+    pub settings: SimulateSettings,
+    /// SHA-256 of every file read (TOML and referenced CSVs), hex: the configuration hash.
+    pub hash: String,
+}
+
+/// The files of a model configuration in `dir`.
+pub const MODEL_FILES: [&str; 5] = [
+    "engine.toml",
+    "ringpack.toml",
+    "lubricant.toml",
+    "loadmap.toml",
+    "simulate.toml",
+];
+
+impl ModelConfig {
+    /// Read the five model files from `dir` (normally `pipelines/`).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the file, the key and the expected unit.
+    pub fn load(dir: &Path) -> Result<Self, ConfigError> {
+        let mut hasher = Sha256::new();
+        let mut read = |name: &str| -> Result<(PathBuf, toml::Table), ConfigError> {
+            let path = dir.join(name);
+            let table = read_toml(&path)?;
+            hasher.update(name.as_bytes());
+            hasher.update(std::fs::read(&path).unwrap_or_default());
+            Ok((path, table))
+        };
+        let (ep, et) = read("engine.toml")?;
+        let (rp, rt) = read("ringpack.toml")?;
+        let (lp, lt) = read("lubricant.toml")?;
+        let (mp, mt) = read("loadmap.toml")?;
+        let (sp, st) = read("simulate.toml")?;
+        let engine = engine(&Section::root(&ep, &et))?;
+        let (rings, lands) = ring_pack(&Section::root(&rp, &rt), dir)?;
+        if engine.groove.len() != rings.len() {
+            return Err(ConfigError::File {
+                path: ep,
+                detail: format!(
+                    "temperatures.groove: {} temperatures for {} rings in {} (give one per ring, top first)",
+                    engine.groove.len(),
+                    rings.len(),
+                    rp.display()
+                ),
+            });
+        }
+        let lubricant = lubricant(&Section::root(&lp, &lt))?;
+        let load_map = load_map(&Section::root(&mp, &mt), dir, &engine)?;
+        let settings = settings(&Section::root(&sp, &st))?;
+        for p in load_map.iter().filter_map(|p| p.trace.as_ref()) {
+            hasher.update(std::fs::read(p).unwrap_or_default());
+        }
+        for r in &rings {
+            if let Face::Measured(p) = &r.face {
+                hasher.update(std::fs::read(p).unwrap_or_default());
+            }
+        }
+        let hash = hasher.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        Ok(ModelConfig {
+            engine,
+            rings,
+            lands,
+            lubricant,
+            load_map,
+            settings,
+            hash,
+        })
+    }
+}
+
+use Dimension::*;
+
+fn engine(root: &Section) -> Result<EngineConfig, ConfigError> {
+    let e = root.table("engine")?;
+    let c = root.table("combustion")?;
+    let t = root.table("temperatures")?;
+    let combustion = match c.string("model")? {
+        "wiebe" => Combustion::Wiebe(WiebeSettings {
+            p_bdc: c.quantity_in("p_bdc", Pressure, 1e4, 1e7)?,
+            p_bdc_part_load: c.quantity_in("p_bdc_part_load", Pressure, 1e4, 1e7)?,
+            polytropic: c.quantity_in("polytropic", Dimensionless, 1.0, 1.67)?,
+            start: c.quantity_in("start", Angle, -1.0, 1.0)?,
+            duration: c.quantity_in("duration", Angle, 1e-3, 3.0)?,
+            heat_full_load: c.quantity_in("heat_full_load", Energy, 0.0, 1e6)?,
+            a: c.quantity_in("wiebe_a", Dimensionless, 0.1, 20.0)?,
+            m: c.quantity_in("wiebe_m", Dimensionless, 0.0, 10.0)?,
+            t_bdc: c.quantity_in("t_bdc", Temperature, 200.0, 1000.0)?,
+        }),
+        "trace" => {
+            // The Wiebe keys may stay in the file for switching back; they are not used.
+            c.ignore(&[
+                "p_bdc",
+                "p_bdc_part_load",
+                "polytropic",
+                "start",
+                "duration",
+                "heat_full_load",
+                "wiebe_a",
+                "wiebe_m",
+                "t_bdc",
+            ]);
+            Combustion::Trace
+        }
+        other => {
+            return Err(c.wrap(ConfigError::OutOfRange {
+                key: c.key("model"),
+                detail: format!("{other:?} is not a model (use \"wiebe\" or \"trace\")"),
+            }))
+        }
+    };
+    let groove = groove_list(&t)?;
+    let out = EngineConfig {
+        bore: e.quantity_in("bore", Length, 0.02, 1.5)?,
+        stroke: e.quantity_in("stroke", Length, 0.02, 3.0)?,
+        conrod: e.quantity_in("conrod", Length, 0.03, 6.0)?,
+        pin_offset: e.quantity_in("pin_offset", Length, -0.05, 0.05)?,
+        compression_ratio: e.quantity_in("compression_ratio", Dimensionless, 1.5, 40.0)?,
+        combustion,
+        liner_top: t.quantity_in("liner_top", Temperature, 250.0, 700.0)?,
+        liner_bottom: t.quantity_in("liner_bottom", Temperature, 250.0, 700.0)?,
+        part_load_drop: t.quantity_in("part_load_drop", Temperature, 0.0, 300.0)?,
+        groove,
+        crankcase_temperature: t.quantity_in("crankcase", Temperature, 250.0, 500.0)?,
+        crankcase_pressure: t.quantity_in("crankcase_pressure", Pressure, 1e4, 1e6)?,
+    };
+    for s in [&e, &c, &t] {
+        s.finish()?;
+    }
+    root.finish()?;
+    Ok(out)
+}
+
+fn groove_list(t: &Section) -> Result<Vec<f64>, ConfigError> {
+    let key = "groove";
+    let list = t.string_list(key)?;
+    list.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let k = format!("{}[{i}]", t.key(key));
+            crate::units::parse_quantity(&k, v, Temperature).map_err(|e| t.wrap(e))
+        })
+        .collect()
+}
+
+fn face(s: &Section, dir: &Path) -> Result<Face, ConfigError> {
+    let f = s.table("face")?;
+    let out = match f.string("type")? {
+        "barrel" => Face::Barrel {
+            drop: f.quantity_in("drop", Length, 0.0, 1e-3)?,
+            apex_offset: f.quantity_in("apex_offset", Length, -0.05, 0.05)?,
+        },
+        "taper" => Face::Taper {
+            drop: f.quantity_in("drop", Length, 0.0, 1e-3)?,
+        },
+        "two_land" => Face::TwoLand {
+            land_width: f.quantity_in("land_width", Length, 1e-5, 0.05)?,
+            drop: f.quantity_in("drop", Length, 0.0, 1e-3)?,
+            relief_depth: f.quantity_in("relief_depth", Length, 1e-6, 5e-3)?,
+        },
+        "measured" => Face::Measured(dir.join(f.string("file")?)),
+        other => {
+            return Err(f.wrap(ConfigError::OutOfRange {
+                key: f.key("type"),
+                detail: format!("{other:?}: use \"barrel\", \"taper\", \"two_land\" or \"measured\""),
+            }))
+        }
+    };
+    f.finish()?;
+    Ok(out)
+}
+
+fn ring_pack(root: &Section, dir: &Path) -> Result<(Vec<RingSpec>, Lands), ConfigError> {
+    let mut rings = Vec::new();
+    for r in root.tables("ring")? {
+        let spec = RingSpec {
+            name: r.string("name")?.to_string(),
+            position: r.quantity_in("position", Length, 0.0, 0.5)?,
+            height: r.quantity_in("height", Length, 2e-4, 0.05)?,
+            radial_width: r.quantity_in("radial_width", Length, 2e-4, 0.05)?,
+            mass: r.quantity_in("mass", Mass, 1e-4, 10.0)?,
+            tangential_tension: r.quantity_in("tangential_tension", Force, 0.0, 1e4)?,
+            end_gap: r.quantity_in("end_gap", Length, 0.0, 0.01)?,
+            youngs_modulus: r.quantity_in("youngs_modulus", Pressure, 1e9, 1e12)?,
+            pre_twist: r.quantity_in("pre_twist", Angle, -0.1, 0.1)?,
+            groove_axial_clearance: r.quantity_in("groove_axial_clearance", Length, 1e-6, 1e-3)?,
+            groove_depth: r.quantity_in("groove_depth", Length, 1e-4, 0.05)?,
+            face: face(&r, dir)?,
+        };
+        r.finish()?;
+        rings.push(spec);
+    }
+    for w in rings.windows(2) {
+        if w[1].position < w[0].position + w[0].height {
+            return Err(root.wrap(ConfigError::OutOfRange {
+                key: "ring.position".into(),
+                detail: format!(
+                    "ring {:?} at {:.2} mm overlaps ring {:?} ({:.2} mm + height {:.2} mm): list rings top first",
+                    w[1].name,
+                    w[1].position * 1e3,
+                    w[0].name,
+                    w[0].position * 1e3,
+                    w[0].height * 1e3
+                ),
+            }));
+        }
+    }
+    let l = root.table("lands")?;
+    let lands = Lands {
+        top: l.quantity_in("top_land_clearance", Length, 1e-5, 0.01)?,
+        second: l.quantity_in("second_land_clearance", Length, 1e-5, 0.01)?,
+        third: l.quantity_in("third_land_clearance", Length, 1e-5, 0.01)?,
+    };
+    l.finish()?;
+    root.finish()?;
+    Ok((rings, lands))
+}
+
+fn lubricant(root: &Section) -> Result<LubricantConfig, ConfigError> {
+    let l = root.table("lubricant")?;
+    let s = root.table("supply")?;
+    let o = root.table("oil_consumption")?;
+    let z = l.quantity_in("roelands_z", Dimensionless, 0.0, 2.0)?;
+    let lubricant = Lubricant {
+        vogel_a: l.quantity_in("vogel_a", Viscosity, 1e-9, 10.0)?,
+        vogel_b: l.quantity_in("vogel_b", Dimensionless, 1.0, 1e5)?,
+        vogel_c: l.quantity_in("vogel_c", Dimensionless, -270.0, 1e3)?,
+        roelands_dz: z,
+        roelands_cz: 0.0,
+        roelands: l.flag_or("roelands", true)?,
+        rho15: l.quantity_in("density_15C", Dimensionless, 500.0, 2000.0)?,
+        expansion: l.quantity_in("expansion", Dimensionless, 0.0, 0.01)?,
+    };
+    lubricant.validate().map_err(|e| {
+        l.wrap(ConfigError::OutOfRange {
+            key: l.key("vogel_a"),
+            detail: e.to_string(),
+        })
+    })?;
+    let supply = match s.string("oil_ring_supply")? {
+        "flooded" => Supply::Flooded,
+        v => Supply::Film(crate::units::parse_quantity(&s.key("oil_ring_supply"), v, Length).map_err(|e| s.wrap(e))?),
+    };
+    let out = LubricantConfig {
+        lubricant,
+        oil_ring_supply: supply,
+        initial_liner_film: s.quantity_in("initial_liner_film", Length, 0.0, 1e-3)?,
+        loc: LocConstants {
+            mass_transfer: o.quantity_in("mass_transfer", Dimensionless, 0.0, 10.0)?,
+            molar_mass: o.quantity_in("molar_mass", Dimensionless, 0.01, 10.0)?,
+            vapour_pressure_200c: o.quantity_in("vapour_pressure_200C", Pressure, 0.0, 1e6)?,
+            vaporisation_enthalpy: o.quantity_in("vaporisation_enthalpy", Dimensionless, 1e3, 1e7)?,
+            throw_off_factor: o.quantity_in("throw_off_factor", Dimensionless, 0.0, 1e6)?,
+            blow_up_factor: o.quantity_in("blow_up_factor", Dimensionless, 0.0, 1e6)?,
+        },
+    };
+    for x in [&l, &s, &o] {
+        x.finish()?;
+    }
+    root.finish()?;
+    Ok(out)
+}
+
+fn load_map(root: &Section, dir: &Path, engine: &EngineConfig) -> Result<Vec<LoadPoint>, ConfigError> {
+    let mut out = Vec::new();
+    for (i, p) in root.tables("point")?.into_iter().enumerate() {
+        let trace = p.string_opt("trace")?.map(|t| dir.join(t));
+        if engine.combustion == Combustion::Trace && trace.is_none() {
+            return Err(p.wrap(ConfigError::OutOfRange {
+                key: p.key("trace"),
+                detail: "missing: engine.toml has combustion.model = \"trace\", so every load point needs a trace CSV"
+                    .into(),
+            }));
+        }
+        out.push(LoadPoint {
+            index: i + 1,
+            speed: p.quantity_in("speed", AngularSpeed, 10.0, 2000.0)?,
+            load: p.quantity_in("load", Dimensionless, 0.0, 2.0)?,
+            trace,
+        });
+        p.finish()?;
+    }
+    root.finish()?;
+    Ok(out)
+}
+
+fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
+    let n = root.table("numerics")?;
+    let e = root.table("effects")?;
+    let w = root.table("wear")?;
+    let int = |s: &Section, key: &str, lo: f64, hi: f64| -> Result<usize, ConfigError> {
+        let v = s.quantity_in(key, Dimensionless, lo, hi)?;
+        Ok(v.round() as usize)
+    };
+    let starved = e.flag_or("starvation", false)?;
+    let starved_supply = e.quantity_in("starved_supply", Length, 0.0, 1e-3)?;
+    let out = SimulateSettings {
+        crank_step: n.quantity_in("crank_step", Angle, 1e-4, 0.05)?,
+        cells_per_ring: int(&n, "cells_per_ring", 20.0, 2000.0)?,
+        liner_cells: int(&n, "liner_cells", 100.0, 1e6)?,
+        max_cycles: int(&n, "max_cycles", 1.0, 100.0)?,
+        periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
+        effects: Effects {
+            ring_lift: e.flag_or("ring_lift", true)?,
+            twist: e.flag_or("twist", true)?,
+            end_gap_thermal: e.flag_or("end_gap_thermal", true)?,
+            ring_temperature_z: e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 2.0)?,
+            liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
+            starvation: starved.then_some(starved_supply),
+            wear_feedback: e.flag_or("wear_feedback", false)?,
+            wear_time_acceleration: e.quantity_in("wear_time_acceleration", Dimensionless, 1.0, 1e9)?,
+        },
+        wear: WearSettings {
+            ring_coefficient: w.quantity_in("ring_coefficient", Dimensionless, 0.0, 1.0)?,
+            ring_hardness: w.quantity_in("ring_hardness", Pressure, 1e8, 1e11)?,
+            liner_coefficient: w.quantity_in("liner_coefficient", Dimensionless, 0.0, 1.0)?,
+            liner_hardness: w.quantity_in("liner_hardness", Pressure, 1e8, 1e11)?,
+            boundary_friction: w.quantity_in("boundary_friction", Dimensionless, 0.0, 1.0)?,
+        },
+    };
+    for x in [&n, &e, &w] {
+        x.finish()?;
+    }
+    root.finish()?;
+    Ok(out)
+}
