@@ -200,8 +200,6 @@ pub struct Effects {
     pub liner_temperature_gradient: bool,
     /// Starved oil-ring supply (`Some(film)`), else the lubricant's supply.
     pub starvation: Option<f64>,
-    /// Feed the worn liner profile back into the gap.
-    pub wear_feedback: bool,
     /// Wear time-acceleration factor t_acc (thesis 2.19).
     pub wear_time_acceleration: f64,
 }
@@ -238,6 +236,11 @@ pub struct SimulateSettings {
     pub effects: Effects,
     /// Wear and friction constants.
     pub wear: WearSettings,
+    /// Which flow-factor model of `flow_factors.parquet` the film uses (`numerical`, `patir_cheng_fit`).
+    pub flow_factors: String,
+    /// Which contact curve of `contact_curves.parquet` (`greenwood_tripp`, `bem_elastic`,
+    /// `bem_elastic_plastic`).
+    pub contact_curve: String,
 }
 
 /// The whole model configuration of `pipelines/`.
@@ -543,6 +546,23 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
     let n = root.table("numerics")?;
     let e = root.table("effects")?;
     let w = root.table("wear")?;
+    let sf = root.table("surface")?;
+    let flow_factors = sf.string("flow_factors")?.to_string();
+    if !["numerical", "patir_cheng_fit"].contains(&flow_factors.as_str()) {
+        return Err(sf.wrap(ConfigError::OutOfRange {
+            key: sf.key("flow_factors"),
+            detail: format!("{flow_factors:?}: use \"numerical\" or \"patir_cheng_fit\""),
+        }));
+    }
+    let contact_curve = sf.string("contact_curve")?.to_string();
+    if !["greenwood_tripp", "bem_elastic", "bem_elastic_plastic"].contains(&contact_curve.as_str()) {
+        return Err(sf.wrap(ConfigError::OutOfRange {
+            key: sf.key("contact_curve"),
+            detail: format!(
+                "{contact_curve:?}: use \"greenwood_tripp\", \"bem_elastic\" or \"bem_elastic_plastic\""
+            ),
+        }));
+    }
     let int = |s: &Section, key: &str, lo: f64, hi: f64| -> Result<usize, ConfigError> {
         let v = s.quantity_in(key, Dimensionless, lo, hi)?;
         Ok(v.round() as usize)
@@ -562,7 +582,6 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             ring_temperature_z: e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 2.0)?,
             liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
             starvation: starved.then_some(starved_supply),
-            wear_feedback: e.flag_or("wear_feedback", false)?,
             wear_time_acceleration: e.quantity_in("wear_time_acceleration", Dimensionless, 1.0, 1e9)?,
         },
         wear: WearSettings {
@@ -572,8 +591,10 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             liner_hardness: w.quantity_in("liner_hardness", Pressure, 1e8, 1e11)?,
             boundary_friction: w.quantity_in("boundary_friction", Dimensionless, 0.0, 1.0)?,
         },
+        flow_factors,
+        contact_curve,
     };
-    for x in [&n, &e, &w] {
+    for x in [&n, &e, &w, &sf] {
         x.finish()?;
     }
     root.finish()?;

@@ -1,2 +1,480 @@
-//! `topo simulate`: the ring pack of one surface at one load point over engine cycles.
+//! `topo simulate`: the ring pack of a surface at a load point over engine cycles.
+//!
+//! [`config`] reads `pipelines/`; [`build_model`] turns it and a load point into the physics values of
+//! [`crate::physics::ring_pack`]; [`load_surface`] reads a surface's σ, flow factors and contact curve from
+//! the earlier stages' tables; [`simulate_case`] runs one case; [`traces_batch`] and [`SummaryRow`] make the
+//! tables (`out/traces/surface=<id>/lp<N>_2d.parquet`, `out/summary.parquet`).
 pub mod config;
+
+use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, Wiebe, WiebeParams};
+use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTemperatureLaw};
+use crate::physics::kinematics::SliderCrank;
+use crate::physics::lubricant::LinerTemperature;
+use crate::physics::oil_consumption::Evaporation;
+use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme};
+use crate::physics::ring_dynamics::{AxialState, RingGeometry};
+use crate::physics::ring_pack::{
+    run_ring_pack, AxialModel, EndGapModel, RingModel, RingPackModel, RingPackResult, TwistModel,
+};
+use crate::physics::wear::ArchardLaw;
+use crate::physics::{ContactCurve, FlowFactors};
+use crate::tables::builder::TableBuilder;
+use crate::{Error, Result};
+use arrow_array::RecordBatch;
+use config::{Combustion, Face, LoadPoint, ModelConfig, RingSpec};
+use std::path::Path;
+
+/// Name of the 2D ring-dynamics model in the tables' `dynamics` column.
+pub const DYNAMICS_2D: &str = "2d";
+
+fn case_err(case: &str, detail: impl std::fmt::Display) -> Error {
+    Error::Case {
+        case: case.to_string(),
+        detail: detail.to_string(),
+    }
+}
+
+/// A ring face profile on `cells` cells over the ring height (x = 0 at the top edge), minimum 0.
+///
+/// # Errors
+/// [`Error::Case`] for a measured profile that cannot be read or a degenerate face.
+pub fn face_profile(face: &Face, height: f64, cells: usize) -> Result<GapProfile> {
+    let case = "ring face profile";
+    let profile = match face {
+        Face::Barrel { drop, apex_offset } => {
+            let apex = 0.5 * height + apex_offset;
+            let far = apex.max(height - apex);
+            let k = drop / (far * far);
+            GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2))
+        }
+        Face::Taper { drop } => GapProfile::from_fn(cells, height, |x| drop * (1.0 - x / height)),
+        Face::TwoLand {
+            land_width,
+            drop,
+            relief_depth,
+        } => {
+            let w = *land_width;
+            if 2.0 * w >= height {
+                return Err(case_err(case, format!("two lands of {w} m do not fit a face of {height} m")));
+            }
+            let k = drop / (0.5 * w).powi(2);
+            GapProfile::from_fn(cells, height, |x| {
+                if x <= w {
+                    k * (x - 0.5 * w).powi(2)
+                } else if x >= height - w {
+                    k * (x - (height - 0.5 * w)).powi(2)
+                } else {
+                    *relief_depth
+                }
+            })
+        }
+        Face::Measured(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+                path: path.clone(),
+                source: e,
+            })?;
+            let mut samples = Vec::new();
+            for (n, line) in text.lines().enumerate() {
+                let l = line.trim();
+                if l.is_empty() || l.starts_with('#') {
+                    continue;
+                }
+                let v: Vec<f64> = l
+                    .split(|c: char| c == ',' || c.is_whitespace() || c == ';')
+                    .filter(|t| !t.is_empty())
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
+                match v.as_slice() {
+                    [x, z] => samples.push((x * 1e-3, z * 1e-6)),
+                    _ if n == 0 => continue, // header
+                    _ => {
+                        return Err(case_err(
+                            &format!("{}: line {}", path.display(), n + 1),
+                            "expected two numbers `x_mm, gap_um`",
+                        ))
+                    }
+                }
+            }
+            let m = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+            samples.iter_mut().for_each(|s| s.1 -= m);
+            GapProfile::from_samples(cells, &samples)
+        }
+    };
+    profile.map_err(|e| case_err(case, e))
+}
+
+/// The cylinder-pressure model of a load point.
+///
+/// # Errors
+/// [`Error::Case`] naming the load point when the model or trace is invalid.
+pub fn cylinder_model(cfg: &ModelConfig, lp: &LoadPoint) -> Result<Box<dyn CylinderPressure>> {
+    let e = &cfg.engine;
+    let geometry = CylinderGeometry {
+        bore: e.bore,
+        crank_radius: 0.5 * e.stroke,
+        conrod: e.conrod,
+        compression_ratio: e.compression_ratio,
+    };
+    let case = format!("load point {}", lp.index);
+    match (&e.combustion, &lp.trace) {
+        (Combustion::Wiebe(w), _) => {
+            // boost falls with load: p_bdc linear between 25 % and 100 % load
+            let f = ((lp.load - 0.25) / 0.75).max(0.0);
+            let p_bdc = w.p_bdc_part_load + (w.p_bdc - w.p_bdc_part_load) * f;
+            let params = WiebeParams {
+                geometry,
+                p_bdc,
+                t_bdc: w.t_bdc,
+                gamma: w.polytropic,
+                start: w.start,
+                duration: w.duration,
+                heat_full_load: w.heat_full_load,
+                load: lp.load,
+                wiebe_a: w.a,
+                wiebe_m: w.m,
+                ..WiebeParams::default()
+            };
+            Ok(Box::new(Wiebe::new(params).map_err(|e| case_err(&case, e))?))
+        }
+        (Combustion::Trace, Some(path)) => Ok(Box::new(
+            MeasuredTrace::from_csv(path, &geometry, 330.0, GasProperties::default().gas_constant, 0.1f64.to_radians())
+                .map_err(|e| case_err(&case, e))?,
+        )),
+        (Combustion::Trace, None) => Err(case_err(&case, "combustion model \"trace\" needs a trace CSV")),
+    }
+}
+
+fn ring_geometry(cfg: &ModelConfig, r: &RingSpec, land_clearance: f64) -> RingGeometry {
+    RingGeometry {
+        bore: cfg.engine.bore,
+        height: r.height,
+        width: r.radial_width,
+        mass: r.mass,
+        youngs_modulus: r.youngs_modulus,
+        groove_clearance: r.groove_axial_clearance,
+        groove_depth: r.groove_depth,
+        land_clearance,
+        pre_twist: r.pre_twist,
+        flank_roughness: 0.5e-6,
+    }
+}
+
+/// The ring pack at a load point for a surface of composite roughness `sigma` (m).
+///
+/// # Errors
+/// [`Error::Case`] naming the ring or value that is invalid.
+pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<RingPackModel> {
+    let e = &cfg.engine;
+    let s = &cfg.settings;
+    let fx = &s.effects;
+    let case = format!("load point {}", lp.index);
+    let crank = SliderCrank::new(0.5 * e.stroke, e.conrod, e.pin_offset, lp.speed).map_err(|err| case_err(&case, err))?;
+    // temperatures fall toward part load: the full drop at 25 % load
+    let drop = e.part_load_drop * ((1.0 - lp.load) / 0.75).clamp(-0.2, 1.0);
+    let (mut top, mut bottom) = (e.liner_top - drop, e.liner_bottom - drop);
+    if !fx.liner_temperature_gradient {
+        let mean = 0.5 * (top + bottom);
+        (top, bottom) = (mean, mean);
+    }
+    let lands = [cfg.lands.top, cfg.lands.second, cfg.lands.third];
+    let mut rings = Vec::new();
+    for (i, r) in cfg.rings.iter().enumerate() {
+        let profile = face_profile(&r.face, r.height, s.cells_per_ring)
+            .map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
+        let geometry = ring_geometry(cfg, r, lands[i.min(2)]);
+        let state = AxialState::on_lower_flank(geometry.clone()).map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
+        rings.push(RingModel {
+            name: r.name.clone(),
+            position: r.position,
+            profile,
+            elastic: 2.0 * r.tangential_tension / e.bore,
+            geometry,
+            axial: if fx.ring_lift {
+                AxialModel::Groove(state)
+            } else {
+                AxialModel::Rigid(state)
+            },
+            twist: if fx.twist { TwistModel::Static } else { TwistModel::Off },
+            end_gap: if fx.end_gap_thermal {
+                EndGapModel::Thermal(EndGapThermal {
+                    cold_gap: r.end_gap,
+                    bore: e.bore,
+                    law: RingTemperatureLaw::Blend {
+                        w: fx.ring_temperature_z.clamp(0.0, 1.0),
+                    },
+                    ..EndGapThermal::default()
+                })
+            } else {
+                EndGapModel::Fixed(r.end_gap)
+            },
+            groove_temperature: e.groove[i] - drop,
+            wear: ArchardLaw::new(s.wear.ring_coefficient, s.wear.ring_hardness).map_err(|err| case_err(&case, err))?,
+        });
+    }
+    if rings.len() != 3 {
+        return Err(case_err("ringpack.toml", format!("{} rings: the gas network needs three", rings.len())));
+    }
+    let pos: Vec<f64> = cfg.rings.iter().map(|r| r.position).collect();
+    let hts: Vec<f64> = cfg.rings.iter().map(|r| r.height).collect();
+    let gas_geometry = RingPackGeometry {
+        bore: e.bore,
+        land_height: [pos[0], pos[1] - pos[0] - hts[0], pos[2] - pos[1] - hts[1]],
+        land_clearance: lands,
+        ring_height: [hts[0], hts[1], hts[2]],
+        ring_radial_width: [cfg.rings[0].radial_width, cfg.rings[1].radial_width, cfg.rings[2].radial_width],
+        groove_axial_clearance: [
+            cfg.rings[0].groove_axial_clearance,
+            cfg.rings[1].groove_axial_clearance,
+            cfg.rings[2].groove_axial_clearance,
+        ],
+        groove_back_clearance: [
+            (cfg.rings[0].groove_depth - cfg.rings[0].radial_width).max(1e-4),
+            (cfg.rings[1].groove_depth - cfg.rings[1].radial_width).max(1e-4),
+            (cfg.rings[2].groove_depth - cfg.rings[2].radial_width).max(1e-4),
+        ],
+        end_gap: [cfg.rings[0].end_gap, cfg.rings[1].end_gap, cfg.rings[2].end_gap],
+        end_gap_height: lands,
+        ..RingPackGeometry::default()
+    };
+    let l = &cfg.lubricant;
+    Ok(RingPackModel {
+        crank,
+        bore: e.bore,
+        rings,
+        gas_geometry,
+        gas: GasProperties::default(),
+        lubricant: l.lubricant,
+        liner_temperature: LinerTemperature {
+            top,
+            bottom,
+            stroke: e.stroke,
+        },
+        crankcase: (e.crankcase_pressure, e.crankcase_temperature),
+        oil_ring_supply: match fx.starvation {
+            Some(h) => Supply::Film(h),
+            None => l.oil_ring_supply,
+        },
+        initial_liner_film: l.initial_liner_film,
+        evaporation: Evaporation {
+            mass_transfer: l.loc.mass_transfer,
+            molar_mass: l.loc.molar_mass,
+            reference_pressure: l.loc.vapour_pressure_200c,
+            reference_temperature: 473.15,
+            enthalpy: l.loc.vaporisation_enthalpy,
+        },
+        throw_off_factor: l.loc.throw_off_factor,
+        blow_up_factor: l.loc.blow_up_factor,
+        sigma,
+        boundary_friction: s.wear.boundary_friction,
+        liner_wear: ArchardLaw::new(s.wear.liner_coefficient, s.wear.liner_hardness).map_err(|err| case_err(&case, err))?,
+        step: s.crank_step,
+        liner_cells: s.liner_cells,
+        max_cycles: s.max_cycles,
+        periodic_tolerance: s.periodic_tolerance,
+        params: ReynoldsParams {
+            tol: 1e-9,
+            max_iter: 60,
+            scheme: TimeScheme::Bdf2,
+            ..Default::default()
+        },
+    })
+}
+
+/// What the simulator needs of a surface.
+pub struct SurfaceInputs {
+    /// Surface id.
+    pub id: String,
+    /// Composite roughness σ (the scan's Sq), m.
+    pub sigma: f64,
+    /// Flow and shear-stress factors.
+    pub flow: Box<dyn FlowFactors>,
+    /// Asperity contact curve.
+    pub contact: Box<dyn ContactCurve>,
+    /// The surface's parameter columns of `surfaces.parquet` (name, unit, value) for the summary.
+    pub roughness: Vec<(String, String, f64)>,
+}
+
+/// Read a surface's σ (Sq of `surfaces.parquet`), its flow factors and contact curve (the models named in
+/// `simulate.toml`) from the earlier stages' tables in `out`.
+///
+/// # Errors
+/// [`Error::Table`] / [`Error::Case`] naming the table and the surface (run ingest / characterise first).
+pub fn load_surface(out: &Path, id: &str, cfg: &ModelConfig) -> Result<SurfaceInputs> {
+    let path = out.join("surfaces.parquet");
+    let batch = crate::tables::read_parquet(&path)?;
+    let ids = crate::tables::column_str(&batch, crate::tables::surfaces::SURFACE_ID, &path)?;
+    let row = ids.iter().position(|s| s == id).ok_or_else(|| {
+        case_err(
+            &format!("surface {id}"),
+            format!("not in {} (run `topo ingest` on it first)", path.display()),
+        )
+    })?;
+    let mut roughness = Vec::new();
+    let mut sigma = f64::NAN;
+    for f in batch.schema().fields() {
+        if f.data_type() != &arrow_schema::DataType::Float64 || ["dx_um", "dy_um", "mask_fraction"].contains(&f.name().as_str()) {
+            continue;
+        }
+        let col = crate::tables::column_f64(&batch, f.name(), &path)?;
+        let unit = f.metadata().get(crate::tables::META_UNIT).cloned().unwrap_or_default();
+        if f.name() == "Sq_um" {
+            sigma = col[row] * 1e-6;
+        }
+        roughness.push((f.name().clone(), unit, col[row]));
+    }
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(case_err(&format!("surface {id}"), format!("no positive Sq_um in {}", path.display())));
+    }
+    let flow = crate::tables::readers::load_flow_factors(out, id, &cfg.settings.flow_factors)?;
+    let contact = crate::tables::readers::load_contact_curve(out, id, &cfg.settings.contact_curve)?;
+    Ok(SurfaceInputs {
+        id: id.to_string(),
+        sigma,
+        flow: Box::new(flow),
+        contact: Box::new(contact),
+        roughness,
+    })
+}
+
+/// Run one surface at one load point.
+///
+/// # Errors
+/// [`Error::Case`] naming the surface, load point and the failed step.
+pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint) -> Result<RingPackResult> {
+    let case = format!("surface {} load point {}", surface.id, lp.index);
+    let model = build_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))?;
+    let cyl = cylinder_model(cfg, lp).map_err(|e| case_err(&case, e))?;
+    run_ring_pack(&model, cyl.as_ref(), surface.flow.as_ref(), surface.contact.as_ref()).map_err(|e| case_err(&case, e))
+}
+
+/// Crank-angle traces of one case (one row per crank step of the last cycle).
+///
+/// # Errors
+/// [`Error::Table`] if Arrow rejects the columns (a bug).
+pub fn traces_batch(r: &RingPackResult, surface: &str, lp: &LoadPoint, cfg: &ModelConfig) -> Result<RecordBatch> {
+    let n = r.trace.len();
+    let t = &r.trace;
+    let bar = 1e-5;
+    let gas = GasProperties::default();
+    let lmin = |m: f64| crate::physics::gas::normal_litres_per_minute(m, &gas);
+    let mut b = TableBuilder::new()
+        .text("surface_id", "surface id", std::iter::repeat_n(surface.to_string(), n))
+        .int("load_point", "load point (1-based, pipelines/loadmap.toml)", std::iter::repeat_n(lp.index as i64, n))
+        .text("dynamics", "ring dynamics model", std::iter::repeat_n(DYNAMICS_2D.to_string(), n))
+        .float("crank_deg", "deg", "crank angle, 0 = firing TDC", t.iter().map(|s| s.crank_angle_deg))
+        .float("piston_speed_m_s", "m/s", "piston speed, positive toward the crank", t.iter().map(|s| s.piston_speed))
+        .float("p_cyl_bar", "bar", "cylinder pressure (absolute)", t.iter().map(|s| s.p_cylinder * bar))
+        .float("p_top_land_bar", "bar", "top-land pressure (absolute)", t.iter().map(|s| s.p_lands[0] * bar))
+        .float("p_2nd_land_bar", "bar", "2nd-land (inter-ring) pressure (absolute)", t.iter().map(|s| s.p_lands[1] * bar))
+        .float("p_3rd_land_bar", "bar", "3rd-land pressure (absolute)", t.iter().map(|s| s.p_lands[2] * bar))
+        .float("blowby_l_min", "l/min", "blow-by into the crankcase at 1.013 bar, 20 degC", t.iter().map(|s| lmin(s.blow_by)))
+        .float("blowback_l_min", "l/min", "blow-back into the combustion chamber at 1.013 bar, 20 degC", t.iter().map(|s| lmin(s.blow_back)));
+    for (i, ring) in cfg.rings.iter().enumerate() {
+        let nm = &ring.name;
+        let col = |s: &str| format!("{s}_{nm}");
+        b = b
+            .float(&col("h_min_um"), "um", "minimum film of the ring", t.iter().map(|s| s.rings[i].h_min * 1e6))
+            .float(&col("friction_N"), "N", "friction force on the ring, positive toward the crank (thesis 2.26-2.28)", t.iter().map(|s| s.rings[i].friction))
+            .float(&col("friction_power_W"), "W", "friction power of the ring", t.iter().map(|s| s.rings[i].power))
+            .float(&col("load_hydro_N"), "N", "hydrodynamic load of the ring's film", t.iter().map(|s| s.rings[i].load_hydro))
+            .float(&col("load_asperity_N"), "N", "asperity contact load (thesis 2.16-2.17)", t.iter().map(|s| s.rings[i].load_asperity))
+            .float(&col("lift"), "1", "axial position in the groove: 0 lower flank, 1 upper flank", t.iter().map(|s| s.rings[i].lift))
+            .float(&col("twist_deg"), "deg", "static twist, positive = bottom edge toward the liner (thesis 2.30)", t.iter().map(|s| s.rings[i].twist.to_degrees()))
+            .float(&col("p_behind_bar"), "bar", "groove pressure behind the ring (absolute)", t.iter().map(|s| s.rings[i].p_behind * bar))
+            .float(&col("newton_iterations"), "1", "Newton iterations of the film step", t.iter().map(|s| s.rings[i].iterations as f64));
+    }
+    Ok(b.finish("traces", &provenance(cfg, r))?)
+}
+
+fn provenance(cfg: &ModelConfig, r: &RingPackResult) -> Vec<(&'static str, String)> {
+    vec![
+        ("topo:config_hash", cfg.hash.clone()),
+        ("topo:cycles", format!("{} ({})", r.cycles, if r.periodic { "periodic" } else { "not periodic: max_cycles reached" })),
+        ("topo:model", "2D ring pack: averaged Reynolds + JFO (FBNS), Greenwood-Tripp/BEM contact, gas network 2.20-2.21, axial dynamics 2.25/2.29, static twist 2.30-2.31, Archard 2.18-2.19, LOC 2.22-2.24".to_string()),
+    ]
+}
+
+/// One row of `summary.parquet`: a surface × load point × dynamics model.
+#[derive(Debug, Clone)]
+pub struct SummaryRow {
+    /// Surface id.
+    pub surface_id: String,
+    /// Load point index.
+    pub load_point: i64,
+    /// Dynamics model.
+    pub dynamics: String,
+    /// (column, unit, description, value).
+    pub values: Vec<(String, String, String, f64)>,
+}
+
+impl SummaryRow {
+    /// The summary of a case, with the surface's roughness parameters joined in.
+    pub fn new(r: &RingPackResult, surface: &SurfaceInputs, lp: &LoadPoint) -> Self {
+        let mut v: Vec<(String, String, String, f64)> = Vec::new();
+        let mut put = |name: String, unit: &str, desc: &str, x: f64| v.push((name, unit.to_string(), desc.to_string(), x));
+        let gh = 3.6e6; // kg/s -> g/h
+        let per_h = 3600.0 * 1e6; // m/s -> um/h
+        put("speed_rpm".into(), "rpm", "engine speed", lp.rpm());
+        put("load_pct".into(), "%", "engine load", lp.load * 100.0);
+        put("friction_power_W_total".into(), "W", "ring-pack mean friction power", r.mean_power);
+        put("fmep_bar_total".into(), "bar", "ring-pack friction mean effective pressure", r.fmep * 1e-5);
+        for ring in &r.rings {
+            let n = &ring.name;
+            put(format!("friction_power_W_{n}"), "W", "mean friction power of the ring", ring.mean_power);
+            put(format!("fmep_bar_{n}"), "bar", "friction mean effective pressure of the ring", ring.fmep * 1e-5);
+            put(format!("h_min_um_{n}"), "um", "smallest minimum film over the cycle", ring.h_min * 1e6);
+            put(format!("asperity_share_{n}"), "1", "asperity share of the ring's friction work", ring.asperity_share);
+            put(format!("wear_rate_um_h_{n}"), "um/h", "largest face wear rate (Archard, thesis 2.19)", ring.wear_rate * per_h);
+            put(format!("max_lift_{n}"), "1", "largest lift fraction in the groove", ring.max_lift);
+        }
+        put("wear_rate_um_h_liner".into(), "um/h", "largest liner wear rate along the stroke (Archard)", r.liner_wear_rate * per_h);
+        put("wear_volume_mm3_h_liner".into(), "mm3/h", "liner worn volume rate", r.liner_wear_volume_rate * 3600.0 * 1e9);
+        put("oil_consumption_g_h_evaporation".into(), "g/h", "oil evaporated from the liner (thesis 2.22)", r.oil_evaporation * gh);
+        put("oil_consumption_g_h_throw_off".into(), "g/h", "oil thrown off the top land (thesis 2.23)", r.oil_throw_off * gh);
+        put("oil_consumption_g_h_blow_up".into(), "g/h", "oil blown up through the top-ring gap (thesis 2.24)", r.oil_blow_up * gh);
+        put(
+            "oil_consumption_g_h_total".into(),
+            "g/h",
+            "total lube-oil consumption",
+            (r.oil_evaporation + r.oil_throw_off + r.oil_blow_up) * gh,
+        );
+        put("blowby_l_min".into(), "l/min", "mean blow-by at 1.013 bar, 20 degC", r.blow_by_l_min);
+        put("p2_peak_bar".into(), "bar", "peak 2nd-land pressure (absolute)", r.p2_peak * 1e-5);
+        put("p2_rms_bar".into(), "bar", "RMS 2nd-land pressure (absolute)", r.p2_rms * 1e-5);
+        put("p_cyl_peak_bar".into(), "bar", "peak cylinder pressure", r.p_cyl_peak * 1e-5);
+        put("cycles".into(), "1", "cycles run", r.cycles as f64);
+        put("periodic".into(), "1", "1 if the periodicity tolerance was met", if r.periodic { 1.0 } else { 0.0 });
+        put("oil_balance".into(), "1", "oil mass balance of the last cycle (relative)", r.oil_balance);
+        put("mean_newton_iterations".into(), "1", "Newton iterations per ring step", r.mean_iterations);
+        for (name, unit, x) in &surface.roughness {
+            put(name.clone(), unit, "surface parameter from surfaces.parquet", *x);
+        }
+        SummaryRow {
+            surface_id: surface.id.clone(),
+            load_point: lp.index as i64,
+            dynamics: DYNAMICS_2D.into(),
+            values: v,
+        }
+    }
+}
+
+/// `summary.parquet`'s batch.
+///
+/// # Errors
+/// [`Error::Case`] when rows have different columns; [`Error::Table`] from Arrow.
+pub fn summary_batch(rows: &[SummaryRow], cfg: &ModelConfig) -> Result<RecordBatch> {
+    let Some(first) = rows.first() else {
+        return Err(case_err("summary", "no rows"));
+    };
+    let mut b = TableBuilder::new()
+        .text("surface_id", "surface id", rows.iter().map(|r| r.surface_id.clone()))
+        .int("load_point", "load point (1-based, pipelines/loadmap.toml)", rows.iter().map(|r| r.load_point))
+        .text("dynamics", "ring dynamics model", rows.iter().map(|r| r.dynamics.clone()));
+    for (k, (name, unit, desc, _)) in first.values.iter().enumerate() {
+        if rows.iter().any(|r| r.values.get(k).map(|v| &v.0) != Some(name)) {
+            return Err(case_err("summary", format!("rows disagree on column {name}: surfaces with different parameters")));
+        }
+        b = b.float(name, unit, desc, rows.iter().map(|r| r.values[k].3));
+    }
+    Ok(b.finish("summary", &[("topo:config_hash", cfg.hash.clone())])?)
+}

@@ -1,0 +1,744 @@
+//! The three-ring pack over engine cycles (thesis ch. 3.1, figure 3.2): per crank step the gas network
+//! (2.20–2.21) gives the land and groove pressures, each ring's film with its radial load balance
+//! (2.2–2.12, 2.16–2.17) gives film, contact and friction (2.26–2.28), the axial groove dynamics (2.25,
+//! 2.29) give ring lift (which opens and closes the flank paths of the gas network), the static twist
+//! (2.30–2.31) tilts the face, Archard wear (2.18–2.19) and oil consumption (2.22–2.24) are accumulated,
+//! and the film each ring leaves on the liner is the next ring's supply.
+//!
+//! Optional effects are values composed here, not branches in the solvers: [`AxialModel`] (rigid or
+//! groove dynamics), [`TwistModel`] (off or static balance), [`EndGapModel`] (fixed or thermal), the
+//! liner temperature profile and the oil-ring supply.
+//!
+//! Frames: the liner coordinate s runs downward from the piston crown's position at TDC; ring i's top edge
+//! is at s = z(phi) + position_i. In each ring's frame the liner moves with U = −V (V piston speed,
+//! positive downward), as in [`crate::physics::ring_cycle`].
+use crate::physics::cylinder::CylinderPressure;
+use crate::physics::gas::ring_pack::{groove, CRANKCASE, LAND_2, LAND_3, TOP_LAND};
+use crate::physics::gas::{
+    normal_litres_per_minute, EndGapThermal, GasError, GasProperties, RingPackGas, RingPackGeometry,
+    RingPackInputs,
+};
+use crate::physics::kinematics::SliderCrank;
+use crate::physics::liner_film::LinerFilm;
+use crate::physics::lubricant::{LinerTemperature, Lubricant};
+use crate::physics::oil_consumption::{BlowUp, Evaporation, ThrowOff};
+use crate::physics::reynolds::{GapProfile, ReynoldsError, ReynoldsParams, Supply};
+use crate::physics::ring_cycle::{RingConditions, RingFilm};
+use crate::physics::ring_dynamics::{AxialForces, AxialState, RingGeometry, TwistLoads};
+use crate::physics::wear::{ArchardLaw, LinerWear, RingWear};
+use crate::physics::{ContactCurve, FlowFactors};
+use std::f64::consts::PI;
+
+/// Axial position of a ring in its groove.
+#[derive(Debug, Clone)]
+pub enum AxialModel {
+    /// The ring stays on its lower flank (no lift; the rigid-ring limit); the state only supplies the
+    /// axial forces for the flank reaction.
+    Rigid(AxialState),
+    /// Groove dynamics with squeeze damping (thesis 2.25, 2.29).
+    Groove(AxialState),
+}
+
+/// Oil layer assumed on each groove flank for the squeeze damping, m (volume per area; the groove oil is
+/// not tracked, a film of the order of the liner film is assumed).
+pub const GROOVE_OIL_FILM: f64 = 1e-6;
+
+impl AxialModel {
+    /// Advance by `dt`: (lift fraction, flank reaction N: > 0 lower flank pushes up, < 0 upper pushes down).
+    pub fn step(&mut self, forces: &AxialForces, dt: f64) -> (f64, f64) {
+        match self {
+            // held on the lower flank: the flank takes whatever the other forces leave
+            AxialModel::Rigid(state) => (0.0, -state.external_force(forces)),
+            AxialModel::Groove(state) => {
+                let s = state.step_detailed(forces, dt);
+                (s.lift, s.flank_reaction)
+            }
+        }
+    }
+}
+
+/// Ring twist acting on the film.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TwistModel {
+    /// No twist: the face stays square to the liner.
+    Off,
+    /// Static moment balance every step (thesis 2.30–2.31).
+    Static,
+}
+
+/// How a ring's running end gap is found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EndGapModel {
+    /// A fixed running gap, m.
+    Fixed(f64),
+    /// Thermal expansion of ring and liner (thesis 3.3).
+    Thermal(EndGapThermal),
+}
+
+impl EndGapModel {
+    /// Running gap, m, at liner and groove temperatures (K).
+    pub fn gap(&self, t_liner: f64, t_groove: f64) -> f64 {
+        match self {
+            EndGapModel::Fixed(g) => *g,
+            EndGapModel::Thermal(t) => t.gap(t_liner, t_groove),
+        }
+    }
+}
+
+/// One ring of the pack, resolved to physics values.
+#[derive(Debug, Clone)]
+pub struct RingModel {
+    /// Name for tables (`top`, `second`, `oil`).
+    pub name: String,
+    /// Top edge below the piston crown, m.
+    pub position: f64,
+    /// Face profile (x = 0 at the top edge; minimum 0).
+    pub profile: GapProfile,
+    /// Elastic load per width from the tangential tension, 2 F_t / D, N/m.
+    pub elastic: f64,
+    /// Section, mass, groove (dynamics, twist).
+    pub geometry: RingGeometry,
+    /// Axial model.
+    pub axial: AxialModel,
+    /// Twist model.
+    pub twist: TwistModel,
+    /// End-gap model.
+    pub end_gap: EndGapModel,
+    /// Groove temperature behind the ring, K.
+    pub groove_temperature: f64,
+    /// Archard law of the ring face.
+    pub wear: ArchardLaw,
+}
+
+/// The ring pack at one operating point.
+#[derive(Debug, Clone)]
+pub struct RingPackModel {
+    /// Crank kinematics (speed of the load point).
+    pub crank: SliderCrank,
+    /// Bore, m.
+    pub bore: f64,
+    /// Rings, top first (three).
+    pub rings: Vec<RingModel>,
+    /// Gas network geometry.
+    pub gas_geometry: RingPackGeometry,
+    /// Gas properties.
+    pub gas: GasProperties,
+    /// Lubricant laws.
+    pub lubricant: Lubricant,
+    /// Liner temperature along the top ring's stroke.
+    pub liner_temperature: LinerTemperature,
+    /// Crankcase pressure, Pa, and temperature, K.
+    pub crankcase: (f64, f64),
+    /// Supply at the oil ring's bottom edge on the downstroke.
+    pub oil_ring_supply: Supply,
+    /// Liner film before the first cycle, m.
+    pub initial_liner_film: f64,
+    /// Evaporation law (2.22).
+    pub evaporation: Evaporation,
+    /// Throw-off factor f_thrw (2.23).
+    pub throw_off_factor: f64,
+    /// Blow-up factor f_blw (2.24).
+    pub blow_up_factor: f64,
+    /// Composite roughness σ, m.
+    pub sigma: f64,
+    /// Boundary friction coefficient (2.27).
+    pub boundary_friction: f64,
+    /// Archard law of the liner.
+    pub liner_wear: ArchardLaw,
+    /// Crank step, rad.
+    pub step: f64,
+    /// Cells of the liner film record.
+    pub liner_cells: usize,
+    /// Maximum cycles.
+    pub max_cycles: usize,
+    /// Periodicity tolerance on the minimum films.
+    pub periodic_tolerance: f64,
+    /// Film solver controls.
+    pub params: ReynoldsParams,
+}
+
+/// A failed ring-pack run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RingPackError {
+    /// A ring's film step did not converge.
+    #[error("ring pack: {ring} ring at crank angle {crank_angle_deg:.2} deg (cycle {cycle}): {source}")]
+    Film {
+        /// Ring name.
+        ring: String,
+        /// Crank angle, deg.
+        crank_angle_deg: f64,
+        /// Cycle, 1-based.
+        cycle: usize,
+        /// Cause.
+        source: ReynoldsError,
+    },
+    /// The gas network failed.
+    #[error("ring pack: gas network at crank angle {crank_angle_deg:.2} deg: {source}")]
+    Gas {
+        /// Crank angle, deg.
+        crank_angle_deg: f64,
+        /// Cause.
+        source: GasError,
+    },
+    /// A model value is invalid.
+    #[error("ring pack: {0}")]
+    Model(String),
+}
+
+/// Per-step values of one ring.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RingTrace {
+    /// Minimum film, m.
+    pub h_min: f64,
+    /// Friction force on the ring along the liner motion (+ downward), N.
+    pub friction: f64,
+    /// Friction power, W (>= 0).
+    pub power: f64,
+    /// Hydrodynamic load, N.
+    pub load_hydro: f64,
+    /// Asperity load, N.
+    pub load_asperity: f64,
+    /// Lift fraction in the groove (0 lower flank, 1 upper flank).
+    pub lift: f64,
+    /// Twist angle, rad.
+    pub twist: f64,
+    /// Gas above, below, behind, Pa.
+    pub p_above: f64,
+    /// Gas below, Pa.
+    pub p_below: f64,
+    /// Gas behind, Pa.
+    pub p_behind: f64,
+    /// Newton iterations of the film step.
+    pub iterations: usize,
+}
+
+/// Per-step values of the pack.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PackTrace {
+    /// Crank angle, deg (0 = firing TDC).
+    pub crank_angle_deg: f64,
+    /// Piston speed, m/s (+ downward).
+    pub piston_speed: f64,
+    /// Cylinder pressure, Pa.
+    pub p_cylinder: f64,
+    /// Top land, 2nd land, 3rd land pressures, Pa.
+    pub p_lands: [f64; 3],
+    /// Blow-by mass flow into the crankcase, kg/s.
+    pub blow_by: f64,
+    /// Blow-back into the combustion chamber, kg/s.
+    pub blow_back: f64,
+    /// Per ring.
+    pub rings: Vec<RingTrace>,
+}
+
+/// Per-ring cycle results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RingSummary {
+    /// Name.
+    pub name: String,
+    /// Smallest minimum film over the cycle, m.
+    pub h_min: f64,
+    /// Friction work per cycle, J.
+    pub friction_work: f64,
+    /// Mean friction power, W.
+    pub mean_power: f64,
+    /// FMEP, Pa.
+    pub fmep: f64,
+    /// Asperity share of the friction work.
+    pub asperity_share: f64,
+    /// Largest face wear rate, m/s (Archard, thesis 2.19).
+    pub wear_rate: f64,
+    /// Worn face volume rate, m³/s.
+    pub wear_volume_rate: f64,
+    /// Largest lift fraction over the cycle.
+    pub max_lift: f64,
+}
+
+/// Results of a ring-pack run: the last (periodic) cycle.
+#[derive(Debug, Clone)]
+pub struct RingPackResult {
+    /// Steps of the last cycle.
+    pub trace: Vec<PackTrace>,
+    /// Per ring.
+    pub rings: Vec<RingSummary>,
+    /// Cycles run.
+    pub cycles: usize,
+    /// Whether the periodicity tolerance was met.
+    pub periodic: bool,
+    /// Largest change of a ring's minimum film between the last two cycles, relative to its maximum.
+    pub periodic_change: f64,
+    /// Ring-pack FMEP, Pa.
+    pub fmep: f64,
+    /// Ring-pack mean friction power, W.
+    pub mean_power: f64,
+    /// Mean blow-by, kg/s.
+    pub blow_by: f64,
+    /// Mean blow-by at normal conditions, l/min.
+    pub blow_by_l_min: f64,
+    /// Mean blow-back, kg/s.
+    pub blow_back: f64,
+    /// Peak and RMS 2nd-land pressure, Pa.
+    pub p2_peak: f64,
+    /// RMS 2nd-land pressure, Pa.
+    pub p2_rms: f64,
+    /// Peak cylinder pressure, Pa.
+    pub p_cyl_peak: f64,
+    /// Evaporation, throw-off, blow-up, kg/s.
+    pub oil_evaporation: f64,
+    /// Throw-off, kg/s.
+    pub oil_throw_off: f64,
+    /// Blow-up, kg/s.
+    pub oil_blow_up: f64,
+    /// Largest liner wear rate along the stroke, m/s.
+    pub liner_wear_rate: f64,
+    /// Liner worn volume rate, m³/s.
+    pub liner_wear_volume_rate: f64,
+    /// Oil mass balance of the last cycle: |Δ inventory − (in − out)| / (in + out).
+    pub oil_balance: f64,
+    /// Oil entering the pack from the crankcase per cycle, kg.
+    pub oil_in: f64,
+    /// Mean Newton iterations per ring step.
+    pub mean_iterations: f64,
+}
+
+/// Oil inventories of the pack, m³ (per whole bore).
+#[derive(Debug, Clone, Copy, Default)]
+struct OilBooks {
+    inflow: f64,
+    drained: f64,
+    evaporated: f64,
+    thrown: f64,
+    blown_up: f64,
+    top_land: f64,
+    land2: f64,
+}
+
+/// Run the pack until periodic (or `max_cycles`).
+///
+/// # Errors
+/// [`RingPackError`] naming the ring and crank angle of a failed film step, or the gas network's error.
+pub fn run_ring_pack(
+    model: &RingPackModel,
+    cylinder: &dyn CylinderPressure,
+    flow: &dyn FlowFactors,
+    contact: &dyn ContactCurve,
+) -> Result<RingPackResult, RingPackError> {
+    let n_rings = model.rings.len();
+    if n_rings != 3 {
+        return Err(RingPackError::Model(format!(
+            "the gas network has three rings, the model {n_rings}"
+        )));
+    }
+    if !(model.step > 0.0 && model.step <= 0.05) {
+        return Err(RingPackError::Model(format!(
+            "crank step {} rad outside (0, 0.05]",
+            model.step
+        )));
+    }
+    let circ = PI * model.bore;
+    let omega = model.crank.omega;
+    let dt = model.step / omega;
+    let steps = (4.0 * PI / model.step).round() as usize;
+    let phi0 = -1.5 * PI; // mid intake stroke: moving, low gas load
+    let stroke = model.crank.stroke();
+    let pack_depth = model
+        .rings
+        .iter()
+        .map(|r| r.position + r.profile.length())
+        .fold(0.0, f64::max);
+    let mut liner = LinerFilm::new(stroke + pack_depth + 1e-3, model.liner_cells, model.initial_liner_film);
+    let s_top_tdc = model.rings[0].position;
+    let liner_t = |s: f64| model.liner_temperature.at(s - s_top_tdc);
+    // Evaporation flux per liner cell (its temperature does not change within a run).
+    let evap_flux: Vec<f64> = (0..liner.cells().len())
+        .map(|k| model.evaporation.flux(liner_t((k as f64 + 0.5) * liner.dz())))
+        .collect();
+    let t_liner_ring = |i: usize, z: f64| liner_t(z + model.rings[i].position + 0.5 * model.rings[i].profile.length());
+
+    let p_cc = model.crankcase.0;
+    let gas_inputs = |phi: f64, lift: [f64; 3], gaps: [f64; 3]| RingPackInputs {
+        p_cylinder: cylinder.pressure(phi),
+        t_cylinder: cylinder.temperature(phi),
+        p_crankcase: p_cc,
+        t_crankcase: model.crankcase.1,
+        lift,
+        end_gap: gaps,
+        t_land: [
+            model.rings[0].groove_temperature,
+            model.rings[1].groove_temperature,
+            model.rings[2].groove_temperature,
+        ],
+        t_groove: [
+            model.rings[0].groove_temperature,
+            model.rings[1].groove_temperature,
+            model.rings[2].groove_temperature,
+        ],
+    };
+    let gaps_at = |z: f64| -> [f64; 3] {
+        let mut g = [0.0; 3];
+        for (i, r) in model.rings.iter().enumerate() {
+            g[i] = r.end_gap.gap(t_liner_ring(i, z), r.groove_temperature);
+        }
+        g
+    };
+    let gas_err = |phi: f64| move |e| RingPackError::Gas {
+        crank_angle_deg: phi.to_degrees(),
+        source: e,
+    };
+    let mut gas = RingPackGas::new(
+        model.gas_geometry.clone(),
+        model.gas,
+        &gas_inputs(phi0, [0.0; 3], gaps_at(model.crank.position(phi0))),
+    )
+    .map_err(gas_err(phi0))?;
+
+    let mut films: Vec<RingFilm> = model
+        .rings
+        .iter()
+        .map(|r| RingFilm::new(r.profile.clone(), r.elastic, 4.0 * model.sigma.max(0.5e-6)))
+        .collect();
+    let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
+    let mut lift = [0.0f64; 3];
+    let mut tilt = [0.0f64; 3];
+    // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
+    let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
+
+    // Gas pressures around ring i from the network's chamber pressures.
+    let around = |p: &[f64; 8], i: usize| -> (f64, f64, f64) {
+        let above = [TOP_LAND, LAND_2, LAND_3][i];
+        let below = [LAND_2, LAND_3, CRANKCASE][i];
+        (p[above], p[below], p[groove(i)])
+    };
+    let edges = |i: usize, z: f64| {
+        let top = z + model.rings[i].position;
+        (top, top + model.rings[i].profile.length())
+    };
+
+    // Settle the films at the start.
+    {
+        let z = model.crank.position(phi0);
+        let p = gas.pressures();
+        for (i, f) in films.iter_mut().enumerate() {
+            let (pa, pb, pbh) = around(&p, i);
+            let c = RingConditions {
+                liner_speed: -model.crank.velocity(phi0),
+                p_above: pa,
+                p_below: pb,
+                p_behind: pbh,
+                mu: model.lubricant.mu(t_liner_ring(i, z), 0.0),
+                supply_top: Supply::Film(model.initial_liner_film),
+                supply_bottom: if i == 2 {
+                    model.oil_ring_supply
+                } else {
+                    Supply::Film(model.initial_liner_film)
+                },
+                tilt: 0.0,
+                extra_load: 0.0,
+            };
+            f.start(&c, dt, model.sigma, flow, contact, &model.params)
+                .map_err(|e| RingPackError::Film {
+                    ring: model.rings[i].name.clone(),
+                    crank_angle_deg: phi0.to_degrees(),
+                    cycle: 0,
+                    source: e,
+                })?;
+        }
+    }
+
+    let mut prev_hmin: Vec<Vec<f64>> = Vec::new();
+    let mut trace: Vec<PackTrace> = Vec::with_capacity(steps);
+    let mut periodic = false;
+    let mut periodic_change = f64::INFINITY;
+    let mut cycles = 0;
+    let mut throw_off = ThrowOff::new(model.throw_off_factor, model.gas_geometry.land_clearance[0], model.bore);
+    let mut books = OilBooks::default();
+    let mut summary_work = [[0.0f64; 2]; 3];
+    let mut ring_wear: Vec<RingWear> = Vec::new();
+    let mut liner_wear = new_liner_wear(model, stroke + pack_depth)?;
+    let mut inventory_start = 0.0;
+    let mut iterations = 0usize;
+    let mut contact_p: Vec<f64> = Vec::new();
+    for cycle in 0..model.max_cycles.max(1) {
+        cycles = cycle + 1;
+        trace.clear();
+        summary_work = [[0.0; 2]; 3];
+        books = OilBooks {
+            top_land: books.top_land,
+            land2: books.land2,
+            ..Default::default()
+        };
+        ring_wear = model
+            .rings
+            .iter()
+            .map(|r| RingWear::new(r.wear, r.profile.cells(), r.profile.length() / r.profile.cells() as f64))
+            .collect::<Result<_, _>>()
+            .map_err(|e| RingPackError::Model(e.to_string()))?;
+        liner_wear = new_liner_wear(model, stroke + pack_depth)?;
+        inventory_start = inventory(&liner, &films, &books, circ);
+        iterations = 0;
+        let mut z_old = model.crank.position(phi0);
+        for k in 0..steps {
+            let phi = phi0 + (k + 1) as f64 * model.step;
+            let z = model.crank.position(phi);
+            let v = model.crank.velocity(phi);
+            let accel = model.crank.acceleration(phi);
+            let gstep = gas.step(dt, &gas_inputs(phi, lift, gaps_at(z))).map_err(gas_err(phi))?;
+            let p = gstep.pressures;
+            let down = v > 0.0;
+            let mut rt = [RingTrace::default(); 3];
+            // Rings in the order they pass a liner point: oil ring first on the downstroke.
+            let order: [usize; 3] = if down { [2, 1, 0] } else { [0, 1, 2] };
+            for &i in &order {
+                let ring = &model.rings[i];
+                let (pa, pb, pbh) = around(&p, i);
+                let (top_old, bot_old) = edges(i, z_old);
+                let (top, bot) = edges(i, z);
+                let t_ring = t_liner_ring(i, z);
+                let mu = model.lubricant.mu(t_ring, 0.0);
+                // Inflow edge reads (and takes) the liner film it sweeps; the oil ring's downstroke
+                // inflow is the crankcase supply.
+                let (supply_top, supply_bottom) = if down {
+                    let s = if i == 2 {
+                        model.oil_ring_supply
+                    } else {
+                        let h = liner.read(bot_old, bot);
+                        liner.deposit(bot_old, bot, 0.0);
+                        Supply::Film(h)
+                    };
+                    (Supply::Film(0.0), s)
+                } else {
+                    let h = liner.read(top, top_old);
+                    liner.deposit(top, top_old, 0.0);
+                    (Supply::Film(h), Supply::Film(0.0))
+                };
+                let c = RingConditions {
+                    liner_speed: -v,
+                    p_above: pa,
+                    p_below: pb,
+                    p_behind: pbh,
+                    mu,
+                    supply_top,
+                    supply_bottom,
+                    tilt: tilt[i],
+                    extra_load: 0.0,
+                };
+                let (o, it) = films[i]
+                    .step(&c, Some(dt), model.sigma, model.boundary_friction, flow, contact, &model.params)
+                    .map_err(|e| RingPackError::Film {
+                        ring: ring.name.clone(),
+                        crank_angle_deg: phi.to_degrees(),
+                        cycle: cycles,
+                        source: e,
+                    })?;
+                iterations += it;
+                // Outflow edge lays its film on the liner it uncovers.
+                if down {
+                    liner.deposit(top_old, top, o.film_left_behind);
+                } else {
+                    liner.deposit(bot, bot_old, o.film_left_behind);
+                }
+                // Oil bookkeeping (m³ per whole bore).
+                let scraped = o.scraped * circ * dt;
+                if i == 2 && down {
+                    books.inflow += (-o.flux_right).max(0.0) * circ * dt;
+                }
+                match (i, down) {
+                    (0, false) => books.top_land += scraped,
+                    (0, true) | (1, false) => books.land2 += scraped,
+                    _ => books.drained += scraped,
+                }
+                // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
+                let friction = o.friction * circ;
+                let forces = AxialForces {
+                    p_above: pa,
+                    p_below: pb,
+                    p_behind: pbh,
+                    piston_acceleration: accel,
+                    friction: -friction,
+                    gravity: 9.81,
+                    mu_oil: mu,
+                    oil_film: GROOVE_OIL_FILM,
+                    extra: 0.0,
+                };
+                let (new_lift, reaction) = axial[i].step(&forces, dt);
+                lift[i] = new_lift;
+                tilt[i] = match ring.twist {
+                    TwistModel::Off => 0.0,
+                    TwistModel::Static => ring
+                        .geometry
+                            .twist(&TwistLoads {
+                                p_above: pa - pb,
+                                p_below: 0.0,
+                                p_behind: pbh - pb,
+                                face_load: (o.load_hydro + o.load_asperity) * circ,
+                                face_load_centre: o.load_centre,
+                                friction: -friction,
+                                flank_reaction: reaction,
+                                extra_moment: 0.0,
+                            })
+                        .angle,
+                };
+                // Wear: asperity pressure per face cell at the solved gap.
+                let prof = ring.profile.at_cells();
+                let dx = ring.profile.length() / prof.len() as f64;
+                let xc = 0.5 * ring.profile.length();
+                let off = films[i].solver().offset();
+                contact_p.clear();
+                contact_p.extend(
+                    prof.iter()
+                        .enumerate()
+                        .map(|(j, &h)| contact.pressure(off + h - tilt[i] * ((j as f64 + 0.5) * dx - xc))),
+                );
+                ring_wear[i].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
+                liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
+                let power = o.power * circ;
+                summary_work[i][0] += power * dt;
+                summary_work[i][1] += o.friction_asperity * (-v) * circ * dt;
+                rt[i] = RingTrace {
+                    h_min: o.h_min,
+                    friction,
+                    power,
+                    load_hydro: o.load_hydro * circ,
+                    load_asperity: o.load_asperity * circ,
+                    lift: lift[i],
+                    twist: tilt[i],
+                    p_above: pa,
+                    p_below: pb,
+                    p_behind: pbh,
+                    iterations: it,
+                };
+            }
+            liner_wear.advance(dt);
+            // Oil consumption: evaporation from the liner above the crown (exposed to the combustion gas).
+            let rho_top = rho_ref;
+            let (a, b) = (s_top_tdc, z);
+            if b > a {
+                let k0 = (a / liner.dz()).floor() as usize;
+                let k1 = ((b / liner.dz()).ceil() as usize).min(evap_flux.len());
+                for (k, &flux) in evap_flux.iter().enumerate().take(k1).skip(k0) {
+                    let lo = (k as f64 * liner.dz()).max(a);
+                    let hi = ((k + 1) as f64 * liner.dz()).min(b);
+                    if hi > lo {
+                        let want = flux * dt / rho_top * (hi - lo); // m² per circumference
+                        books.evaporated += liner.remove(lo, hi, want) * circ;
+                    }
+                }
+            }
+            // Throw-off of the oil the top ring pushed onto the top land (2.23).
+            let thrown = throw_off.step(books.top_land * rho_top - throw_off.accumulated(), accel, rho_top, dt);
+            books.top_land = throw_off.accumulated() / rho_top;
+            books.thrown += thrown / rho_top;
+            // Blow-up through the top-ring gap while the 2nd land is above the cylinder (2.24).
+            let blow = BlowUp {
+                factor: model.blow_up_factor,
+                gap_area: gaps_at(z)[0] * model.gas_geometry.end_gap_height[0],
+                face_width: model.rings[0].profile.length(),
+            };
+            let mu_top = model.lubricant.mu(t_liner_ring(0, z), 0.0);
+            let up = (blow.rate(rho_top, mu_top, p[LAND_2], p[0]) * dt / rho_top).min(books.land2);
+            books.land2 -= up;
+            books.blown_up += up;
+            trace.push(PackTrace {
+                crank_angle_deg: phi.to_degrees(),
+                piston_speed: v,
+                p_cylinder: p[0],
+                p_lands: [p[TOP_LAND], p[LAND_2], p[LAND_3]],
+                blow_by: gstep.blow_by,
+                blow_back: gstep.blow_back,
+                rings: rt.to_vec(),
+            });
+            z_old = z;
+        }
+        let hm: Vec<Vec<f64>> = (0..3)
+            .map(|i| trace.iter().map(|t| t.rings[i].h_min).collect())
+            .collect();
+        if prev_hmin.len() == 3 {
+            periodic_change = hm
+                .iter()
+                .zip(&prev_hmin)
+                .map(|(a, b)| {
+                    let scale = a.iter().cloned().fold(0.0, f64::max);
+                    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+                })
+                .fold(0.0, f64::max);
+            if periodic_change <= model.periodic_tolerance {
+                periodic = true;
+                break;
+            }
+        }
+        prev_hmin = hm;
+    }
+    let period = 4.0 * PI / omega;
+    let vd = 0.25 * PI * model.bore * model.bore * stroke;
+    let t_sim = period;
+    let rings: Vec<RingSummary> = (0..3)
+        .map(|i| {
+            let w = &ring_wear[i];
+            let depth = w.depth(1.0); // depth after 1 s of running = rate, m/s
+            RingSummary {
+                name: model.rings[i].name.clone(),
+                h_min: trace.iter().map(|t| t.rings[i].h_min).fold(f64::INFINITY, f64::min),
+                friction_work: summary_work[i][0],
+                mean_power: summary_work[i][0] / period,
+                fmep: summary_work[i][0] / vd,
+                asperity_share: if summary_work[i][0] > 0.0 {
+                    summary_work[i][1] / summary_work[i][0]
+                } else {
+                    0.0
+                },
+                wear_rate: depth.iter().cloned().fold(0.0, f64::max),
+                wear_volume_rate: w.volume(1.0, model.bore),
+                max_lift: trace.iter().map(|t| t.rings[i].lift).fold(0.0, f64::max),
+            }
+        })
+        .collect();
+    let work: f64 = rings.iter().map(|r| r.friction_work).sum();
+    let n = trace.len().max(1) as f64;
+    let blow_by = trace.iter().map(|t| t.blow_by).sum::<f64>() / n;
+    let blow_back = trace.iter().map(|t| t.blow_back).sum::<f64>() / n;
+    let p2_peak = trace.iter().map(|t| t.p_lands[1]).fold(0.0, f64::max);
+    let p2_rms = (trace.iter().map(|t| t.p_lands[1].powi(2)).sum::<f64>() / n).sqrt();
+    let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
+    let inventory_end = inventory(&liner, &films, &books, circ);
+    let out_total = books.drained + books.evaporated + books.thrown + books.blown_up;
+    let oil_balance =
+        ((inventory_end - inventory_start) - (books.inflow - out_total)).abs() / (books.inflow + out_total).max(1e-300);
+    let liner_depth = liner_wear.profile(1.0);
+    Ok(RingPackResult {
+        rings,
+        cycles,
+        periodic,
+        periodic_change,
+        fmep: work / vd,
+        mean_power: work / period,
+        blow_by,
+        blow_by_l_min: normal_litres_per_minute(blow_by, &model.gas),
+        blow_back,
+        p2_peak,
+        p2_rms,
+        p_cyl_peak,
+        oil_evaporation: books.evaporated * rho_ref / t_sim,
+        oil_throw_off: books.thrown * rho_ref / t_sim,
+        oil_blow_up: books.blown_up * rho_ref / t_sim,
+        liner_wear_rate: liner_depth.depth.iter().cloned().fold(0.0, f64::max),
+        liner_wear_volume_rate: liner_wear.volume(1.0, model.bore),
+        oil_balance,
+        oil_in: books.inflow * rho_ref,
+        mean_iterations: iterations as f64 / (3.0 * steps as f64),
+        trace,
+    })
+}
+
+fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingPackError> {
+    let bins = 400;
+    LinerWear::new(model.liner_wear, 0.0, length / bins as f64, bins).map_err(|e| RingPackError::Model(e.to_string()))
+}
+
+/// Oil held by the pack, m³: liner record, ring films, top land and 2nd land inventories.
+fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64) -> f64 {
+    let n = liner.cells().len() as f64 * liner.dz();
+    (liner.volume(0.0, n) + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
+        + books.top_land
+        + books.land2
+}
