@@ -15,6 +15,8 @@ pub mod lubricant;
 pub mod kinematics;
 pub mod reynolds;
 pub mod ring_cycle;
+pub mod cylinder;
+pub mod gas;
 
 pub use contact::ContactCurve;
 pub use flow_factors::FlowFactors;

@@ -1,0 +1,443 @@
+//! The gas network of a three-ring pack (thesis figure 2.4): combustion chamber and crankcase as
+//! boundaries, six volume chambers between them, eleven orifices.
+//!
+//! Chambers, in [`CHAMBER_NAMES`] order: combustion (boundary), top land (piston-liner annulus between crown
+//! and ring 1), groove behind ring 1, 2nd land, groove behind ring 2, 3rd land, groove behind ring 3 (oil
+//! ring), crankcase (boundary).
+//!
+//! Orifices: `crown` (combustion → top land, the top-land annulus π D c), and per ring i with land above U,
+//! groove G and land below L:
+//! * `gap i` U → L, area = end gap width × `end_gap_height` (per-step end gap, e.g. from
+//!   [`super::EndGapThermal`]);
+//! * `upper flank i` U ↔ G, area = π D_f (h_leak + (1 − lift) c_ax);
+//! * `lower flank i` G ↔ L, area = π D_f (h_leak + lift c_ax);
+//!
+//! with lift ∈ [0, 1] the ring's axial position in the groove (0 = on the lower flank, 1 = on the upper),
+//! c_ax the groove's axial clearance, D_f = D − w_r the mean flank diameter and h_leak a leakage floor of a
+//! seated flank; plus `oil drain` (groove 3 → crankcase, the drain holes of the oil-ring groove).
+//! Every orifice is signed, so reverse flow (blow-back, 2nd land above top land) needs no extra path.
+//! Flank flow is modelled as an orifice like the gaps (thesis 2.20); Namazian & Heywood (SAE 820088) use
+//! laminar channel flow for a seated flank, which `flank_leak_height` stands in for.
+use super::network::{ChamberId, GasNetwork, OrificeId};
+use super::{GasError, GasProperties};
+use std::f64::consts::PI;
+
+/// Chamber names in index order of [`RingPackStep::pressures`].
+pub const CHAMBER_NAMES: [&str; 8] = [
+    "combustion",
+    "top land",
+    "groove 1",
+    "2nd land",
+    "groove 2",
+    "3rd land",
+    "groove 3",
+    "crankcase",
+];
+
+/// Index of the combustion chamber in [`RingPackStep::pressures`].
+pub const COMBUSTION: usize = 0;
+/// Index of the top land.
+pub const TOP_LAND: usize = 1;
+/// Index of the 2nd land (between rings 1 and 2).
+pub const LAND_2: usize = 3;
+/// Index of the 3rd land (between rings 2 and 3).
+pub const LAND_3: usize = 5;
+/// Index of the crankcase.
+pub const CRANKCASE: usize = 7;
+
+/// Index of the groove behind ring `i` (0 = top ring) in [`RingPackStep::pressures`].
+pub const fn groove(i: usize) -> usize {
+    2 + 2 * i
+}
+
+/// Geometry and flow coefficients of the ring pack, SI. Arrays are per ring (0 = top ring, 1 = 2nd ring,
+/// 2 = oil ring) or per land (0 = top land above ring 1, 1 = 2nd land, 2 = 3rd land).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingPackGeometry {
+    /// Bore D, m.
+    pub bore: f64,
+    /// Axial height of each land (top land: crown to ring 1 groove), m.
+    pub land_height: [f64; 3],
+    /// Radial piston-liner clearance of each land, m.
+    pub land_clearance: [f64; 3],
+    /// Axial ring height h_r, m.
+    pub ring_height: [f64; 3],
+    /// Radial ring wall width w_r, m.
+    pub ring_radial_width: [f64; 3],
+    /// Groove axial clearance c_ax = groove height − ring height, m.
+    pub groove_axial_clearance: [f64; 3],
+    /// Radial space between the ring's inner face and the groove root, m.
+    pub groove_back_clearance: [f64; 3],
+    /// Nominal (running) end gap width of each ring, m (per-step inputs override it).
+    pub end_gap: [f64; 3],
+    /// Effective height of the end-gap flow area (area = gap width × this), m.
+    pub end_gap_height: [f64; 3],
+    /// Equivalent orifice height of a seated (sealing) flank, m: the leakage floor.
+    pub flank_leak_height: f64,
+    /// Total flow area of the oil-ring groove drain holes to the crankcase, m² (0 = none).
+    pub oil_drain_area: f64,
+    /// Discharge coefficient of the end gaps.
+    pub cd_gap: f64,
+    /// Discharge coefficient of the flank clearances.
+    pub cd_flank: f64,
+    /// Discharge coefficient of the crown (combustion → top land) and the oil drain.
+    pub cd_other: f64,
+}
+
+impl Default for RingPackGeometry {
+    /// physics.md's heavy-duty engine. Sources: bore 130 mm, ring heights 3.9 / 2.95 mm, end gaps
+    /// 0.5–0.65 mm from physics.md; land heights 6 / 5 / 4 mm and land clearances 0.5 / 0.4 / 0.3 mm from the
+    /// ranges of issue 5's brief (4–6 mm, 0.3–0.5 mm); oil-ring height 3.0 mm, radial walls 4.3 / 4.3 /
+    /// 3.0 mm (≈ D/30), axial clearances 80 / 60 / 40 µm, back clearances 0.6 mm: typical heavy-duty
+    /// values, our assumption; end-gap height = land clearance above the ring (the gap × crevice-clearance
+    /// area of Namazian & Heywood, SAE 820088, as recalled); leakage floor 0.02 µm (a seated flank passes a
+    /// few % of its gap's flow; our assumption); oil drain 4 holes of Ø 2 mm (assumption); C_d 0.65 for all
+    /// (sharp-edged orifice; thesis 3.3 calibrates ψ).
+    fn default() -> Self {
+        RingPackGeometry {
+            bore: 0.130,
+            land_height: [6.0e-3, 5.0e-3, 4.0e-3],
+            land_clearance: [0.5e-3, 0.4e-3, 0.3e-3],
+            ring_height: [3.9e-3, 2.95e-3, 3.0e-3],
+            ring_radial_width: [4.3e-3, 4.3e-3, 3.0e-3],
+            groove_axial_clearance: [80e-6, 60e-6, 40e-6],
+            groove_back_clearance: [0.6e-3, 0.6e-3, 0.6e-3],
+            end_gap: [0.5e-3, 0.65e-3, 0.5e-3],
+            end_gap_height: [0.5e-3, 0.4e-3, 0.3e-3],
+            flank_leak_height: 0.02e-6,
+            oil_drain_area: 4.0 * PI / 4.0 * 2.0e-3 * 2.0e-3,
+            cd_gap: 0.65,
+            cd_flank: 0.65,
+            cd_other: 0.65,
+        }
+    }
+}
+
+impl RingPackGeometry {
+    /// Volume of land `i` (0 = top land), m³: the annulus π (D − c) c h.
+    pub fn land_volume(&self, i: usize) -> f64 {
+        let c = self.land_clearance[i];
+        PI * (self.bore - c) * c * self.land_height[i]
+    }
+
+    /// Volume of the groove behind ring `i`, m³: the annulus behind the ring over the groove height plus the
+    /// flank clearance over the ring's radial width.
+    pub fn groove_volume(&self, i: usize) -> f64 {
+        let (w, b, cax) = (
+            self.ring_radial_width[i],
+            self.groove_back_clearance[i],
+            self.groove_axial_clearance[i],
+        );
+        let d_back = self.bore - 2.0 * w - b;
+        PI * d_back * b * (self.ring_height[i] + cax) + PI * (self.bore - w) * w * cax
+    }
+
+    /// Mean flank circumference π (D − w_r) of ring `i`, m.
+    fn flank_length(&self, i: usize) -> f64 {
+        PI * (self.bore - self.ring_radial_width[i])
+    }
+
+    fn check(&self) -> Result<(), GasError> {
+        let bad = |field: String, v: f64| GasError::Parameter {
+            field,
+            detail: format!("{v} must be finite and > 0"),
+        };
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.bore) {
+            return Err(bad("bore".into(), self.bore));
+        }
+        for i in 0..3 {
+            for (name, v) in [
+                ("land_height", self.land_height[i]),
+                ("land_clearance", self.land_clearance[i]),
+                ("ring_height", self.ring_height[i]),
+                ("ring_radial_width", self.ring_radial_width[i]),
+                ("groove_axial_clearance", self.groove_axial_clearance[i]),
+                ("groove_back_clearance", self.groove_back_clearance[i]),
+                ("end_gap_height", self.end_gap_height[i]),
+            ] {
+                if !pos(v) {
+                    return Err(bad(format!("{name}[{i}]"), v));
+                }
+            }
+            if !(self.end_gap[i].is_finite() && self.end_gap[i] >= 0.0) {
+                return Err(bad(format!("end_gap[{i}]"), self.end_gap[i]));
+            }
+        }
+        if 2.0 * (self.ring_radial_width.iter().cloned().fold(0.0, f64::max) + 1e-3) >= self.bore {
+            return Err(GasError::Parameter {
+                field: "ring_radial_width".into(),
+                detail: "ring walls leave no piston: need 2 (w_r + back clearance) < bore".into(),
+            });
+        }
+        for (name, v) in [
+            ("flank_leak_height", self.flank_leak_height),
+            ("oil_drain_area", self.oil_drain_area),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(GasError::Parameter {
+                    field: name.into(),
+                    detail: format!("{v} must be finite and >= 0"),
+                });
+            }
+        }
+        for (name, v) in [
+            ("cd_gap", self.cd_gap),
+            ("cd_flank", self.cd_flank),
+            ("cd_other", self.cd_other),
+        ] {
+            if !(pos(v) && v <= 1.0) {
+                return Err(GasError::Parameter {
+                    field: name.into(),
+                    detail: format!("{v}: a discharge coefficient is in (0, 1]"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-step inputs of the ring-pack gas network. SI: Pa abs, K, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingPackInputs {
+    /// Cylinder (combustion-chamber) pressure, Pa abs.
+    pub p_cylinder: f64,
+    /// Cylinder gas temperature, K (the temperature of gas flowing out of the cylinder).
+    pub t_cylinder: f64,
+    /// Crankcase pressure, Pa abs.
+    pub p_crankcase: f64,
+    /// Crankcase gas temperature, K.
+    pub t_crankcase: f64,
+    /// Axial position of each ring in its groove, 0 = on the lower flank, 1 = on the upper flank (values
+    /// outside [0, 1] are clamped).
+    pub lift: [f64; 3],
+    /// Running end-gap width of each ring, m (>= 0).
+    pub end_gap: [f64; 3],
+    /// Gas temperature of each land chamber (top, 2nd, 3rd), K.
+    pub t_land: [f64; 3],
+    /// Gas temperature of each groove chamber (behind ring 1, 2, 3), K.
+    pub t_groove: [f64; 3],
+}
+
+impl RingPackInputs {
+    /// Inputs with the geometry's nominal end gaps, all rings on their lower flanks, the given cylinder and
+    /// crankcase states, and piston temperatures of a heavy-duty diesel at full load (our assumption:
+    /// top land / groove 1 250 °C, 2nd 200 °C, 3rd 170 °C).
+    pub fn nominal(
+        geometry: &RingPackGeometry,
+        p_cylinder: f64,
+        t_cylinder: f64,
+        p_crankcase: f64,
+        t_crankcase: f64,
+    ) -> Self {
+        let t = [523.15, 473.15, 443.15];
+        RingPackInputs {
+            p_cylinder,
+            t_cylinder,
+            p_crankcase,
+            t_crankcase,
+            lift: [0.0; 3],
+            end_gap: geometry.end_gap,
+            t_land: t,
+            t_groove: t,
+        }
+    }
+}
+
+/// Results of one ring-pack step (end-of-step, implicit values). Flows kg/s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingPackStep {
+    /// Pressure of every chamber in [`CHAMBER_NAMES`] order, Pa abs (boundaries as given).
+    pub pressures: [f64; 8],
+    /// Flow into the top land from the combustion chamber (negative = blow-back).
+    pub crown_flow: f64,
+    /// Flow through each ring's end gap, land above → land below.
+    pub end_gap_flow: [f64; 3],
+    /// Flow through each ring's upper flank clearance, land above → groove.
+    pub upper_flank_flow: [f64; 3],
+    /// Flow through each ring's lower flank clearance, groove → land below.
+    pub lower_flank_flow: [f64; 3],
+    /// Flow through the oil-ring groove drain, groove 3 → crankcase.
+    pub drain_flow: f64,
+    /// Blow-by: net flow into the crankcase (signed; negative when the crankcase feeds the pack).
+    pub blow_by: f64,
+    /// Blow-back: net flow into the combustion chamber (signed; = −crown_flow).
+    pub blow_back: f64,
+    /// Newton iterations of the step.
+    pub newton_iterations: usize,
+}
+
+/// The three-ring gas network (module doc), stepped with per-step [`RingPackInputs`].
+#[derive(Debug, Clone)]
+pub struct RingPackGas {
+    geometry: RingPackGeometry,
+    net: GasNetwork,
+    ch: [ChamberId; 8],
+    crown: OrificeId,
+    gap: [OrificeId; 3],
+    upper: [OrificeId; 3],
+    lower: [OrificeId; 3],
+    drain: OrificeId,
+}
+
+impl RingPackGas {
+    /// Build the network; volume chambers start at the crankcase pressure of `initial` and its land/groove
+    /// temperatures.
+    ///
+    /// # Errors
+    /// [`GasError::Parameter`] naming the geometry field or input that is out of range.
+    pub fn new(geometry: RingPackGeometry, gas: GasProperties, initial: &RingPackInputs) -> Result<Self, GasError> {
+        geometry.check()?;
+        check_inputs(initial)?;
+        let g = &geometry;
+        let mut net = GasNetwork::new(gas)?;
+        let p0 = initial.p_crankcase;
+        let c = net.add_boundary(CHAMBER_NAMES[0], initial.p_cylinder, initial.t_cylinder)?;
+        let tl = net.add_chamber(CHAMBER_NAMES[1], g.land_volume(0), p0, initial.t_land[0])?;
+        let g1 = net.add_chamber(CHAMBER_NAMES[2], g.groove_volume(0), p0, initial.t_groove[0])?;
+        let l2 = net.add_chamber(CHAMBER_NAMES[3], g.land_volume(1), p0, initial.t_land[1])?;
+        let g2 = net.add_chamber(CHAMBER_NAMES[4], g.groove_volume(1), p0, initial.t_groove[1])?;
+        let l3 = net.add_chamber(CHAMBER_NAMES[5], g.land_volume(2), p0, initial.t_land[2])?;
+        let g3 = net.add_chamber(CHAMBER_NAMES[6], g.groove_volume(2), p0, initial.t_groove[2])?;
+        let cc = net.add_boundary(CHAMBER_NAMES[7], initial.p_crankcase, initial.t_crankcase)?;
+        let ch = [c, tl, g1, l2, g2, l3, g3, cc];
+        let crown_area = PI * (g.bore - g.land_clearance[0]) * g.land_clearance[0];
+        let crown = net.add_orifice("crown", c, tl, g.cd_other, crown_area)?;
+        let above = [tl, l2, l3];
+        let below = [l2, l3, cc];
+        let grooves = [g1, g2, g3];
+        let mut gap = [OrificeId(0); 3];
+        let mut upper = [OrificeId(0); 3];
+        let mut lower = [OrificeId(0); 3];
+        for i in 0..3 {
+            gap[i] = net.add_orifice(&format!("gap {}", i + 1), above[i], below[i], g.cd_gap, 0.0)?;
+            upper[i] = net.add_orifice(&format!("upper flank {}", i + 1), above[i], grooves[i], g.cd_flank, 0.0)?;
+            lower[i] = net.add_orifice(&format!("lower flank {}", i + 1), grooves[i], below[i], g.cd_flank, 0.0)?;
+        }
+        let drain = net.add_orifice("oil drain", g3, cc, g.cd_other, g.oil_drain_area)?;
+        let mut pack = RingPackGas {
+            geometry,
+            net,
+            ch,
+            crown,
+            gap,
+            upper,
+            lower,
+            drain,
+        };
+        pack.apply(initial)?;
+        Ok(pack)
+    }
+
+    /// The geometry this network was built from.
+    pub fn geometry(&self) -> &RingPackGeometry {
+        &self.geometry
+    }
+
+    /// The underlying network (chamber masses, orifice names).
+    pub fn network(&self) -> &GasNetwork {
+        &self.net
+    }
+
+    /// Current pressures in [`CHAMBER_NAMES`] order, Pa abs.
+    pub fn pressures(&self) -> [f64; 8] {
+        let mut p = [0.0; 8];
+        for (k, id) in self.ch.iter().enumerate() {
+            p[k] = self.net.pressure(*id);
+        }
+        p
+    }
+
+    fn apply(&mut self, inp: &RingPackInputs) -> Result<(), GasError> {
+        let g = self.geometry;
+        self.net
+            .set_boundary(self.ch[COMBUSTION], inp.p_cylinder, inp.t_cylinder)?;
+        self.net
+            .set_boundary(self.ch[CRANKCASE], inp.p_crankcase, inp.t_crankcase)?;
+        for i in 0..3 {
+            self.net.set_temperature(self.ch[1 + 2 * i], inp.t_land[i])?;
+            self.net.set_temperature(self.ch[groove(i)], inp.t_groove[i])?;
+            let lift = inp.lift[i].clamp(0.0, 1.0);
+            let len = g.flank_length(i);
+            let cax = g.groove_axial_clearance[i];
+            self.net.set_area(self.gap[i], inp.end_gap[i] * g.end_gap_height[i]);
+            self.net
+                .set_area(self.upper[i], len * (g.flank_leak_height + (1.0 - lift) * cax));
+            self.net
+                .set_area(self.lower[i], len * (g.flank_leak_height + lift * cax));
+        }
+        Ok(())
+    }
+
+    /// Advance by `dt` seconds with these inputs (held over the step; implicit Euler, see
+    /// [`GasNetwork::step`]).
+    ///
+    /// # Errors
+    /// [`GasError::Parameter`] for a bad input (named), [`GasError::NoConvergence`] from the network.
+    pub fn step(&mut self, dt: f64, inputs: &RingPackInputs) -> Result<RingPackStep, GasError> {
+        check_inputs(inputs)?;
+        self.apply(inputs)?;
+        self.net.step(dt)?;
+        let f = |id: OrificeId| self.net.flow(id);
+        let mut out = RingPackStep {
+            pressures: self.pressures(),
+            crown_flow: f(self.crown),
+            end_gap_flow: [0.0; 3],
+            upper_flank_flow: [0.0; 3],
+            lower_flank_flow: [0.0; 3],
+            drain_flow: f(self.drain),
+            blow_by: 0.0,
+            blow_back: -f(self.crown),
+            newton_iterations: self.net.last_iterations(),
+        };
+        for i in 0..3 {
+            out.end_gap_flow[i] = f(self.gap[i]);
+            out.upper_flank_flow[i] = f(self.upper[i]);
+            out.lower_flank_flow[i] = f(self.lower[i]);
+        }
+        out.blow_by = out.end_gap_flow[2] + out.lower_flank_flow[2] + out.drain_flow;
+        Ok(out)
+    }
+}
+
+fn check_inputs(inp: &RingPackInputs) -> Result<(), GasError> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    let bad = |field: String, v: f64, need: &str| GasError::Parameter {
+        field,
+        detail: format!("{v}: {need}"),
+    };
+    for (name, v) in [
+        ("cylinder pressure", inp.p_cylinder),
+        ("cylinder temperature", inp.t_cylinder),
+        ("crankcase pressure", inp.p_crankcase),
+        ("crankcase temperature", inp.t_crankcase),
+    ] {
+        if !pos(v) {
+            return Err(bad(name.into(), v, "must be finite and > 0 (absolute, SI)"));
+        }
+    }
+    for i in 0..3 {
+        if !inp.lift[i].is_finite() {
+            return Err(bad(
+                format!("ring {} lift", i + 1),
+                inp.lift[i],
+                "must be finite (0..1)",
+            ));
+        }
+        if !(inp.end_gap[i].is_finite() && inp.end_gap[i] >= 0.0) {
+            return Err(bad(
+                format!("ring {} end gap", i + 1),
+                inp.end_gap[i],
+                "must be finite and >= 0 m",
+            ));
+        }
+        if !pos(inp.t_land[i]) || !pos(inp.t_groove[i]) {
+            return Err(bad(
+                format!("land/groove {} temperature", i + 1),
+                inp.t_land[i].min(inp.t_groove[i]),
+                "must be > 0 K",
+            ));
+        }
+    }
+    Ok(())
+}
