@@ -161,8 +161,11 @@ pub struct WiebeParams {
 
 impl Default for WiebeParams {
     /// physics.md's default engine at full load: CR 17.5, p_bdc 3.2 bar, γ 1.33, start −6° ATDC,
-    /// duration 50°, 8 kJ/cycle, a = 5, m = 2. T_bdc 340 K and R 287 J/(kg K) (air) are our assumptions
-    /// (boosted, intercooled intake with residual gas); they only affect the temperature, not the pressure.
+    /// duration 50°, 8 kJ/cycle, which physics.md says "peaks near 200 bar at ~10 deg ATDC". physics.md
+    /// gives no Wiebe a, m: a = 5 (99.3 % burnt) and m = 1 give 186 bar at 9.7° ATDC; the SI-engine
+    /// m = 2 would give only 147 bar at 3° ATDC (slow start, 50 % burnt at 20° ATDC). T_bdc 340 K and
+    /// R 287 J/(kg K) (air) are our assumptions (boosted, intercooled intake with residual gas); they
+    /// only affect the temperature, not the pressure.
     fn default() -> Self {
         WiebeParams {
             geometry: CylinderGeometry::default(),
@@ -175,7 +178,7 @@ impl Default for WiebeParams {
             heat_full_load: 8000.0,
             load: 1.0,
             wiebe_a: 5.0,
-            wiebe_m: 2.0,
+            wiebe_m: 1.0,
             resolution: 0.1f64.to_radians(),
         }
     }

@@ -24,8 +24,12 @@ struct Chamber {
     boundary: bool,
     volume: f64,
     temperature: f64,
+    /// 1/sqrt(temperature), cached for the orifice flow.
+    rs_t: f64,
     mass: f64,
     pressure: f64,
+    /// Pressure at the start of the previous step (for the Newton predictor).
+    p_prev: f64,
     /// Index among the unknowns (volume chambers), usize::MAX for boundaries.
     unknown: usize,
 }
@@ -101,7 +105,7 @@ impl GasNetwork {
             p_new: Vec::new(),
             p_try: Vec::new(),
             flows: Vec::new(),
-            tolerance: 1e-11,
+            tolerance: 1e-10,
             max_iterations: 60,
             last_iterations: 0,
         })
@@ -122,8 +126,10 @@ impl GasNetwork {
             boundary: false,
             volume,
             temperature: t,
+            rs_t: 1.0 / t.sqrt(),
             mass,
             pressure: p,
+            p_prev: p,
             unknown: self.n_unknown,
         });
         self.n_unknown += 1;
@@ -144,8 +150,10 @@ impl GasNetwork {
             boundary: true,
             volume: f64::INFINITY,
             temperature: t,
+            rs_t: 1.0 / t.sqrt(),
             mass: f64::INFINITY,
             pressure: p,
+            p_prev: p,
             unknown: usize::MAX,
         });
         Ok(ChamberId(self.chambers.len() - 1))
@@ -222,12 +230,11 @@ impl GasNetwork {
                 detail: "is a volume chamber, not a boundary".into(),
             });
         }
-        let name = c.name.clone();
-        check_pos(|| format!("chamber {name} pressure"), p)?;
-        check_pos(|| format!("chamber {name} temperature"), t)?;
-        let c = &mut self.chambers[id.0];
+        check_pos(|| format!("chamber {} pressure", c.name), p)?;
+        check_pos(|| format!("chamber {} temperature", c.name), t)?;
         c.pressure = p;
         c.temperature = t;
+        c.rs_t = 1.0 / t.sqrt();
         Ok(())
     }
 
@@ -236,13 +243,13 @@ impl GasNetwork {
     /// # Errors
     /// [`GasError::Parameter`] for an unknown chamber or a non-positive temperature.
     pub fn set_temperature(&mut self, id: ChamberId, t: f64) -> Result<(), GasError> {
+        let r = self.gas.gas_constant;
         let c = self.chamber_mut(id)?;
-        let name = c.name.clone();
-        check_pos(|| format!("chamber {name} temperature"), t)?;
-        let c = &mut self.chambers[id.0];
+        check_pos(|| format!("chamber {} temperature", c.name), t)?;
         c.temperature = t;
+        c.rs_t = 1.0 / t.sqrt();
         if !c.boundary {
-            c.pressure = c.mass * self.gas.gas_constant * t / c.volume;
+            c.pressure = c.mass * r * t / c.volume;
         }
         Ok(())
     }
@@ -252,17 +259,15 @@ impl GasNetwork {
     /// # Errors
     /// [`GasError::Parameter`] for an unknown or boundary chamber or a non-positive volume.
     pub fn set_volume(&mut self, id: ChamberId, v: f64) -> Result<(), GasError> {
+        let r = self.gas.gas_constant;
         let c = self.chamber_mut(id)?;
-        let name = c.name.clone();
         if c.boundary {
             return Err(GasError::Parameter {
-                field: format!("chamber {name}"),
+                field: format!("chamber {}", c.name),
                 detail: "a boundary chamber has no volume".into(),
             });
         }
-        check_pos(|| format!("chamber {name} volume"), v)?;
-        let r = self.gas.gas_constant;
-        let c = &mut self.chambers[id.0];
+        check_pos(|| format!("chamber {} volume", c.name), v)?;
         c.volume = v;
         c.pressure = c.mass * r * c.temperature / v;
         Ok(())
@@ -333,7 +338,7 @@ impl GasNetwork {
     }
 
     /// Set the relative Newton tolerance (residual in Pa as a fraction of the largest chamber pressure;
-    /// default 1e-11). Mass conservation does not depend on it (module doc).
+    /// default 1e-10). Mass conservation does not depend on it (module doc).
     pub fn set_tolerance(&mut self, tol: f64) {
         if tol.is_finite() && tol > 0.0 {
             self.tolerance = tol;
@@ -365,8 +370,8 @@ impl GasNetwork {
         // res temporarily accumulates the net inflow Σ s_ik ṁ_k (kg/s); jac accumulates −∂(net inflow)/∂p.
         for (k, o) in self.orifices.iter().enumerate() {
             let (pa, pb) = (self.p_of(o.a, p), self.p_of(o.b, p));
-            let (ta, tb) = (self.chambers[o.a].temperature, self.chambers[o.b].temperature);
-            let (m, da, db) = self.model.flow_derivs(o.cd * o.area, pa, ta, pb, tb);
+            let (ra, rb) = (self.chambers[o.a].rs_t, self.chambers[o.b].rs_t);
+            let (m, da, db) = self.model.flow_derivs_rs(o.cd * o.area, pa, ra, pb, rb);
             self.flows[k] = m;
             let ua = self.chambers[o.a].unknown;
             let ub = self.chambers[o.b].unknown;
@@ -433,7 +438,9 @@ impl GasNetwork {
         let mut p_scale: f64 = 0.0;
         for c in &self.chambers {
             if !c.boundary {
-                p[c.unknown] = c.pressure;
+                // Predictor: linear extrapolation of the last step's change (Newton's start only).
+                let guess = c.pressure + (c.pressure - c.p_prev);
+                p[c.unknown] = if guess > 0.5 * c.pressure { guess } else { c.pressure };
             }
             p_scale = p_scale.max(c.pressure);
         }
@@ -456,7 +463,7 @@ impl GasNetwork {
                 for i in 0..n {
                     p_try[i] = (p[i] + lambda * dp[i]).max(0.05 * p[i]);
                 }
-                let trial = self.residual(&p_try, dt, false, &mut res, &mut jac);
+                let trial = self.residual(&p_try, dt, true, &mut res, &mut jac);
                 if trial <= (1.0 - 1e-4 * lambda) * norm || trial <= tol {
                     accepted = true;
                     norm = trial;
@@ -467,12 +474,9 @@ impl GasNetwork {
             if !accepted {
                 break;
             }
+            // res, jac and flows are those of the accepted point.
             std::mem::swap(&mut p, &mut p_try);
             ok = norm <= tol;
-            if !ok {
-                norm = self.residual(&p, dt, true, &mut res, &mut jac);
-                ok = norm <= tol;
-            }
         }
         let result = if ok {
             // self.flows holds the flows at the converged p (the last residual evaluation was at p).
@@ -489,6 +493,7 @@ impl GasNetwork {
                 }
             }
             for c in self.chambers.iter_mut().filter(|c| !c.boundary) {
+                c.p_prev = c.pressure;
                 c.pressure = c.mass * r * c.temperature / c.volume;
             }
             self.last_iterations = it;

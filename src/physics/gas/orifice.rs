@@ -86,15 +86,21 @@ impl IsentropicOrifice {
     /// `cd_area` = C_d A, m²; pressures Pa abs (> 0); temperatures K (upstream one used).
     #[inline]
     pub fn flow_derivs(&self, cd_area: f64, p_a: f64, t_a: f64, p_b: f64, t_b: f64) -> (f64, f64, f64) {
+        self.flow_derivs_rs(cd_area, p_a, 1.0 / t_a.sqrt(), p_b, 1.0 / t_b.sqrt())
+    }
+
+    /// [`IsentropicOrifice::flow_derivs`] with the temperatures given as 1/sqrt(T) (precomputed per step).
+    #[inline]
+    pub(crate) fn flow_derivs_rs(&self, cd_area: f64, p_a: f64, rs_a: f64, p_b: f64, rs_b: f64) -> (f64, f64, f64) {
         if cd_area <= 0.0 {
             return (0.0, 0.0, 0.0);
         }
-        let (sign, pu, tu, pd) = if p_a >= p_b {
-            (1.0, p_a, t_a, p_b)
+        let (sign, pu, rs, pd) = if p_a >= p_b {
+            (1.0, p_a, rs_a, p_b)
         } else {
-            (-1.0, p_b, t_b, p_a)
+            (-1.0, p_b, rs_b, p_a)
         };
-        let c = cd_area * self.sqrt2_over_r / tu.sqrt();
+        let c = cd_area * self.sqrt2_over_r * rs;
         let r = pd / pu;
         let (psi, dpsi) = self.psi(r);
         let m = c * pu * psi;
