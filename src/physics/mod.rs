@@ -6,8 +6,13 @@
 //! * [`kinematics`]: slider-crank with pin offset (thesis 3.1);
 //! * [`reynolds`]: the averaged Reynolds film solver with JFO cavitation (thesis 2.2–2.12, 2.26–2.28);
 //! * [`ring_cycle`]: one ring in quasi-static radial equilibrium over an engine cycle;
+//! * [`cylinder`]: cylinder pressure (Wiebe heat release or a measured trace);
+//! * [`gas`]: orifices, chambers and the ring-pack gas network (thesis 2.20–2.21), end-gap thermal law;
+//! * [`ring_dynamics`]: axial ring motion in the groove with squeeze damping, static twist (2.25, 2.29–2.31);
+//! * [`wear`]: Archard wear of ring faces and liner (2.18–2.19);
 //! * [`liner_film`]: the oil film on the liner along the stroke (one ring's film is the next one's supply);
-//! * [`oil_consumption`]: evaporation, throw-off, blow-up (thesis 2.22–2.24).
+//! * [`oil_consumption`]: evaporation, throw-off, blow-up (thesis 2.22–2.24);
+//! * [`ring_pack`]: the three-ring pack composed of all of the above.
 //!
 //! Implementations come from the characterisation stage (`characterise::flow_factors`,
 //! `characterise::contact`); the simulator only sees these traits.
@@ -17,8 +22,13 @@ pub mod lubricant;
 pub mod kinematics;
 pub mod reynolds;
 pub mod ring_cycle;
+pub mod cylinder;
+pub mod gas;
+pub mod ring_dynamics;
+pub mod wear;
 pub mod liner_film;
 pub mod oil_consumption;
+pub mod ring_pack;
 
 pub use contact::ContactCurve;
 pub use flow_factors::FlowFactors;
