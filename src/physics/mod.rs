@@ -15,6 +15,8 @@ pub mod lubricant;
 pub mod kinematics;
 pub mod reynolds;
 pub mod ring_cycle;
+pub mod ring_dynamics;
+pub mod wear;
 
 pub use contact::ContactCurve;
 pub use flow_factors::FlowFactors;

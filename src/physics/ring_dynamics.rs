@@ -1,0 +1,562 @@
+//! 2D ring dynamics in the groove: axial motion between the groove flanks (thesis 2.25 mass force, 2.29
+//! groove oil squeeze damping, gas and friction forces, unilateral flank contact) and the static twist
+//! balance (thesis 2.30–2.31) with pre-twist.
+//!
+//! Frame and signs (the same as [`crate::physics::ring_cycle`] and the film solver):
+//! * axial: `y` is the lift of the ring's lower flank above the groove's lower flank, m, in
+//!   `[0, groove_clearance]`; axial forces are **positive upward** (toward the combustion chamber);
+//! * the piston acceleration is that of [`crate::physics::kinematics::SliderCrank::acceleration`]
+//!   (positive **downward**), so the inertia force on the ring in the piston frame is `+m a` upward
+//!   (thesis 2.25 with the frame acceleration);
+//! * the section: radial coordinate r outward (toward the liner), z upward; the running face is at
+//!   r = D/2, the face coordinate x runs from the face's top edge (x = 0) to its bottom edge (x = b);
+//! * twist ξ is a rotation of the section about its centroid, **positive = the bottom edge of the running
+//!   face toward the liner** (the "positive twist" of an inner-top-bevel ring: it sits on the inner edge of
+//!   the lower flank and the outer edge of the upper flank). The film solver's tilt uses the same sign:
+//!   gap h(x) = offset + profile(x) − ξ (x − b/2).
+//!
+//! Whole-ring forces are N (not per width); per-width film outputs (N/m) are multiplied by the bore
+//! circumference π D by the caller.
+//!
+//! Radial inertia (thesis 2.25 in the radial direction): the ring's radial acceleration is the second
+//! time derivative of its film offset, micrometres over milliseconds, i.e. O(1 m/s²); m a_r is O(0.1 N)
+//! against radial loads of O(100–10 000 N), so the radial balance stays quasi-static;
+//! [`RingGeometry::radial_inertia_per_width`] gives the term for a caller that wants it.
+
+use std::f64::consts::PI;
+
+/// Invalid ring geometry or step input.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[non_exhaustive]
+pub enum RingDynamicsError {
+    /// A geometry or material value is out of its physical range.
+    #[error("ring dynamics: {what} = {value} is invalid: {fix}")]
+    Geometry {
+        /// Field name.
+        what: &'static str,
+        /// Value given (SI).
+        value: f64,
+        /// What is allowed.
+        fix: &'static str,
+    },
+}
+
+/// Cross-section, mass, material and groove of one ring (SI units).
+///
+/// Typical values used by the constructors are for the default heavy-duty engine of physics.md (bore
+/// 130 mm); sources are cited on each constructor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingGeometry {
+    /// Bore D (ring running-face diameter when fitted), m.
+    pub bore: f64,
+    /// Axial height b of the ring (the face length the film solver sees), m.
+    pub height: f64,
+    /// Radial wall thickness a, m.
+    pub width: f64,
+    /// Mass of the whole ring m_R, kg (thesis 2.25).
+    pub mass: f64,
+    /// Young's modulus E of the ring material, Pa (thesis 2.31).
+    pub youngs_modulus: f64,
+    /// Axial clearance c = groove height − ring height, m: the range of the lift y.
+    pub groove_clearance: f64,
+    /// Radial groove depth d measured from the bore (liner) to the groove root, m (> width).
+    pub groove_depth: f64,
+    /// Radial clearance between the piston land and the liner at this groove, m: the outer part of each
+    /// flank of this width faces the land gap, the rest (the overlap w = a − land clearance) faces the
+    /// groove flank.
+    pub land_clearance: f64,
+    /// Pre-twist angle ξ_pre, rad (positive as ξ; thesis 2.30 writes it as the moment K ξ_pre).
+    pub pre_twist: f64,
+    /// Combined RMS roughness of the ring and groove flanks, m: the squeeze gap is (nominal gap + this),
+    /// so a ring can reach the flank in finite time (oil escapes through the roughness valleys).
+    pub flank_roughness: f64,
+}
+
+/// Steel/iron ring mass from the section: m = ρ b a π (D − a).
+fn ring_mass(density: f64, bore: f64, height: f64, width: f64) -> f64 {
+    density * height * width * PI * (bore - width)
+}
+
+impl RingGeometry {
+    /// Top compression ring of the default engine (bore 130 mm): height 3.9 mm (physics.md §1); radial wall
+    /// 5.0 mm (≈ D/26, the heavy-duty proportion of ISO 6622-2 keystone/rectangular rings as we recall
+    /// it); steel/ductile-iron ring, E = 160 GPa and ρ = 7300 kg/m³ (ISO 6621-3 nodular iron class range
+    /// 150–170 GPa, as we recall it), mass from the section (≈ 56 g); axial clearance 80 µm and land
+    /// clearance 0.5 mm (workshop specifications list 0.03–0.10 mm side clearance for top rings); groove
+    /// depth a + 0.6 mm; no pre-twist (rectangular symmetric section); flank roughness 0.5 µm.
+    pub fn top_ring() -> Self {
+        let (bore, height, width) = (0.130, 3.9e-3, 5.0e-3);
+        RingGeometry {
+            bore,
+            height,
+            width,
+            mass: ring_mass(7300.0, bore, height, width),
+            youngs_modulus: 160e9,
+            groove_clearance: 80e-6,
+            groove_depth: width + 0.6e-3,
+            land_clearance: 0.5e-3,
+            pre_twist: 0.0,
+            flank_roughness: 0.5e-6,
+        }
+    }
+
+    /// Second (taper-faced, inner-bevel) compression ring: height 2.95 mm (physics.md §1), radial wall
+    /// 5.0 mm, grey cast iron E = 110 GPa, ρ = 7200 kg/m³ (ISO 6621-3 grey iron class 85–115 GPa, as we
+    /// recall it); axial clearance 60 µm, land clearance 0.3 mm, groove depth a + 0.6 mm; positive
+    /// pre-twist 0.3° from the inner bevel (Tian, Proc. IMechE J 216 (2002) discusses static twist of a few
+    /// tenths of a degree); flank roughness 0.5 µm.
+    pub fn second_ring() -> Self {
+        let (bore, height, width) = (0.130, 2.95e-3, 5.0e-3);
+        RingGeometry {
+            bore,
+            height,
+            width,
+            mass: ring_mass(7200.0, bore, height, width),
+            youngs_modulus: 110e9,
+            groove_clearance: 60e-6,
+            groove_depth: width + 0.6e-3,
+            land_clearance: 0.3e-3,
+            pre_twist: 0.3f64.to_radians(),
+            flank_roughness: 0.5e-6,
+        }
+    }
+
+    /// Two-land oil control ring (one-piece body with spring; the section treated as solid): height 4.0 mm,
+    /// radial wall 3.5 mm, body + expander mass from a solid section at ρ = 7200 kg/m³ × 0.8 for the
+    /// slots; grey iron E = 110 GPa; axial clearance 40 µm, land clearance 0.3 mm, groove depth a + 0.6 mm;
+    /// symmetric section, no pre-twist; flank roughness 0.5 µm. (Values typical of heavy-duty oil rings;
+    /// not from a cited table.)
+    pub fn oil_ring() -> Self {
+        let (bore, height, width) = (0.130, 4.0e-3, 3.5e-3);
+        RingGeometry {
+            bore,
+            height,
+            width,
+            mass: 0.8 * ring_mass(7200.0, bore, height, width),
+            youngs_modulus: 110e9,
+            groove_clearance: 40e-6,
+            groove_depth: width + 0.6e-3,
+            land_clearance: 0.3e-3,
+            pre_twist: 0.0,
+            flank_roughness: 0.5e-6,
+        }
+    }
+
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`RingDynamicsError::Geometry`] naming the field and the allowed range.
+    pub fn validate(&self) -> Result<(), RingDynamicsError> {
+        let chk = |what: &'static str, value: f64, ok: bool, fix: &'static str| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(RingDynamicsError::Geometry { what, value, fix })
+            }
+        };
+        chk("bore", self.bore, self.bore > 0.0, "bore must be > 0 m")?;
+        chk("height", self.height, self.height > 0.0, "ring height must be > 0 m")?;
+        chk(
+            "width",
+            self.width,
+            self.width > 0.0 && 2.0 * self.width < self.bore,
+            "radial wall must be > 0 and < bore/2 (m)",
+        )?;
+        chk("mass", self.mass, self.mass > 0.0, "ring mass must be > 0 kg")?;
+        chk(
+            "youngs_modulus",
+            self.youngs_modulus,
+            self.youngs_modulus > 0.0,
+            "E must be > 0 Pa",
+        )?;
+        chk(
+            "groove_clearance",
+            self.groove_clearance,
+            self.groove_clearance > 0.0,
+            "axial clearance must be > 0 m",
+        )?;
+        chk(
+            "land_clearance",
+            self.land_clearance,
+            self.land_clearance >= 0.0 && self.land_clearance < self.width,
+            "land clearance must be in [0, width) m",
+        )?;
+        chk(
+            "groove_depth",
+            self.groove_depth,
+            self.groove_depth > self.width,
+            "groove depth must exceed the radial wall (m)",
+        )?;
+        chk(
+            "pre_twist",
+            self.pre_twist,
+            self.pre_twist.abs() < 0.2,
+            "pre-twist must be |ξ| < 0.2 rad",
+        )?;
+        chk(
+            "flank_roughness",
+            self.flank_roughness,
+            self.flank_roughness >= 0.0,
+            "flank roughness must be >= 0 m",
+        )
+    }
+
+    /// Radial width of each flank overlapping the groove flank, w = a − land clearance, m.
+    pub fn flank_overlap(&self) -> f64 {
+        self.width - self.land_clearance
+    }
+
+    /// Circumferential length of the squeeze film on a flank (at the overlap's mid radius), m.
+    pub fn overlap_circumference(&self) -> f64 {
+        PI * (self.bore - 2.0 * self.land_clearance - self.flank_overlap())
+    }
+
+    /// Radius of the section centroid r_c = D/2 − a/2, m (the reference point of the twist moments).
+    pub fn centroid_radius(&self) -> f64 {
+        0.5 * (self.bore - self.width)
+    }
+
+    /// Twist stiffness of the whole ring K_ξ, N m/rad: the total distributed moment per radian of a rigid
+    /// section rotation, from the hoop-strain energy U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so
+    /// K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring limit is 2π E I / R_c with I = a b³/12 (Timoshenko,
+    /// Strength of Materials II, ring twisted by uniformly distributed couples).
+    ///
+    /// Thesis 2.31 prints π D E b³ ln(D/(D − 2a)) / (6 (D − a)), i.e. this value times D/(D − a) (1.04 for
+    /// the default top ring): it scales the per-centroid-length stiffness by the bore circumference; see
+    /// [`Self::twist_stiffness_thesis`]. The moment balance here integrates every force over its own
+    /// surface, which is consistent with the energy form.
+    pub fn twist_stiffness(&self) -> f64 {
+        PI * self.youngs_modulus * self.height.powi(3) * (self.bore / (self.bore - 2.0 * self.width)).ln() / 6.0
+    }
+
+    /// Thesis 2.31 exactly as printed: M_elastic = π B E H³ ln(B/(B − 2W)) / (6 (B − W)), N m/rad (B bore,
+    /// H ring height, W radial width).
+    pub fn twist_stiffness_thesis(&self) -> f64 {
+        let (b, h, w) = (self.bore, self.height, self.width);
+        PI * b * self.youngs_modulus * h.powi(3) * (b / (b - 2.0 * w)).ln() / (6.0 * (b - w))
+    }
+
+    /// Radial mass force per unit bore circumference for a radial ring acceleration `accel` (m/s², outward
+    /// positive), N/m: m a / (π D) (thesis 2.25 radial; small, see the module docs).
+    pub fn radial_inertia_per_width(&self, accel: f64) -> f64 {
+        self.mass * accel / (PI * self.bore)
+    }
+
+    /// Integrals over one flank of the pressure field: land pressure `p_land` on the outer annulus
+    /// [D/2 − land clearance, D/2], linear from `p_land` (outer) to `p_behind` (inner) over the overlap
+    /// [D/2 − a, D/2 − land clearance]. Returns (∫ p dA, ∫ p (r − r_c) dA) in N and N m. Two-point
+    /// Gauss–Legendre per piece is exact (the integrands are polynomials of degree ≤ 3 in r).
+    fn flank_integrals(&self, p_land: f64, p_behind: f64) -> (f64, f64) {
+        let ro = 0.5 * self.bore;
+        let rm = ro - self.land_clearance;
+        let ri = ro - self.width;
+        let rc = self.centroid_radius();
+        let g = 0.5 / 3f64.sqrt();
+        let mut force = 0.0;
+        let mut moment = 0.0;
+        let mut piece = |r0: f64, r1: f64, p: &dyn Fn(f64) -> f64| {
+            let (m, h) = (0.5 * (r0 + r1), r1 - r0);
+            for r in [m - g * h, m + g * h] {
+                let da = 2.0 * PI * r * 0.5 * h;
+                force += p(r) * da;
+                moment += p(r) * (r - rc) * da;
+            }
+        };
+        piece(rm, ro, &|_| p_land);
+        let w = rm - ri;
+        piece(ri, rm, &|r| p_behind + (p_land - p_behind) * (r - ri) / w);
+        (force, moment)
+    }
+
+    /// Net axial gas force on the ring, N, positive upward: lower flank minus upper flank (flank pressure
+    /// model of [`Self::flank_integrals`]: land pressure over the land-gap annulus, linear land → groove-back
+    /// pressure over the overlap, whether the flank touches the groove or not — laminar flow through a
+    /// narrow gap or through the contact's roughness drops the pressure linearly; the radial 1/r of that
+    /// flow is neglected). The behind pressure enters both flanks alike and cancels.
+    pub fn gas_axial_force(&self, p_above: f64, p_below: f64, p_behind: f64) -> f64 {
+        self.flank_integrals(p_below, p_behind).0 - self.flank_integrals(p_above, p_behind).0
+    }
+
+    /// Squeeze-damping coefficient C, N s/m, of the oil in a closing flank gap of nominal width `gap` (m)
+    /// holding an oil layer of `oil_film` m (the oil volume per area on the flank), viscosity `mu` Pa s.
+    ///
+    /// Thesis 2.29 without sliding (U = 0), over the overlap width w with p = 0 at both edges:
+    /// d/dx(h³ dp/dx) = 12 μ dh/dt ⇒ p = 6 μ ḣ x (x − w)/h³ and the load per length ∫p dx = −μ w³ ḣ / h³, so
+    /// the force on the ring is −C ẏ with C = μ L w_e³ / h³ (L: overlap circumference). h = gap + flank
+    /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
+    /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
+    /// gap is passed here).
+    pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {
+        if !(oil_film > 0.0 && mu > 0.0) {
+            return 0.0;
+        }
+        let h = gap.max(0.0) + self.flank_roughness;
+        if h <= 0.0 {
+            return f64::INFINITY;
+        }
+        let we = self.flank_overlap() * (oil_film / h).min(1.0);
+        mu * self.overlap_circumference() * we.powi(3) / h.powi(3)
+    }
+}
+
+/// Forces and conditions of one axial step (values at the end of the step: the step is implicit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxialForces {
+    /// Gas pressure above the ring (land above / combustion chamber), Pa.
+    pub p_above: f64,
+    /// Gas pressure below the ring (land below), Pa.
+    pub p_below: f64,
+    /// Gas pressure behind the ring in the groove, Pa.
+    pub p_behind: f64,
+    /// Piston acceleration, m/s², positive downward (as `SliderCrank::acceleration`).
+    pub piston_acceleration: f64,
+    /// Axial friction force of the liner on the ring, N, positive upward (on the downstroke the liner moves
+    /// up relative to the ring, so this is +|F_f|).
+    pub friction: f64,
+    /// Gravity along the cylinder axis, m/s², positive downward (9.81 for an upright engine, 0 to ignore).
+    pub gravity: f64,
+    /// Viscosity of the groove oil, Pa s.
+    pub mu_oil: f64,
+    /// Oil layer on each groove flank, m (volume per area); 0 = dry groove (no squeeze damping).
+    pub oil_film: f64,
+    /// Any further axial force on the ring, N, positive upward (e.g. a lead's extra effect).
+    pub extra: f64,
+}
+
+/// Result of one axial step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxialStep {
+    /// Lift fraction y / c in [0, 1] (0 = on the lower flank, 1 = on the upper flank).
+    pub lift: f64,
+    /// Flank reaction at the end of the step, N: > 0 the lower flank pushes the ring up, < 0 the upper
+    /// flank pushes it down, 0 floating (the static reaction; an impact's impulse is not included).
+    pub flank_reaction: f64,
+    /// Squeeze damping force at the end of the step, N, positive upward.
+    pub damping: f64,
+    /// Sum of gas, inertia, friction, gravity and extra forces, N, positive upward.
+    pub external: f64,
+    /// Whether the ring hit a flank during this step (its velocity was set to zero: inelastic impact).
+    pub impact: bool,
+}
+
+/// Axial state of a ring in its groove: lift y (m) and velocity v (m/s, upward), integrated by implicit
+/// Euler with the flank contact as an exact unilateral constraint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxialState {
+    /// The ring and groove.
+    pub geometry: RingGeometry,
+    /// Lift of the lower flank above the groove's lower flank, m, in [0, c].
+    pub y: f64,
+    /// Axial velocity relative to the piston, m/s, positive upward.
+    pub v: f64,
+}
+
+impl AxialState {
+    /// A ring at rest on the lower flank.
+    ///
+    /// # Errors
+    /// The geometry's [`RingGeometry::validate`] error.
+    pub fn on_lower_flank(geometry: RingGeometry) -> Result<Self, RingDynamicsError> {
+        geometry.validate()?;
+        Ok(AxialState {
+            geometry,
+            y: 0.0,
+            v: 0.0,
+        })
+    }
+
+    /// Lift fraction y / c.
+    pub fn lift(&self) -> f64 {
+        self.y / self.geometry.groove_clearance
+    }
+
+    /// External (non-damping) axial force, N, upward: gas (flank model of
+    /// [`RingGeometry::gas_axial_force`]) + inertia m a_piston (2.25 in the piston frame) + friction −
+    /// m g + extra.
+    pub fn external_force(&self, f: &AxialForces) -> f64 {
+        let g = &self.geometry;
+        g.gas_axial_force(f.p_above, f.p_below, f.p_behind)
+            + g.mass * (f.piston_acceleration - f.gravity)
+            + f.friction
+            + f.extra
+    }
+
+    /// Damping force (N, upward) at lift `y` and velocity `v`: −C v from the closing gap only.
+    fn damping(&self, y: f64, v: f64, f: &AxialForces) -> f64 {
+        let g = &self.geometry;
+        if v > 0.0 {
+            -g.squeeze_coefficient(g.groove_clearance - y, f.oil_film, f.mu_oil) * v
+        } else if v < 0.0 {
+            -g.squeeze_coefficient(y, f.oil_film, f.mu_oil) * v
+        } else {
+            0.0
+        }
+    }
+
+    /// Advance by `dt` (s) with the forces `f` and return the lift fraction in [0, 1].
+    ///
+    /// Scheme: implicit Euler, m (v' − v) = dt (F_ext + F_d(y + dt v', v')), y' = y + dt v'. The residual
+    /// is monotone in v' (d/dv' of C(y(v')) v' > 0 for the closing gap), so its root is found by bisection
+    /// in [0, v + dt F_ext / m] — unconditionally stable however stiff the squeeze term. If y' leaves
+    /// [0, c] the ring lands on that flank with v' = 0 (inelastic impact: no bounce-through, no energy
+    /// gain).
+    pub fn step(&mut self, f: &AxialForces, dt: f64) -> f64 {
+        self.step_detailed(f, dt).lift
+    }
+
+    /// [`Self::step`] with the reaction, damping and impact of the step.
+    pub fn step_detailed(&mut self, f: &AxialForces, dt: f64) -> AxialStep {
+        let c = self.geometry.groove_clearance;
+        let m = self.geometry.mass;
+        let fe = self.external_force(f);
+        let (y0, v0) = (self.y, self.v);
+        let mut impact = false;
+        if dt > 0.0 && dt.is_finite() && fe.is_finite() {
+            let res = |v: f64| m * (v - v0) - dt * (fe + self.damping(y0 + dt * v, v, f));
+            let v_free = v0 + dt * fe / m;
+            // root between 0 and v_free (damping only takes speed away, and has the sign of v)
+            let (mut lo, mut hi) = if v_free >= 0.0 { (0.0, v_free) } else { (v_free, 0.0) };
+            let v_new = if res(lo) >= 0.0 {
+                lo
+            } else if res(hi) <= 0.0 {
+                hi
+            } else {
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if res(mid) < 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                0.5 * (lo + hi)
+            };
+            let y_new = y0 + dt * v_new;
+            if y_new <= 0.0 {
+                impact = v0 != 0.0 || y0 > 0.0;
+                self.y = 0.0;
+                self.v = 0.0;
+            } else if y_new >= c {
+                impact = v0 != 0.0 || y0 < c;
+                self.y = c;
+                self.v = 0.0;
+            } else {
+                self.y = y_new;
+                self.v = v_new;
+            }
+        }
+        let damping = self.damping(self.y, self.v, f);
+        let flank_reaction = if self.v == 0.0 && self.y == 0.0 {
+            (-fe).max(0.0)
+        } else if self.v == 0.0 && self.y == c {
+            (-fe).min(0.0)
+        } else {
+            0.0
+        };
+        AxialStep {
+            lift: self.lift(),
+            flank_reaction,
+            damping,
+            external: fe,
+            impact,
+        }
+    }
+}
+
+/// Loads of the static twist balance (thesis 2.30). All pressures must share one reference (absolute, or
+/// gauge relative to the same pressure as the face load): a uniform pressure on the closed section gives
+/// no moment, so only the reference's consistency matters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwistLoads {
+    /// Gas pressure above the ring, Pa (on the upper flank, model of [`RingGeometry::gas_axial_force`]).
+    pub p_above: f64,
+    /// Gas pressure below the ring, Pa (on the lower flank).
+    pub p_below: f64,
+    /// Gas pressure behind the ring, Pa (inner face: radial force at mid-height, no moment; and the inner
+    /// part of the flanks).
+    pub p_behind: f64,
+    /// Film + asperity force of the liner on the running face, N, pushing the ring inward (whole ring:
+    /// per-width load × π D), in the same pressure reference.
+    pub face_load: f64,
+    /// Centre of `face_load` from the face's top edge, m (as `FilmOutputs::load_centre`; b/2 if unknown).
+    pub face_load_centre: f64,
+    /// Axial friction force of the liner on the face, N, positive upward (acts at r = D/2).
+    pub friction: f64,
+    /// Flank reaction from the axial step, N (> 0 lower flank pushes up, < 0 upper flank pushes down,
+    /// 0 floating; [`AxialStep::flank_reaction`]).
+    pub flank_reaction: f64,
+    /// Any further moment about the centroid, N m, positive as ξ.
+    pub extra_moment: f64,
+}
+
+/// Result of the twist balance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Twist {
+    /// Twist angle ξ, rad (positive: bottom edge of the face toward the liner).
+    pub angle: f64,
+    /// Sum of the applied moments about the centroid without the flank reaction, N m, positive as ξ.
+    pub moment: f64,
+    /// Moment of the flank reaction, N m.
+    pub reaction_moment: f64,
+    /// Whether the angle was limited: the ring is held flat (or edge-supported) by the flank it is pressed
+    /// on, or a floating ring reached the groove's geometric limit ±c/w.
+    pub limited: bool,
+}
+
+impl RingGeometry {
+    /// Sum of the applied moments about the centroid (N m, positive as ξ), without the flank reaction:
+    /// upper flank −∫p (r − r_c) dA, lower flank +∫p (r − r_c) dA, face load W (b/2 − x_c), friction
+    /// F_f a/2, plus `extra_moment` (moment of a force (F_r, F_z) at (Δr, Δz): Δr F_z − Δz F_r).
+    pub fn twist_moment(&self, l: &TwistLoads) -> f64 {
+        let (_, m_up) = self.flank_integrals(l.p_above, l.p_behind);
+        let (_, m_low) = self.flank_integrals(l.p_below, l.p_behind);
+        let xc = if l.face_load_centre.is_finite() {
+            l.face_load_centre
+        } else {
+            0.5 * self.height
+        };
+        -m_up + m_low + l.face_load * (0.5 * self.height - xc) + l.friction * 0.5 * self.width + l.extra_moment
+    }
+
+    /// Static twist from thesis 2.30: K_ξ (ξ − ξ_pre) = Σ F_i h_i (K_ξ = [`Self::twist_stiffness`]).
+    ///
+    /// Flank contact (rigid ring, rigid flat flank): a ring pressed on a flank with reaction N can receive
+    /// from it any moment N Δr with Δr between the overlap's edges (−a/2 … a/2 − land clearance about the
+    /// centroid). If the moment that holds the ring flat (ξ = 0) is within that range the ring lies flat;
+    /// otherwise the reaction sits on the limiting edge and the ring twists by the rest. A floating ring
+    /// is limited to |ξ| ≤ c/w (both diagonal corners touching).
+    pub fn twist(&self, l: &TwistLoads) -> Twist {
+        let k = self.twist_stiffness();
+        let m = self.twist_moment(l);
+        let xi_free = self.pre_twist + m / k;
+        let n = l.flank_reaction;
+        if n != 0.0 {
+            let d_in = -0.5 * self.width;
+            let d_out = 0.5 * self.width - self.land_clearance;
+            let (m_lo, m_hi) = if n > 0.0 {
+                (n * d_in, n * d_out)
+            } else {
+                (n * d_out, n * d_in)
+            };
+            // moment that makes ξ = 0: K (0 − ξ_pre) = M + M_r
+            let need = -k * xi_free;
+            let mr = need.clamp(m_lo, m_hi);
+            return Twist {
+                angle: xi_free + mr / k,
+                moment: m,
+                reaction_moment: mr,
+                limited: mr != 0.0,
+            };
+        }
+        let lim = self.groove_clearance / self.flank_overlap();
+        Twist {
+            angle: xi_free.clamp(-lim, lim),
+            moment: m,
+            reaction_moment: 0.0,
+            limited: xi_free.abs() > lim,
+        }
+    }
+}
