@@ -285,7 +285,10 @@ impl RingGeometry {
     /// the force on the ring is −C ẏ with C = μ L w_e³ / h³ (L: overlap circumference). h = gap + flank
     /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
     /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
-    /// gap is passed here).
+    /// gap is passed here). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
+    /// default top ring under 1 kN needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
+    /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
+    /// carried by [`AxialStep::damping`].
     pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {
         if !(oil_film > 0.0 && mu > 0.0) {
             return 0.0;
@@ -558,5 +561,338 @@ impl RingGeometry {
             reaction_moment: 0.0,
             limited: xi_free.abs() > lim,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::kinematics::SliderCrank;
+
+    fn quiet(p: f64) -> AxialForces {
+        AxialForces {
+            p_above: p,
+            p_below: p,
+            p_behind: p,
+            piston_acceleration: 0.0,
+            friction: 0.0,
+            gravity: 0.0,
+            mu_oil: 0.0,
+            oil_film: 0.0,
+            extra: 0.0,
+        }
+    }
+
+    /// Hand integration of the flank model: effective area of (p_below - p_above) in the net upward force,
+    /// π (R² − r_m²) + (2π/w) [(r_m³ − r_i³)/3 − r_i (r_m² − r_i²)/2].
+    fn effective_area(g: &RingGeometry) -> f64 {
+        let ro = g.bore / 2.0;
+        let rm = ro - g.land_clearance;
+        let ri = ro - g.width;
+        let w = rm - ri;
+        PI * (ro * ro - rm * rm) + 2.0 * PI / w * ((rm.powi(3) - ri.powi(3)) / 3.0 - ri * (rm * rm - ri * ri) / 2.0)
+    }
+
+    #[test]
+    fn gas_force_matches_hand_integral_and_behind_cancels() {
+        let g = RingGeometry::top_ring();
+        let a = effective_area(&g);
+        for pb in [1e5, 3e6, 1e7] {
+            let f = g.gas_axial_force(8e6, 2e6, pb);
+            // exact Gauss quadrature of a polynomial: rounding only
+            assert!((f - (2e6 - 8e6) * a).abs() < 1e-12 * 6e6 * a, "{f} vs {}", -6e6 * a);
+        }
+        // a is between the outer-annulus-only area and the full flank area
+        let ro = g.bore / 2.0;
+        assert!(a > PI * (ro * ro - (ro - g.land_clearance).powi(2)));
+        assert!(a < PI * (ro * ro - (ro - g.width).powi(2)));
+    }
+
+    /// Lift starts at the first step whose end-of-step net force is upward; after it y = k (t − t_l)³ / 6.
+    fn ramp_run(dt: f64, damped: bool) -> (f64, f64) {
+        let mut g = RingGeometry::top_ring();
+        g.groove_clearance = 1.0; // no flank in reach
+        let mut s = AxialState::on_lower_flank(g).unwrap();
+        let dp = 1.0e5; // 1 bar more above than below
+        let f_gas = -dp * effective_area(&g);
+        // a(t) = a0 + k t with m a crossing -f_gas at t_l
+        let k = 2.0e6; // m/s³
+        let t_l = 1.234567e-3;
+        let a_star = -f_gas / g.mass;
+        let a0 = a_star - k * t_l;
+        let mut t = 0.0;
+        let mut t_first = f64::NAN;
+        let t_end = 3e-3;
+        while t < t_end - 1e-15 {
+            t += dt;
+            let mut f = quiet(1e5);
+            f.p_above = 1e5 + dp;
+            f.piston_acceleration = a0 + k * t;
+            if damped {
+                f.mu_oil = 0.01;
+                f.oil_film = 1.0;
+            }
+            s.step(&f, dt);
+            if s.y > 0.0 && t_first.is_nan() {
+                t_first = t;
+            }
+            if t <= t_l {
+                assert_eq!(s.y, 0.0, "lifted at {t} before {t_l}");
+            }
+        }
+        // first step whose end is after t_l
+        let expect = (t_l / dt).ceil() * dt;
+        assert!((t_first - expect).abs() < 1e-9 * dt, "first lift {t_first} vs {expect}");
+        let exact = k * (t_end - t_l).powi(3) / 6.0;
+        (s.y, exact)
+    }
+
+    #[test]
+    fn lift_starts_when_net_force_changes_sign() {
+        let (y1, ex) = ramp_run(1e-5, false);
+        let (y2, _) = ramp_run(0.5e-5, false);
+        let (e1, e2) = ((y1 - ex).abs() / ex, (y2 - ex).abs() / ex);
+        // implicit Euler is first order: halving dt halves the error (±20 % for the start offset)
+        assert!(e2 < 0.6 * e1 && e2 > 0.4 * e1, "errors {e1} {e2}");
+        assert!(e2 < 0.02, "{e2}");
+        // with groove oil the lift starts at the same step (opening gap cavitates: no suction)
+        ramp_run(1e-5, true);
+    }
+
+    /// Quasi-static squeeze of the flank gap under a constant load F: F = μ L w³ (−ḣ)/h³ gives
+    /// h(t)^-2 = h0^-2 + 2 F t / (μ L w³).
+    fn squeeze_run(dt: f64) -> (f64, f64) {
+        let mut g = RingGeometry::top_ring();
+        g.mass = 1e-6; // inertia time m/C ~ 1e-11 s: the quasi-static closed form holds
+        g.flank_roughness = 0.0;
+        let mut s = AxialState::on_lower_flank(g).unwrap();
+        let h0 = 20e-6;
+        s.y = h0;
+        let force = 100.0;
+        let mu = 0.01;
+        let mut f = quiet(1e5);
+        f.extra = -force;
+        f.mu_oil = mu;
+        f.oil_film = 1.0;
+        let t_end = 0.06;
+        let n = (t_end / dt).round() as usize;
+        for _ in 0..n {
+            s.step(&f, dt);
+        }
+        let w = g.flank_overlap();
+        let l = g.overlap_circumference();
+        let exact = (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5);
+        (s.y, exact)
+    }
+
+    #[test]
+    fn squeeze_approach_matches_closed_form() {
+        let (y1, ex) = squeeze_run(2e-4);
+        let (y2, _) = squeeze_run(1e-4);
+        let (y3, _) = squeeze_run(0.5e-4);
+        let e = |y: f64| (y - ex).abs() / ex;
+        // first order: each halving about halves the error
+        assert!(e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2), "{} {} {}", e(y1), e(y2), e(y3));
+        // Richardson extrapolation of the two finest removes the O(dt) term
+        let rich = 2.0 * y3 - y2;
+        assert!((rich - ex).abs() / ex < 1e-4, "{rich} vs {ex}");
+        assert!(ex < 8e-6 && ex > 4e-6, "the case squeezes from 20 to ~5 um: {ex}");
+    }
+
+    #[test]
+    fn strong_gas_load_keeps_ring_on_lower_flank() {
+        let g = RingGeometry::top_ring();
+        let crank = SliderCrank::new(0.08, 0.255, 0.0, 2200.0 * PI / 30.0).unwrap();
+        let mut s = AxialState::on_lower_flank(g).unwrap();
+        let dt_deg = 0.25f64;
+        let dt = dt_deg.to_radians() / crank.omega;
+        for i in 0..(720.0 / dt_deg) as usize {
+            let phi = (i as f64 * dt_deg).to_radians();
+            let v = crank.velocity(phi);
+            let mut f = quiet(1e5);
+            // 10 bar net downward gas load: ~1800 N against m a_max ≈ 0.056 kg × 5600 m/s² ≈ 310 N
+            f.p_above = 11e5;
+            f.piston_acceleration = crank.acceleration(phi);
+            f.friction = 100.0 * v.signum();
+            f.gravity = 9.81;
+            f.mu_oil = 0.01;
+            f.oil_film = 5e-6;
+            let st = s.step_detailed(&f, dt);
+            assert_eq!((s.y, s.v), (0.0, 0.0), "moved at {phi}");
+            assert!(st.flank_reaction > 0.0 && (st.flank_reaction + st.external).abs() < 1e-9 * st.flank_reaction);
+        }
+    }
+
+    #[test]
+    fn impact_no_penetration_no_energy_gain() {
+        let g = RingGeometry::top_ring();
+        let c = g.groove_clearance;
+        let force = 50.0;
+        let dt = 1e-6;
+        let t_hit = (2.0 * g.mass * c / force).sqrt();
+        let mut s = AxialState::on_lower_flank(g).unwrap();
+        let mut f = quiet(1e5);
+        f.extra = force;
+        let mut t = 0.0;
+        let mut hit = f64::NAN;
+        for _ in 0..20000 {
+            t += dt;
+            let st = s.step_detailed(&f, dt);
+            assert!(s.y >= 0.0 && s.y <= c);
+            // kinetic energy never exceeds the work of the force (implicit Euler only dissipates)
+            assert!(0.5 * g.mass * s.v * s.v <= force * s.y * (1.0 + 1e-12));
+            if st.impact {
+                hit = t;
+            }
+        }
+        assert!((hit - t_hit).abs() <= 1.5 * dt, "hit {hit} vs {t_hit}");
+        assert_eq!((s.y, s.v), (c, 0.0));
+        // reversed load (dry groove): lands on the lower flank at the same closed-form time, no bounce-through
+        f.extra = -force;
+        let mut landed = f64::NAN;
+        t = 0.0;
+        for _ in 0..20000 {
+            t += dt;
+            let st = s.step_detailed(&f, dt);
+            assert!(s.y >= 0.0 && s.y <= c);
+            assert!(0.5 * g.mass * s.v * s.v <= force * (c - s.y) * (1.0 + 1e-12));
+            if st.impact {
+                landed = t;
+                assert_eq!(s.y, 0.0);
+            }
+            if landed.is_finite() {
+                assert_eq!((s.y, s.v), (0.0, 0.0));
+                assert!((st.flank_reaction - force).abs() < 1e-12 * force);
+            }
+        }
+        assert!((landed - t_hit).abs() <= 1.5 * dt, "landed {landed} vs {t_hit}");
+    }
+
+    fn no_loads(p: f64) -> TwistLoads {
+        TwistLoads {
+            p_above: p,
+            p_below: p,
+            p_behind: p,
+            face_load: 0.0,
+            face_load_centre: f64::NAN,
+            friction: 0.0,
+            flank_reaction: 0.0,
+            extra_moment: 0.0,
+        }
+    }
+
+    #[test]
+    fn twist_stiffness_limits() {
+        let g = RingGeometry::top_ring();
+        // thesis 2.31 differs by exactly D / (D − a)
+        let r = g.twist_stiffness_thesis() / g.twist_stiffness();
+        assert!((r - g.bore / (g.bore - g.width)).abs() < 1e-14);
+        // thin-ring limit 2π E I / R_c (I = a b³/12): relative error O((a/2R)²)
+        let mut thin = g;
+        thin.width = 0.1e-3;
+        let rc = thin.centroid_radius();
+        let k_thin = 2.0 * PI * thin.youngs_modulus * thin.width * thin.height.powi(3) / 12.0 / rc;
+        let e = (thin.twist_stiffness() - k_thin).abs() / k_thin;
+        assert!(e < (thin.width / (2.0 * rc)).powi(2), "{e}");
+    }
+
+    #[test]
+    fn twist_couple_symmetry_and_signs() {
+        let g = RingGeometry::second_ring();
+        let k = g.twist_stiffness();
+        // symmetric loads: pre-twist only (uniform pressure of any level, centred face load)
+        for p in [1e5, 5e6] {
+            let mut l = no_loads(p);
+            l.p_behind = 3.0 * p;
+            l.face_load = 800.0;
+            l.face_load_centre = g.height / 2.0;
+            let t = g.twist(&l);
+            assert!((t.angle - g.pre_twist).abs() < 1e-12, "{}", t.angle);
+        }
+        // a pure couple M: ξ = ξ_pre + M / K
+        let mut l = no_loads(1e5);
+        l.extra_moment = 0.5;
+        assert!((g.twist(&l).angle - (g.pre_twist + 0.5 / k)).abs() < 1e-15);
+        // face load above the middle pushes the top in: bottom edge toward the liner, ξ up by W (b/2 − x_c)/K
+        let mut l = no_loads(1e5);
+        l.face_load = 1000.0;
+        l.face_load_centre = 0.3 * g.height;
+        let d = g.twist(&l).angle - g.pre_twist;
+        assert!((d - 1000.0 * 0.2 * g.height / k).abs() < 1e-15 && d > 0.0);
+        // upward friction on the face lifts the outer side: positive, F a/2 / K
+        let mut l = no_loads(1e5);
+        l.friction = 200.0;
+        let d = g.twist(&l).angle - g.pre_twist;
+        assert!((d - 200.0 * g.width / 2.0 / k).abs() < 1e-15 && d > 0.0);
+    }
+
+    #[test]
+    fn twist_gas_moment_matches_hand_integral() {
+        // p_above = p_behind on the upper flank (uniform), p_below outside rising linearly to p_behind inside
+        // on the lower flank: M = ∫ (p_low − p_up)(r − r_c) 2π r dr, by hand for the linear part.
+        let g = RingGeometry::top_ring();
+        let (pa, pb) = (5e6, 1e6);
+        let mut l = no_loads(pa);
+        l.p_below = pb;
+        let ro = g.bore / 2.0;
+        let rm = ro - g.land_clearance;
+        let ri = ro - g.width;
+        let rc = g.centroid_radius();
+        let w = rm - ri;
+        // outer annulus: (pb − pa) ∫ (r − rc) 2π r dr
+        let i1 = |r0: f64, r1: f64| 2.0 * PI * ((r1.powi(3) - r0.powi(3)) / 3.0 - rc * (r1 * r1 - r0 * r0) / 2.0);
+        // overlap deficit (pb − pa)(r − ri)/w: ∫ (r − ri)(r − rc) r dr = ∫ [r³ − (ri + rc) r² + ri rc r] dr
+        let i2 = 2.0 * PI / w
+            * ((rm.powi(4) - ri.powi(4)) / 4.0 - (ri + rc) * (rm.powi(3) - ri.powi(3)) / 3.0
+                + ri * rc * (rm * rm - ri * ri) / 2.0);
+        let m = (pb - pa) * (i1(rm, ro) + i2);
+        let got = g.twist_moment(&l);
+        assert!((got - m).abs() < 1e-9 * m.abs(), "{got} vs {m}");
+        // more pressure above than below: the lower flank's deficit is on its outer part, so the outer side
+        // goes down (negative twist)
+        assert!(m < 0.0);
+    }
+
+    #[test]
+    fn flank_contact_holds_ring_flat_or_on_an_edge() {
+        let g = RingGeometry::second_ring();
+        let k = g.twist_stiffness();
+        let mut l = no_loads(1e5);
+        // pressed hard on the lower flank: the spread reaction can supply K ξ_pre, the ring lies flat
+        l.flank_reaction = 2000.0;
+        let t = g.twist(&l);
+        assert!(t.angle.abs() < 1e-15 && t.limited, "{t:?}");
+        // a light reaction: on the inner edge (Δr = −a/2), twist reduced by N a/2 / K
+        l.flank_reaction = 1.0;
+        let t = g.twist(&l);
+        let expect = g.pre_twist - 1.0 * g.width / 2.0 / k;
+        assert!((t.angle - expect).abs() < 1e-15 && t.angle > 0.0, "{t:?}");
+        // on the upper flank the reaction acts at the overlap's outer edge
+        l.flank_reaction = -1.0;
+        let t = g.twist(&l);
+        let expect = g.pre_twist - 1.0 * (g.width / 2.0 - g.land_clearance) / k;
+        assert!((t.angle - expect).abs() < 1e-15, "{t:?}");
+        // floating: limited to c / w
+        let mut l = no_loads(1e5);
+        l.extra_moment = 1e4;
+        let t = g.twist(&l);
+        assert!(t.limited && (t.angle - g.groove_clearance / g.flank_overlap()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn defaults_are_valid_and_plausible() {
+        for (g, b) in [
+            (RingGeometry::top_ring(), 3.9e-3),
+            (RingGeometry::second_ring(), 2.95e-3),
+            (RingGeometry::oil_ring(), 4.0e-3),
+        ] {
+            g.validate().unwrap();
+            assert_eq!(g.height, b);
+            // heavy-duty ring masses are tens of grams
+            assert!(g.mass > 0.02 && g.mass < 0.1, "{}", g.mass);
+        }
+        let mut g = RingGeometry::top_ring();
+        g.groove_depth = g.width;
+        assert!(matches!(g.validate(), Err(RingDynamicsError::Geometry { what: "groove_depth", .. })));
     }
 }
