@@ -286,7 +286,7 @@ impl RingGeometry {
     /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
     /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
     /// gap is passed here). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
-    /// default top ring under 1 kN needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
+    /// default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
     /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
     /// carried by [`AxialStep::damping`].
     pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {

@@ -304,3 +304,150 @@ impl LinerProfile {
         self.depth[j] * (1.0 - t) + self.depth[j + 1] * t
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn constant_pressure_and_speed_give_closed_form_depth() {
+        let law = ArchardLaw::new(1e-6, 3e9).unwrap();
+        let mut r = RingWear::new(law, 10, 0.39e-3).unwrap();
+        let (p, mu, u, dt) = (2e6, 0.1, 7.0, 1e-5);
+        let n = 1234;
+        for _ in 0..n {
+            r.deposit(-u * dt, &[p; 10], mu, dt);
+        }
+        let t_acc = 3600.0 * 100.0;
+        // thesis 2.18–2.19: W_L = p μ |U| for constant p, U; h = k/H W_L t_acc
+        let expect = 1e-6 / 3e9 * p * mu * u * t_acc;
+        for h in r.depth(t_acc) {
+            assert!((h - expect).abs() < 1e-12 * expect, "{h} vs {expect}");
+        }
+        assert!((acceleration_factor(t_acc, r.time()) - t_acc / (n as f64 * dt)).abs() < 1e-6);
+    }
+
+    /// One ring with random contact pressures moving back and forth by random steps over a liner grid.
+    fn random_run(seed: u64, liner: &mut LinerWear, ring: &mut RingWear, dx: f64, steps: usize) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut s = 5e-3;
+        let mut p = vec![0.0; ring.integral().len()];
+        for _ in 0..steps {
+            let mut ds: f64 = rng.random_range(-1.0e-3..1.0e-3);
+            // stay on the stroke [2, 150] mm (the grids below cover it)
+            if !(2e-3..150e-3).contains(&(s + ds)) {
+                ds = -ds;
+            }
+            for v in p.iter_mut() {
+                *v = if rng.random_range(0.0..1.0) < 0.3 { 0.0 } else { rng.random_range(0.0..5e6) };
+            }
+            liner.deposit(s, s + ds, dx, &p, 0.12);
+            ring.deposit(ds, &p, 0.12, 1e-5);
+            liner.advance(1e-5);
+            s += ds;
+        }
+    }
+
+    #[test]
+    fn liner_and_ring_share_the_archard_integral() {
+        let dx = 0.1e-3;
+        let (kr, hr, kl, hl) = (2e-6, 6e9, 5e-6, 2.5e9);
+        let mut liner = LinerWear::new(ArchardLaw::new(kl, hl).unwrap(), 0.0, 0.5e-3, 400).unwrap();
+        let mut ring = RingWear::new(ArchardLaw::new(kr, hr).unwrap(), 39, dx).unwrap();
+        random_run(7, &mut liner, &mut ring, dx, 3000);
+        let ring_total: f64 = ring.integral().iter().sum::<f64>() * dx;
+        let liner_total: f64 = liner.integral().iter().sum::<f64>() * 0.5e-3;
+        // every deposit lands in a bin (the grid covers the travel): equal to rounding
+        assert!(liner.lost().abs() < 1e-12 * ring_total, "lost {}", liner.lost());
+        assert!((liner_total - ring_total).abs() < 1e-12 * ring_total, "{liner_total} vs {ring_total}");
+        // so the worn volumes are in the ratio of k/H
+        let (vl, vr) = (liner.volume(1e5, 0.13), ring.volume(1e5, 0.13));
+        assert!(((vl / vr) / ((kl / hl) / (kr / hr)) - 1.0).abs() < 1e-12);
+        // a short grid loses the rest, and counts it
+        let mut short = LinerWear::new(ArchardLaw::new(kl, hl).unwrap(), 0.0, 0.5e-3, 20).unwrap();
+        let mut ring2 = RingWear::new(ArchardLaw::new(kr, hr).unwrap(), 39, dx).unwrap();
+        random_run(7, &mut short, &mut ring2, dx, 3000);
+        let kept: f64 = short.integral().iter().sum::<f64>() * 0.5e-3;
+        assert!(short.lost() > 0.0 && kept > 0.0);
+        assert!((kept + short.lost() - ring_total).abs() < 1e-12 * ring_total);
+    }
+
+    #[test]
+    fn uniform_face_sweep_gives_trapezoid() {
+        // a face of height b with uniform pressure sweeps from s = 0 to S at constant speed: a liner point
+        // s is under the face for a travel min(s, b, S − s + b, S) (clipped at 0): I(s) = p μ × that.
+        let (b, big_s, p, mu) = (3.9e-3, 40e-3, 1e6, 0.1);
+        let cells = 39;
+        let dx = b / cells as f64;
+        let ds = 0.25e-3;
+        let law = ArchardLaw::new(1e-6, 1e9).unwrap();
+        let mut liner = LinerWear::new(law, -1e-3, ds, 200).unwrap();
+        let steps = 777; // step ends do not fall on bin edges
+        for i in 0..steps {
+            let a = big_s * i as f64 / steps as f64;
+            let e = big_s * (i + 1) as f64 / steps as f64;
+            liner.deposit(a, e, dx, &vec![p; cells], mu);
+        }
+        let cover = |s: f64| s.min(b).min(big_s + b - s).min(big_s).max(0.0);
+        for (j, &v) in liner.integral().iter().enumerate() {
+            let s0 = -1e-3 + j as f64 * ds;
+            // bin mean of the trapezoid by fine midpoint rule: the kinks make it O(h²) ~ 1e-8 relative
+            let m = 2000;
+            let mean = (0..m).map(|k| cover(s0 + (k as f64 + 0.5) * ds / m as f64)).sum::<f64>() / m as f64;
+            assert!((v - p * mu * mean).abs() < 1e-6 * p * mu * b, "bin {j}: {v} vs {}", p * mu * mean);
+        }
+    }
+
+    #[test]
+    fn bins_do_not_depend_on_step_boundaries_or_grid() {
+        let law = ArchardLaw::new(1e-6, 1e9).unwrap();
+        let dx = 0.1e-3;
+        let p: Vec<f64> = (0..30).map(|i| 1e6 * (1.0 + (i as f64 * 0.4).sin())).collect();
+        let run = |cuts: &[f64], ds: f64, n: usize| {
+            let mut l = LinerWear::new(law, 0.0, ds, n).unwrap();
+            for w in cuts.windows(2) {
+                l.deposit(w[0], w[1], dx, &p, 0.1);
+            }
+            l
+        };
+        // one step vs 13 irregular steps over the same travel (pressure held): identical deposits
+        let one = run(&[1e-3, 9.3e-3], 0.4e-3, 40);
+        let mut cuts = vec![1e-3];
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..12 {
+            let last = *cuts.last().unwrap();
+            cuts.push(last + rng.random_range(0.1e-3..0.9e-3));
+        }
+        cuts.push(9.3e-3);
+        cuts.sort_by(f64::total_cmp);
+        let many = run(&cuts, 0.4e-3, 40);
+        let scale = one.integral().iter().cloned().fold(0.0, f64::max);
+        for (a, b) in one.integral().iter().zip(many.integral()) {
+            assert!((a - b).abs() < 1e-12 * scale, "{a} vs {b}");
+        }
+        // a grid twice as fine averages back to the coarse one exactly (bins are exact overlap means)
+        let fine = run(&cuts, 0.2e-3, 80);
+        for (j, a) in one.integral().iter().enumerate() {
+            let f = 0.5 * (fine.integral()[2 * j] + fine.integral()[2 * j + 1]);
+            assert!((a - f).abs() < 1e-12 * scale, "bin {j}: {a} vs {f}");
+        }
+    }
+
+    #[test]
+    fn worn_liner_profile_adds_to_the_gap() {
+        let law = ArchardLaw::new(1e-6, 1e9).unwrap();
+        let mut l = LinerWear::new(law, 0.0, 1e-3, 10).unwrap();
+        l.deposit(2e-3, 5e-3, 0.5e-3, &[1e6; 4], 0.1);
+        l.advance(1e-3);
+        let prof = l.profile(1e3);
+        assert!(prof.depth.iter().all(|&d| d >= 0.0));
+        assert!(prof.extra_gap(4.5e-3) > 0.0 && prof.extra_gap(0.5e-3) == 0.0);
+        assert_eq!(prof.extra_gap(-1e-3), 0.0);
+        // at a bin centre the interpolation returns the bin
+        assert!((prof.extra_gap(4.5e-3) - prof.depth[4]).abs() < 1e-18);
+        assert!(matches!(ArchardLaw::new(1e-6, 0.0), Err(WearError::Invalid { what: "hardness", .. })));
+        assert!(LinerWear::new(law, 0.0, 0.0, 10).is_err());
+    }
+}
