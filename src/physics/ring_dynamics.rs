@@ -692,7 +692,13 @@ mod tests {
         let (y3, _) = squeeze_run(0.5e-4);
         let e = |y: f64| (y - ex).abs() / ex;
         // first order: each halving about halves the error
-        assert!(e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2), "{} {} {}", e(y1), e(y2), e(y3));
+        assert!(
+            e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
+            "{} {} {}",
+            e(y1),
+            e(y2),
+            e(y3)
+        );
         // Richardson extrapolation of the two finest removes the O(dt) term
         let rich = 2.0 * y3 - y2;
         assert!((rich - ex).abs() / ex < 1e-4, "{rich} vs {ex}");
@@ -893,6 +899,12 @@ mod tests {
         }
         let mut g = RingGeometry::top_ring();
         g.groove_depth = g.width;
-        assert!(matches!(g.validate(), Err(RingDynamicsError::Geometry { what: "groove_depth", .. })));
+        assert!(matches!(
+            g.validate(),
+            Err(RingDynamicsError::Geometry {
+                what: "groove_depth",
+                ..
+            })
+        ));
     }
 }

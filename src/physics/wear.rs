@@ -341,7 +341,11 @@ mod tests {
                 ds = -ds;
             }
             for v in p.iter_mut() {
-                *v = if rng.random_range(0.0..1.0) < 0.3 { 0.0 } else { rng.random_range(0.0..5e6) };
+                *v = if rng.random_range(0.0..1.0) < 0.3 {
+                    0.0
+                } else {
+                    rng.random_range(0.0..5e6)
+                };
             }
             liner.deposit(s, s + ds, dx, &p, 0.12);
             ring.deposit(ds, &p, 0.12, 1e-5);
@@ -361,7 +365,10 @@ mod tests {
         let liner_total: f64 = liner.integral().iter().sum::<f64>() * 0.5e-3;
         // every deposit lands in a bin (the grid covers the travel): equal to rounding
         assert!(liner.lost().abs() < 1e-12 * ring_total, "lost {}", liner.lost());
-        assert!((liner_total - ring_total).abs() < 1e-12 * ring_total, "{liner_total} vs {ring_total}");
+        assert!(
+            (liner_total - ring_total).abs() < 1e-12 * ring_total,
+            "{liner_total} vs {ring_total}"
+        );
         // so the worn volumes are in the ratio of k/H
         let (vl, vr) = (liner.volume(1e5, 0.13), ring.volume(1e5, 0.13));
         assert!(((vl / vr) / ((kl / hl) / (kr / hr)) - 1.0).abs() < 1e-12);
@@ -395,8 +402,15 @@ mod tests {
             let s0 = -1e-3 + j as f64 * ds;
             // bin mean of the trapezoid by fine midpoint rule: the kinks make it O(h²) ~ 1e-8 relative
             let m = 2000;
-            let mean = (0..m).map(|k| cover(s0 + (k as f64 + 0.5) * ds / m as f64)).sum::<f64>() / m as f64;
-            assert!((v - p * mu * mean).abs() < 1e-6 * p * mu * b, "bin {j}: {v} vs {}", p * mu * mean);
+            let mean = (0..m)
+                .map(|k| cover(s0 + (k as f64 + 0.5) * ds / m as f64))
+                .sum::<f64>()
+                / m as f64;
+            assert!(
+                (v - p * mu * mean).abs() < 1e-6 * p * mu * b,
+                "bin {j}: {v} vs {}",
+                p * mu * mean
+            );
         }
     }
 
@@ -447,7 +461,10 @@ mod tests {
         assert_eq!(prof.extra_gap(-1e-3), 0.0);
         // at a bin centre the interpolation returns the bin
         assert!((prof.extra_gap(4.5e-3) - prof.depth[4]).abs() < 1e-18);
-        assert!(matches!(ArchardLaw::new(1e-6, 0.0), Err(WearError::Invalid { what: "hardness", .. })));
+        assert!(matches!(
+            ArchardLaw::new(1e-6, 0.0),
+            Err(WearError::Invalid { what: "hardness", .. })
+        ));
         assert!(LinerWear::new(law, 0.0, 0.0, 10).is_err());
     }
 }
