@@ -12,3 +12,4 @@ mod reynolds;
 mod pipeline;
 mod cli;
 mod simulate_config;
+mod ring_dynamics;
