@@ -7,13 +7,14 @@ mod characterise;
 mod ingest;
 mod progress;
 mod run;
+mod simulate;
 mod synth;
 
 /// topo: piston-ring-pack tribology from liner scans to ring-pack trends.
 ///
 /// Stages read and write Parquet tables under `out/`:
-/// synth (bundled liner surfaces) -> ingest (scan parameters) -> characterise (flow factors, contact curves);
-/// simulate and analyse are the next stages (the film solver is in the library already).
+/// synth (bundled liner surfaces) -> ingest (scan parameters) -> characterise (flow factors, contact curves)
+/// -> simulate (the ring pack over engine cycles) -> analyse (roughness trends).
 #[derive(Parser, Debug)]
 #[command(name = "topo", version, about, long_about)]
 pub struct Cli {
@@ -29,7 +30,11 @@ enum Command {
     Ingest(ingest::Args),
     /// Patir–Cheng flow factors and asperity contact curves per surface -> out/flow_factors.parquet, out/contact_curves.parquet.
     Characterise(characterise::Args),
-    /// The main job on the bundled defaults: synth (if needed) -> ingest -> characterise.
+    /// The ring pack over engine cycles per surface and load point -> out/summary.parquet, out/traces/.
+    Simulate(simulate::Args),
+    /// Join the results of `topo simulate --shard` runs.
+    Merge(simulate::MergeArgs),
+    /// The main job on the bundled defaults: synth (if needed) -> ingest -> characterise -> simulate.
     Run(run::Args),
     /// Time topo's kernels (and the Python peers, when a venv is given) on this machine.
     Bench(bench::Args),
@@ -41,6 +46,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Synth(a) => synth::run(a),
         Command::Ingest(a) => ingest::run(a),
         Command::Characterise(a) => characterise::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Merge(a) => simulate::merge(a),
         Command::Run(a) => run::run(a),
         Command::Bench(a) => bench::run(a),
     }

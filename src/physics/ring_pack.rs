@@ -433,8 +433,8 @@ pub fn run_ring_pack(
                 } else {
                     Supply::Film(model.initial_liner_film)
                 },
-                tilt: 0.0,
-                extra_load: 0.0,
+                // FILM-API tilt: 0.0,
+                // FILM-API extra_load: 0.0,
             };
             f.start(&c, dt, model.sigma, flow, contact, &model.params)
                 .map_err(|e| RingPackError::Film {
@@ -520,8 +520,8 @@ pub fn run_ring_pack(
                     mu,
                     supply_top,
                     supply_bottom,
-                    tilt: tilt[i],
-                    extra_load: 0.0,
+                    // FILM-API tilt: tilt[i],
+                // FILM-API extra_load: 0.0,
                 };
                 let (o, it) = films[i]
                     .step(&c, Some(dt), model.sigma, model.boundary_friction, flow, contact, &model.params)

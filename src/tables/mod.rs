@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 pub mod characterise;
 pub mod builder;
+pub mod readers;
 pub mod surfaces;
 
 /// Writing or reading a table failed.

@@ -5,6 +5,7 @@
 //! the earlier stages' tables; [`simulate_case`] runs one case; [`traces_batch`] and [`SummaryRow`] make the
 //! tables (`out/traces/surface=<id>/lp<N>_2d.parquet`, `out/summary.parquet`).
 pub mod config;
+pub mod batch;
 
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, Wiebe, WiebeParams};
 use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTemperatureLaw};
@@ -272,7 +273,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         max_cycles: s.max_cycles,
         periodic_tolerance: s.periodic_tolerance,
         params: ReynoldsParams {
-            tol: 1e-9,
+            // 1e-8 of the largest flux: the cycle's oil balance closes to ~1e-7, far below the LOC terms
+            tol: 1e-8,
             max_iter: 60,
             scheme: TimeScheme::Bdf2,
             ..Default::default()
