@@ -290,15 +290,30 @@ impl RingGeometry {
     /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
     /// carried by [`AxialStep::damping`].
     pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {
+        self.squeeze_with_slope(gap, oil_film, mu).0
+    }
+
+    /// (C, −d ln C / d gap) of [`Self::squeeze_coefficient`]: C ∝ h⁻³ flooded, ∝ h⁻⁶ partly filled,
+    /// constant once the nominal gap is closed.
+    fn squeeze_with_slope(&self, gap: f64, oil_film: f64, mu: f64) -> (f64, f64) {
         if !(oil_film > 0.0 && mu > 0.0) {
-            return 0.0;
+            return (0.0, 0.0);
         }
         let h = gap.max(0.0) + self.flank_roughness;
         if h <= 0.0 {
-            return f64::INFINITY;
+            return (f64::INFINITY, 0.0);
         }
-        let we = self.flank_overlap() * (oil_film / h).min(1.0);
-        mu * self.overlap_circumference() * we.powi(3) / h.powi(3)
+        let fill = oil_film / h;
+        let we = self.flank_overlap() * fill.min(1.0);
+        let c = mu * self.overlap_circumference() * we.powi(3) / h.powi(3);
+        let n = if gap <= 0.0 {
+            0.0
+        } else if fill >= 1.0 {
+            3.0
+        } else {
+            6.0
+        };
+        (c, n / h)
     }
 }
 
@@ -336,6 +351,10 @@ pub struct AxialStep {
     pub flank_reaction: f64,
     /// Squeeze damping force at the end of the step, N, positive upward.
     pub damping: f64,
+    /// Force the groove transmits to the ring through a flank, N: `flank_reaction + damping` (> 0 from
+    /// below). A ring floating on the squeeze film a micrometre above a flank is carried by the film, not
+    /// by contact: pass this to [`TwistLoads::flank_reaction`].
+    pub flank_support: f64,
     /// Sum of gas, inertia, friction, gravity and extra forces, N, positive upward.
     pub external: f64,
     /// Whether the ring hit a flank during this step (its velocity was set to zero: inelastic impact).
@@ -371,6 +390,12 @@ impl AxialState {
     /// Lift fraction y / c.
     pub fn lift(&self) -> f64 {
         self.y / self.geometry.groove_clearance
+    }
+
+    /// Axial gaps (lower, upper) between the ring flanks and the groove flanks, m: (y, c − y), for the
+    /// groove-clearance orifices of the gas network.
+    pub fn gaps(&self) -> (f64, f64) {
+        (self.y, self.geometry.groove_clearance - self.y)
     }
 
     /// External (non-damping) axial force, N, upward: gas (flank model of
@@ -415,27 +440,49 @@ impl AxialState {
         let (y0, v0) = (self.y, self.v);
         let mut impact = false;
         if dt > 0.0 && dt.is_finite() && fe.is_finite() {
-            let res = |v: f64| m * (v - v0) - dt * (fe + self.damping(y0 + dt * v, v, f));
             let v_free = v0 + dt * fe / m;
+            // residual m (v − v0) − dt (F_ext − C v) and its slope m + dt d(C v)/dv, C at the closing gap
+            // of y0 + dt v (d(Cv)/dv = C (1 + n |v| dt / h) > 0: monotone)
+            let cl = self.geometry.groove_clearance;
+            let res = |v: f64| -> (f64, f64) {
+                let gap = if v > 0.0 { cl - y0 - dt * v } else { y0 + dt * v };
+                let (cc, slope) = if v == 0.0 {
+                    (0.0, 0.0)
+                } else {
+                    self.geometry.squeeze_with_slope(gap, f.oil_film, f.mu_oil)
+                };
+                let r = m * (v - v0) - dt * fe + dt * cc * v;
+                (r, m + dt * cc * (1.0 + slope * v.abs() * dt))
+            };
             // root between 0 and v_free (damping only takes speed away, and has the sign of v)
             let (mut lo, mut hi) = if v_free >= 0.0 { (0.0, v_free) } else { (v_free, 0.0) };
-            let v_new = if res(lo) >= 0.0 {
+            let v_new = if res(lo).0 >= 0.0 {
                 lo
-            } else if res(hi) <= 0.0 {
+            } else if res(hi).0 <= 0.0 {
                 hi
             } else {
+                // safeguarded Newton: Newton steps inside the bracket, bisection otherwise
+                let mut v = 0.5 * (lo + hi);
                 for _ in 0..200 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
+                    let (r, d) = res(v);
+                    if r < 0.0 {
+                        lo = v;
+                    } else if r > 0.0 {
+                        hi = v;
+                    } else {
                         break;
                     }
-                    if res(mid) < 0.0 {
-                        lo = mid;
-                    } else {
-                        hi = mid;
+                    let mut vn = v - r / d;
+                    if !(vn > lo && vn < hi) {
+                        vn = 0.5 * (lo + hi);
+                    }
+                    let done = (vn - v).abs() <= 1e-14 * vn.abs() || hi - lo <= 1e-15 * lo.abs().max(hi.abs());
+                    v = vn;
+                    if done {
+                        break;
                     }
                 }
-                0.5 * (lo + hi)
+                v
             };
             let y_new = y0 + dt * v_new;
             if y_new <= 0.0 {
@@ -463,6 +510,7 @@ impl AxialState {
             lift: self.lift(),
             flank_reaction,
             damping,
+            flank_support: flank_reaction + damping,
             external: fe,
             impact,
         }
@@ -488,8 +536,9 @@ pub struct TwistLoads {
     pub face_load_centre: f64,
     /// Axial friction force of the liner on the face, N, positive upward (acts at r = D/2).
     pub friction: f64,
-    /// Flank reaction from the axial step, N (> 0 lower flank pushes up, < 0 upper flank pushes down,
-    /// 0 floating; [`AxialStep::flank_reaction`]).
+    /// Force through a flank from the axial step, N (> 0 lower flank pushes up, < 0 upper flank pushes
+    /// down, 0 floating): [`AxialStep::flank_support`] (contact reaction + squeeze film), treated as acting
+    /// anywhere between the overlap's edges.
     pub flank_reaction: f64,
     /// Any further moment about the centroid, N m, positive as ξ.
     pub extra_moment: f64,
@@ -677,8 +726,12 @@ mod tests {
         let t_end = 0.06;
         let n = (t_end / dt).round() as usize;
         for _ in 0..n {
-            s.step(&f, dt);
+            let st = s.step_detailed(&f, dt);
+            // quasi-static: the squeeze film carries the load (m a is ~1e-6 N here)
+            assert!((st.flank_support - force).abs() < 1e-6 * force, "{}", st.flank_support);
+            assert_eq!(st.flank_reaction, 0.0);
         }
+        assert_eq!(s.gaps().0, s.y);
         let w = g.flank_overlap();
         let l = g.overlap_circumference();
         let exact = (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5);

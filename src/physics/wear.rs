@@ -133,6 +133,18 @@ impl RingWear {
             .collect()
     }
 
+    /// The worn face profile per cell, m: `profile[i]` + wear depth after `t_acc` s, shifted so that its
+    /// minimum is 0 (the film offset stays the minimum nominal gap). Cells beyond the shorter length are
+    /// dropped.
+    pub fn worn_profile(&self, profile: &[f64], t_acc: f64) -> Vec<f64> {
+        let mut out: Vec<f64> = profile.iter().zip(self.depth(t_acc)).map(|(p, d)| p + d).collect();
+        let lo = out.iter().cloned().fold(f64::INFINITY, f64::min);
+        if lo.is_finite() {
+            out.iter_mut().for_each(|v| *v -= lo);
+        }
+        out
+    }
+
     /// Worn volume of the whole ring after `t_acc` s, m³: Σ depth dx × π D.
     pub fn volume(&self, t_acc: f64, bore: f64) -> f64 {
         let s: f64 = self.integral.iter().sum();
@@ -326,6 +338,11 @@ mod tests {
         for h in r.depth(t_acc) {
             assert!((h - expect).abs() < 1e-12 * expect, "{h} vs {expect}");
         }
+        // uniform wear leaves the face shape unchanged
+        let prof: Vec<f64> = (0..10).map(|i| 1e-6 * (i as f64 - 4.5).powi(2)).collect();
+        let worn = r.worn_profile(&prof, t_acc);
+        let lo = prof.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(worn.iter().zip(&prof).all(|(w, p)| (w - (p - lo)).abs() < 1e-18));
         assert!((acceleration_factor(t_acc, r.time()) - t_acc / (n as f64 * dt)).abs() < 1e-6);
     }
 

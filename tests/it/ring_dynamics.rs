@@ -18,8 +18,9 @@ fn cylinder(cyl: &SimpleFiredCylinder, phi: f64) -> f64 {
     }
 }
 
-#[test]
-fn top_ring_lifts_exactly_where_inertia_beats_the_gas_load() {
+/// Top ring over one 720 deg cycle at 1800 rpm; returns the crank angles (deg) with the ring off the
+/// lower flank, after checking the lift criterion at every step where the ring starts at rest on it.
+fn top_ring_cycle(mu_oil: f64, oil_film: f64) -> Vec<f64> {
     let crank = SliderCrank::new(0.08, 0.255, 0.0, 1800.0 * PI / 30.0).unwrap();
     let cyl = SimpleFiredCylinder::default_engine(crank);
     let g = RingGeometry::top_ring();
@@ -37,14 +38,16 @@ fn top_ring_lifts_exactly_where_inertia_beats_the_gas_load() {
             piston_acceleration: crank.acceleration(phi),
             friction: 20.0 * crank.velocity(phi).signum(),
             gravity: 9.81,
-            mu_oil: 0.0,
-            oil_film: 0.0,
+            mu_oil,
+            oil_film,
             extra: 0.0,
         };
         let was_down = s.y == 0.0 && s.v == 0.0;
         let st = s.step_detailed(&f, dt);
+        assert!(s.y >= 0.0 && s.y <= g.groove_clearance);
         if was_down {
             // the analytic criterion: a ring at rest on the lower flank leaves it iff the net force is upward
+            // (with groove oil too: the opening gap cavitates, no suction)
             assert_eq!(
                 s.y > 0.0,
                 st.external > 0.0,
@@ -57,16 +60,36 @@ fn top_ring_lifts_exactly_where_inertia_beats_the_gas_load() {
             lifted_deg.push(i as f64 * step_deg);
         }
     }
+    lifted_deg
+}
+
+#[test]
+fn top_ring_lifts_exactly_where_inertia_beats_the_gas_load() {
+    let lifted_deg = top_ring_cycle(0.0, 0.0);
     eprintln!(
-        "top ring lifted from {:?} to {:?} deg ({} steps)",
+        "dry groove: top ring off the lower flank from {:?} to {:?} deg ({} steps)",
         lifted_deg.first(),
         lifted_deg.last(),
         lifted_deg.len()
     );
-    // lift happens around gas-exchange TDC (360 deg), where the piston decelerates upward at
-    // r ω² (1 + λ) ≈ 3700 m/s² against ~1 bar of gas, never near firing TDC (0/720 deg)
+    // lift happens around gas-exchange TDC (360 deg), where the piston decelerates upward at up to
+    // r ω² (1 + λ) ≈ 3700 m/s² against ~0.05 bar of gas, never near firing TDC (0/720 deg)
     assert!(lifted_deg.iter().any(|d| (d - 360.0).abs() < 30.0), "{lifted_deg:?}");
     assert!(lifted_deg.iter().all(|d| (d - 360.0).abs() < 120.0), "{lifted_deg:?}");
+    // groove oil (5 um per flank, 0.01 Pa s) leaves the start of lift unchanged and keeps the ring off
+    // the lower flank at least as long (the squeeze film slows its return)
+    let t0 = std::time::Instant::now();
+    let oiled = top_ring_cycle(0.01, 5e-6);
+    let el = t0.elapsed();
+    eprintln!(
+        "oiled groove: from {:?} to {:?} deg ({} steps); 2880 axial steps in {:.2} ms",
+        oiled.first(),
+        oiled.last(),
+        oiled.len(),
+        el.as_secs_f64() * 1e3
+    );
+    assert_eq!(oiled.first(), lifted_deg.first());
+    assert!(oiled.len() >= lifted_deg.len());
 }
 
 #[test]
