@@ -70,6 +70,10 @@ pub struct RingGeometry {
     /// Combined RMS roughness of the ring and groove flanks, m: the squeeze gap is (nominal gap + this),
     /// so a ring can reach the flank in finite time (oil escapes through the roughness valleys).
     pub flank_roughness: f64,
+    /// Twist stiffness K_ξ of the whole ring, N m/rad, when given (measured, or from an FE model of a
+    /// non-rectangular section); `None`: from E and the rectangular section
+    /// ([`RingGeometry::twist_stiffness`]).
+    pub twist_stiffness_override: Option<f64>,
 }
 
 /// Steel/iron ring mass from the section: m = ρ b a π (D − a).
@@ -97,6 +101,7 @@ impl RingGeometry {
             land_clearance: 0.5e-3,
             pre_twist: 0.0,
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -118,6 +123,7 @@ impl RingGeometry {
             land_clearance: 0.3e-3,
             pre_twist: 0.3f64.to_radians(),
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -139,6 +145,7 @@ impl RingGeometry {
             land_clearance: 0.3e-3,
             pre_twist: 0.0,
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -198,7 +205,16 @@ impl RingGeometry {
             self.flank_roughness,
             self.flank_roughness >= 0.0,
             "flank roughness must be >= 0 m",
-        )
+        )?;
+        if let Some(k) = self.twist_stiffness_override {
+            chk("twist_stiffness", k, k > 0.0, "twist stiffness must be > 0 N m/rad")?;
+        }
+        Ok(())
+    }
+
+    /// Ring mass per unit bore circumference, kg/m: m / (π D).
+    pub fn mass_per_width(&self) -> f64 {
+        self.mass / (PI * self.bore)
     }
 
     /// Radial width of each flank overlapping the groove flank, w = a − land clearance, m.
@@ -216,7 +232,7 @@ impl RingGeometry {
         0.5 * (self.bore - self.width)
     }
 
-    /// Twist stiffness of the whole ring K_ξ, N m/rad: the total distributed moment per radian of a rigid
+    /// Twist stiffness of the whole ring K_ξ, N m/rad (the override if set, else): the total distributed moment per radian of a rigid
     /// section rotation, from the hoop-strain energy U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so
     /// K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring limit is 2π E I / R_c with I = a b³/12 (Timoshenko,
     /// Strength of Materials II, ring twisted by uniformly distributed couples).
@@ -226,6 +242,9 @@ impl RingGeometry {
     /// [`Self::twist_stiffness_thesis`]. The moment balance here integrates every force over its own
     /// surface, which is consistent with the energy form.
     pub fn twist_stiffness(&self) -> f64 {
+        if let Some(k) = self.twist_stiffness_override {
+            return k;
+        }
         PI * self.youngs_modulus * self.height.powi(3) * (self.bore / (self.bore - 2.0 * self.width)).ln() / 6.0
     }
 
@@ -285,7 +304,8 @@ impl RingGeometry {
     /// the force on the ring is −C ẏ with C = μ L w_e³ / h³ (L: overlap circumference). h = gap + flank
     /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
     /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
-    /// gap is passed here). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
+    /// gap is passed here). The sliding term 6 μ U ∂h/∂x of 2.29 vanishes: the flanks are parallel and do
+    /// not slide on each other (no ring rotation in 2D). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
     /// default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
     /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
     /// carried by [`AxialStep::damping`].
@@ -424,10 +444,10 @@ impl AxialState {
     /// Advance by `dt` (s) with the forces `f` and return the lift fraction in [0, 1].
     ///
     /// Scheme: implicit Euler, m (v' − v) = dt (F_ext + F_d(y + dt v', v')), y' = y + dt v'. The residual
-    /// is monotone in v' (d/dv' of C(y(v')) v' > 0 for the closing gap), so its root is found by bisection
-    /// in [0, v + dt F_ext / m] — unconditionally stable however stiff the squeeze term. If y' leaves
+    /// is monotone in v' (d/dv' of C(y(v')) v' > 0 for the closing gap), so its root is found by safeguarded
+    /// Newton in [0, v + dt F_ext / m] — unconditionally stable however stiff the squeeze term. If y' leaves
     /// [0, c] the ring lands on that flank with v' = 0 (inelastic impact: no bounce-through, no energy
-    /// gain).
+    /// gain). A non-positive or non-finite `dt`, or non-finite forces, leave the state unchanged.
     pub fn step(&mut self, f: &AxialForces, dt: f64) -> f64 {
         self.step_detailed(f, dt).lift
     }
@@ -950,6 +970,11 @@ mod tests {
             // heavy-duty ring masses are tens of grams
             assert!(g.mass > 0.02 && g.mass < 0.1, "{}", g.mass);
         }
+        let mut g = RingGeometry::top_ring();
+        g.twist_stiffness_override = Some(123.0);
+        assert_eq!(g.twist_stiffness(), 123.0);
+        g.twist_stiffness_override = Some(-1.0);
+        assert!(g.validate().is_err());
         let mut g = RingGeometry::top_ring();
         g.groove_depth = g.width;
         assert!(matches!(
