@@ -232,10 +232,11 @@ impl RingGeometry {
         0.5 * (self.bore - self.width)
     }
 
-    /// Twist stiffness of the whole ring K_ξ, N m/rad (the override if set, else): the total distributed moment per radian of a rigid
-    /// section rotation, from the hoop-strain energy U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so
-    /// K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring limit is 2π E I / R_c with I = a b³/12 (Timoshenko,
-    /// Strength of Materials II, ring twisted by uniformly distributed couples).
+    /// Twist stiffness of the whole ring K_ξ, N m/rad (the override if set, else): the total distributed
+    /// moment per radian of a rigid section rotation, from the hoop-strain energy
+    /// U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring
+    /// limit is 2π E I / R_c with I = a b³/12 (Timoshenko, Strength of Materials II, ring twisted by
+    /// uniformly distributed couples).
     ///
     /// Thesis 2.31 prints π D E b³ ln(D/(D − 2a)) / (6 (D − a)), i.e. this value times D/(D − a) (1.04 for
     /// the default top ring): it scales the per-centroid-length stiffness by the bore circumference; see
@@ -305,10 +306,11 @@ impl RingGeometry {
     /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
     /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
     /// gap is passed here). The sliding term 6 μ U ∂h/∂x of 2.29 vanishes: the flanks are parallel and do
-    /// not slide on each other (no ring rotation in 2D). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
-    /// default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
-    /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
-    /// carried by [`AxialStep::damping`].
+    /// not slide on each other (no ring rotation in 2D). Fully flooded, the last micrometres of an
+    /// approach are slow (C ∝ h⁻³; the default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close
+    /// from 2 σ_f to σ_f), so an oiled ring rests on the squeeze film a micrometre or so above the flank:
+    /// its flank reaction is then 0 and the load is carried by [`AxialStep::damping`] (see
+    /// [`AxialStep::flank_support`]).
     pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {
         self.squeeze_with_slope(gap, oil_film, mu).0
     }
@@ -920,7 +922,8 @@ mod tests {
         let w = rm - ri;
         // outer annulus: (pb − pa) ∫ (r − rc) 2π r dr
         let i1 = |r0: f64, r1: f64| 2.0 * PI * ((r1.powi(3) - r0.powi(3)) / 3.0 - rc * (r1 * r1 - r0 * r0) / 2.0);
-        // overlap deficit (pb − pa)(r − ri)/w: ∫ (r − ri)(r − rc) r dr = ∫ [r³ − (ri + rc) r² + ri rc r] dr
+        // overlap deficit (pb − pa)(r − ri)/w: ∫ (r − ri)(r − rc) r dr
+        //   = ∫ [r³ − (ri + rc) r² + ri rc r] dr
         let i2 = 2.0 * PI / w
             * ((rm.powi(4) - ri.powi(4)) / 4.0 - (ri + rc) * (rm.powi(3) - ri.powi(3)) / 3.0
                 + ri * rc * (rm * rm - ri * ri) / 2.0);
