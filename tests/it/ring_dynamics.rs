@@ -21,11 +21,15 @@ fn cylinder(cyl: &SimpleFiredCylinder, phi: f64) -> f64 {
 /// Top ring over one 720 deg cycle at 1800 rpm; returns the crank angles (deg) with the ring off the
 /// lower flank, after checking the lift criterion at every step where the ring starts at rest on it.
 fn top_ring_cycle(mu_oil: f64, oil_film: f64) -> Vec<f64> {
+    top_ring_cycle_traced(mu_oil, oil_film, 0.25, &mut Vec::new())
+}
+
+/// [`top_ring_cycle`] at `step_deg`, pushing the lift fraction of every step to `trace`.
+fn top_ring_cycle_traced(mu_oil: f64, oil_film: f64, step_deg: f64, trace: &mut Vec<f64>) -> Vec<f64> {
     let crank = SliderCrank::new(0.08, 0.255, 0.0, 1800.0 * PI / 30.0).unwrap();
     let cyl = SimpleFiredCylinder::default_engine(crank);
     let g = RingGeometry::top_ring();
     let mut s = AxialState::on_lower_flank(g).unwrap();
-    let step_deg = 0.25;
     let dt = f64::to_radians(step_deg) / crank.omega;
     let mut lifted_deg = Vec::new();
     for i in 1..=(720.0 / step_deg) as usize {
@@ -59,6 +63,7 @@ fn top_ring_cycle(mu_oil: f64, oil_film: f64) -> Vec<f64> {
         if s.y > 0.0 {
             lifted_deg.push(i as f64 * step_deg);
         }
+        trace.push(s.lift());
     }
     lifted_deg
 }
@@ -130,4 +135,32 @@ fn wear_over_a_cycle_matches_sliding_distance() {
     let t_cycle = 4.0 * PI / crank.omega;
     let depth = ring.depth(t_acc)[0];
     assert!((depth - 1e-6 / 5e9 * 4.0 * p * mu * stroke / t_cycle * t_acc).abs() < 1e-9 * depth);
+}
+
+#[test]
+fn lift_trace_converges_with_the_crank_step() {
+    // implicit Euler is first order: the lift trace's mean difference to the next finer step should
+    // about halve with each halving (it is compared at the coarse grid's crank angles)
+    for (mu, film) in [(0.0, 0.0), (0.01, 5e-6)] {
+        let traces: Vec<Vec<f64>> = [0.5, 0.25, 0.125, 0.0625]
+            .iter()
+            .map(|&d| {
+                let mut t = Vec::new();
+                top_ring_cycle_traced(mu, film, d, &mut t);
+                t
+            })
+            .collect();
+        let diff = |a: &[f64], b: &[f64]| {
+            let r = b.len() / a.len();
+            a.iter()
+                .enumerate()
+                .map(|(i, x)| (x - b[(i + 1) * r - 1]).abs())
+                .sum::<f64>()
+                / a.len() as f64
+        };
+        let d: Vec<f64> = (0..3).map(|k| diff(&traces[k], &traces[k + 1])).collect();
+        eprintln!("groove oil {film:e} m: mean |Δ lift| between successive halvings of 0.5 deg: {d:?}");
+        assert!(d[2] < 0.7 * d[1] && d[1] < 0.7 * d[0], "{d:?}");
+        assert!(d[2] < 0.01, "{d:?}");
+    }
 }
