@@ -539,9 +539,10 @@ impl AxialState {
     }
 }
 
-/// Loads of the static twist balance (thesis 2.30). All pressures must share one reference (absolute, or
-/// gauge relative to the same pressure as the face load): a uniform pressure on the closed section gives
-/// no moment, so only the reference's consistency matters.
+/// Loads of the static twist balance (thesis 2.30). Pressure references do not matter: the gas pressures
+/// may be absolute or gauge (a common offset cancels between the two flanks, and the inner face's
+/// pressure acts at mid-height), and the face load may be relative to any uniform pressure (e.g. the film
+/// solver's p_cav: a uniform pressure over the face acts at its middle, with no moment).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TwistLoads {
     /// Gas pressure above the ring, Pa (on the upper flank, model of [`RingGeometry::gas_axial_force`]).
@@ -552,7 +553,7 @@ pub struct TwistLoads {
     /// part of the flanks).
     pub p_behind: f64,
     /// Film + asperity force of the liner on the running face, N, pushing the ring inward (whole ring:
-    /// per-width load × π D), in the same pressure reference.
+    /// per-width load × π D), relative to any uniform pressure.
     pub face_load: f64,
     /// Centre of `face_load` from the face's top edge, m (as `FilmOutputs::load_centre`; b/2 if unknown).
     pub face_load_centre: f64,
@@ -905,6 +906,33 @@ mod tests {
         l.friction = 200.0;
         let d = g.twist(&l).angle - g.pre_twist;
         assert!((d - 200.0 * g.width / 2.0 / k).abs() < 1e-15 && d > 0.0);
+    }
+
+    #[test]
+    fn twist_does_not_depend_on_pressure_references() {
+        let g = RingGeometry::top_ring();
+        let (w_g, x_g) = (900.0, 0.35 * g.height);
+        let mut l = no_loads(0.0);
+        l.p_above = 80e5;
+        l.p_below = 20e5;
+        l.p_behind = 70e5;
+        l.face_load = w_g;
+        l.face_load_centre = x_g;
+        l.friction = -40.0;
+        let t0 = g.twist(&l).angle;
+        // gauge -> absolute gas pressures, and the face load relative to p_ref -> absolute
+        let p_ref = 20e5;
+        let extra = p_ref * g.height * PI * g.bore;
+        let mut m = l;
+        m.p_above += 1e5;
+        m.p_below += 1e5;
+        m.p_behind += 1e5;
+        m.face_load = w_g + extra;
+        m.face_load_centre = (w_g * x_g + extra * g.height / 2.0) / (w_g + extra);
+        let t1 = g.twist(&m).angle;
+        // rounding of moments ~ 1e5 Pa × mm² levers against a net ~ 1 N m
+        assert!((t1 - t0).abs() < 1e-9 * t0.abs().max(1e-3), "{t0} vs {t1}");
+        assert!(t0 != g.pre_twist);
     }
 
     #[test]
