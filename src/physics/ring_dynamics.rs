@@ -731,9 +731,10 @@ mod tests {
         ramp_run(1e-5, true);
     }
 
-    /// Quasi-static squeeze of the flank gap under a constant load F: F = μ L w³ (−ḣ)/h³ gives
-    /// h(t)^-2 = h0^-2 + 2 F t / (μ L w³).
-    fn squeeze_run(dt: f64) -> (f64, f64) {
+    /// Quasi-static squeeze of the flank gap under a constant load F. Flooded: F = μ L w³ (−ḣ)/h³ gives
+    /// h^-2 = h0^-2 + 2 F t / (μ L w³). Partly filled (oil layer h_o < h: band w h_o / h):
+    /// F = μ L w³ h_o³ (−ḣ)/h⁶ gives h^-5 = h0^-5 + 5 F t / (μ L w³ h_o³).
+    fn squeeze_run(dt: f64, oil_film: f64, t_end: f64) -> (f64, f64) {
         let mut g = RingGeometry::top_ring();
         g.mass = 1e-6; // inertia time m/C ~ 1e-11 s: the quasi-static closed form holds
         g.flank_roughness = 0.0;
@@ -745,40 +746,56 @@ mod tests {
         let mut f = quiet(1e5);
         f.extra = -force;
         f.mu_oil = mu;
-        f.oil_film = 1.0;
-        let t_end = 0.06;
+        f.oil_film = oil_film;
         let n = (t_end / dt).round() as usize;
         for _ in 0..n {
             let st = s.step_detailed(&f, dt);
-            // quasi-static: the squeeze film carries the load (m a is ~1e-6 N here)
-            assert!((st.flank_support - force).abs() < 1e-6 * force, "{}", st.flank_support);
+            // quasi-static: the squeeze film carries the load (m Δv/dt of 1e-6 kg stays below 1 % of F, the
+            // first step of the fast partly-filled case being the largest)
+            assert!((st.flank_support - force).abs() < 1e-2 * force, "{}", st.flank_support);
             assert_eq!(st.flank_reaction, 0.0);
         }
         assert_eq!(s.gaps().0, s.y);
         let w = g.flank_overlap();
         let l = g.overlap_circumference();
-        let exact = (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5);
+        let exact = if oil_film >= h0 {
+            (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5)
+        } else {
+            (h0.powi(-5) + 5.0 * force * t_end / (mu * l * w.powi(3) * oil_film.powi(3))).powf(-0.2)
+        };
+        assert!(
+            exact > (if oil_film < h0 { oil_film } else { 0.0 }) && exact < 0.5 * h0,
+            "the case squeezes well: {exact}"
+        );
         (s.y, exact)
     }
 
     #[test]
     fn squeeze_approach_matches_closed_form() {
-        let (y1, ex) = squeeze_run(2e-4);
-        let (y2, _) = squeeze_run(1e-4);
-        let (y3, _) = squeeze_run(0.5e-4);
-        let e = |y: f64| (y - ex).abs() / ex;
-        // first order: each halving about halves the error
-        assert!(
-            e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
-            "{} {} {}",
-            e(y1),
-            e(y2),
-            e(y3)
-        );
-        // Richardson extrapolation of the two finest removes the O(dt) term
-        let rich = 2.0 * y3 - y2;
-        assert!((rich - ex).abs() / ex < 1e-4, "{rich} vs {ex}");
-        assert!(ex < 8e-6 && ex > 4e-6, "the case squeezes from 20 to ~5 um: {ex}");
+        // flooded (20 -> ~5 um in 60 ms) and partly filled (2 um oil layer, 20 -> ~5 um in 1.8 ms)
+        for (oil, t_end, dt) in [(1.0, 0.06, 2e-4), (2e-6, 1.8e-3, 6e-6)] {
+            let (y1, ex) = squeeze_run(dt, oil, t_end);
+            let (y2, _) = squeeze_run(dt / 2.0, oil, t_end);
+            let (y3, _) = squeeze_run(dt / 4.0, oil, t_end);
+            let e = |y: f64| (y - ex).abs() / ex;
+            // first order: each halving about halves the error
+            assert!(
+                e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
+                "{} {} {}",
+                e(y1),
+                e(y2),
+                e(y3)
+            );
+            // Richardson extrapolation of the two finest removes the O(dt) term
+            let rich = 2.0 * y3 - y2;
+            assert!(
+                (rich - ex).abs() / ex < 1e-4,
+                "oil {oil}: {rich} vs {ex} ({} {} {})",
+                e(y1),
+                e(y2),
+                e(y3)
+            );
+        }
     }
 
     #[test]
