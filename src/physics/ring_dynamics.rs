@@ -778,6 +778,13 @@ mod tests {
             let (y2, _) = squeeze_run(dt / 2.0, oil, t_end);
             let (y3, _) = squeeze_run(dt / 4.0, oil, t_end);
             let e = |y: f64| (y - ex).abs() / ex;
+            eprintln!(
+                "squeeze, oil {oil} m: rel. errors {:.2e} {:.2e} {:.2e}, Richardson {:.1e}",
+                e(y1),
+                e(y2),
+                e(y3),
+                e(2.0 * y3 - y2)
+            );
             // first order: each halving about halves the error
             assert!(
                 e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
