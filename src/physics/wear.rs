@@ -124,6 +124,22 @@ impl RingWear {
         self.time
     }
 
+    /// Wear load per face cell, W/m² (thesis 2.18: the Archard integral over the simulated time; 0 before
+    /// any time has passed).
+    pub fn wear_load(&self) -> Vec<f64> {
+        let t = self.time;
+        self.integral
+            .iter()
+            .map(|&i| if t > 0.0 { i / t } else { 0.0 })
+            .collect()
+    }
+
+    /// Forget what was gathered (e.g. to keep only the last, periodic cycle).
+    pub fn reset(&mut self) {
+        self.integral.iter_mut().for_each(|v| *v = 0.0);
+        self.time = 0.0;
+    }
+
     /// Wear depth per face cell after a running time `t_acc` s (thesis 2.19), m. Add it to the face profile
     /// (the worn face recedes: a larger gap) and re-zero the profile's minimum.
     pub fn depth(&self, t_acc: f64) -> Vec<f64> {
@@ -257,6 +273,22 @@ impl LinerWear {
         self.time
     }
 
+    /// Wear load per bin, W/m² (thesis 2.18 over the simulated time; 0 before any time has passed).
+    pub fn wear_load(&self) -> Vec<f64> {
+        let t = self.time;
+        self.integral
+            .iter()
+            .map(|&i| if t > 0.0 { i / t } else { 0.0 })
+            .collect()
+    }
+
+    /// Forget what was gathered, including the lost part and the time.
+    pub fn reset(&mut self) {
+        self.integral.iter_mut().for_each(|v| *v = 0.0);
+        self.lost = 0.0;
+        self.time = 0.0;
+    }
+
     /// Bin centre positions, m.
     pub fn centres(&self) -> Vec<f64> {
         (0..self.integral.len())
@@ -337,6 +369,9 @@ mod tests {
         let expect = 1e-6 / 3e9 * p * mu * u * t_acc;
         for h in r.depth(t_acc) {
             assert!((h - expect).abs() < 1e-12 * expect, "{h} vs {expect}");
+        }
+        for w in r.wear_load() {
+            assert!((w - p * mu * u).abs() < 1e-12 * p * mu * u);
         }
         // uniform wear leaves the face shape unchanged
         let prof: Vec<f64> = (0..10).map(|i| 1e-6 * (i as f64 - 4.5).powi(2)).collect();
@@ -483,5 +518,7 @@ mod tests {
             Err(WearError::Invalid { what: "hardness", .. })
         ));
         assert!(LinerWear::new(law, 0.0, 0.0, 10).is_err());
+        l.reset();
+        assert!(l.integral().iter().all(|&v| v == 0.0) && l.time() == 0.0 && l.wear_load()[4] == 0.0);
     }
 }
