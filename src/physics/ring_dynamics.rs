@@ -59,7 +59,9 @@ pub struct RingGeometry {
     pub youngs_modulus: f64,
     /// Axial clearance c = groove height − ring height, m: the range of the lift y.
     pub groove_clearance: f64,
-    /// Radial groove depth d measured from the bore (liner) to the groove root, m (> width).
+    /// Radial groove depth d measured from the bore (liner) to the groove root, m (> width, so the whole
+    /// overlap w faces the groove flank); it sets the gas volume behind the ring
+    /// ([`RingGeometry::groove_volume_behind`]).
     pub groove_depth: f64,
     /// Radial clearance between the piston land and the liner at this groove, m: the outer part of each
     /// flank of this width faces the land gap, the rest (the overlap w = a − land clearance) faces the
@@ -210,6 +212,13 @@ impl RingGeometry {
             chk("twist_stiffness", k, k > 0.0, "twist stiffness must be > 0 N m/rad")?;
         }
         Ok(())
+    }
+
+    /// Gas volume behind the ring in its groove, m³: the annulus between the ring's inner face (D/2 − a) and
+    /// the groove root (D/2 − d) over the groove height b + c.
+    pub fn groove_volume_behind(&self) -> f64 {
+        let (ri, rg) = (0.5 * self.bore - self.width, 0.5 * self.bore - self.groove_depth);
+        PI * (ri * ri - rg * rg) * (self.height + self.groove_clearance)
     }
 
     /// Ring mass per unit bore circumference, kg/m: m / (π D).
@@ -1026,6 +1035,13 @@ mod tests {
             assert!(g.mass > 0.02 && g.mass < 0.1, "{}", g.mass);
         }
         let mut g = RingGeometry::top_ring();
+        // groove volume behind: 2π r_mid Δr (b + c), exact for an annulus at its mid radius
+        let vb = 2.0 * PI * (g.bore / 2.0 - g.width - 0.3e-3) * 0.6e-3 * (g.height + g.groove_clearance);
+        assert!(
+            (g.groove_volume_behind() - vb).abs() < 1e-12 * vb,
+            "{} vs {vb}",
+            g.groove_volume_behind()
+        );
         g.twist_stiffness_override = Some(123.0);
         assert_eq!(g.twist_stiffness(), 123.0);
         g.twist_stiffness_override = Some(-1.0);
