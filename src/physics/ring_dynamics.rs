@@ -59,7 +59,9 @@ pub struct RingGeometry {
     pub youngs_modulus: f64,
     /// Axial clearance c = groove height − ring height, m: the range of the lift y.
     pub groove_clearance: f64,
-    /// Radial groove depth d measured from the bore (liner) to the groove root, m (> width).
+    /// Radial groove depth d measured from the bore (liner) to the groove root, m (> width, so the whole
+    /// overlap w faces the groove flank); it sets the gas volume behind the ring
+    /// ([`RingGeometry::groove_volume_behind`]).
     pub groove_depth: f64,
     /// Radial clearance between the piston land and the liner at this groove, m: the outer part of each
     /// flank of this width faces the land gap, the rest (the overlap w = a − land clearance) faces the
@@ -70,6 +72,10 @@ pub struct RingGeometry {
     /// Combined RMS roughness of the ring and groove flanks, m: the squeeze gap is (nominal gap + this),
     /// so a ring can reach the flank in finite time (oil escapes through the roughness valleys).
     pub flank_roughness: f64,
+    /// Twist stiffness K_ξ of the whole ring, N m/rad, when given (measured, or from an FE model of a
+    /// non-rectangular section); `None`: from E and the rectangular section
+    /// ([`RingGeometry::twist_stiffness`]).
+    pub twist_stiffness_override: Option<f64>,
 }
 
 /// Steel/iron ring mass from the section: m = ρ b a π (D − a).
@@ -97,6 +103,7 @@ impl RingGeometry {
             land_clearance: 0.5e-3,
             pre_twist: 0.0,
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -118,6 +125,7 @@ impl RingGeometry {
             land_clearance: 0.3e-3,
             pre_twist: 0.3f64.to_radians(),
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -139,6 +147,7 @@ impl RingGeometry {
             land_clearance: 0.3e-3,
             pre_twist: 0.0,
             flank_roughness: 0.5e-6,
+            twist_stiffness_override: None,
         }
     }
 
@@ -198,7 +207,23 @@ impl RingGeometry {
             self.flank_roughness,
             self.flank_roughness >= 0.0,
             "flank roughness must be >= 0 m",
-        )
+        )?;
+        if let Some(k) = self.twist_stiffness_override {
+            chk("twist_stiffness", k, k > 0.0, "twist stiffness must be > 0 N m/rad")?;
+        }
+        Ok(())
+    }
+
+    /// Gas volume behind the ring in its groove, m³: the annulus between the ring's inner face (D/2 − a) and
+    /// the groove root (D/2 − d) over the groove height b + c.
+    pub fn groove_volume_behind(&self) -> f64 {
+        let (ri, rg) = (0.5 * self.bore - self.width, 0.5 * self.bore - self.groove_depth);
+        PI * (ri * ri - rg * rg) * (self.height + self.groove_clearance)
+    }
+
+    /// Ring mass per unit bore circumference, kg/m: m / (π D).
+    pub fn mass_per_width(&self) -> f64 {
+        self.mass / (PI * self.bore)
     }
 
     /// Radial width of each flank overlapping the groove flank, w = a − land clearance, m.
@@ -216,16 +241,20 @@ impl RingGeometry {
         0.5 * (self.bore - self.width)
     }
 
-    /// Twist stiffness of the whole ring K_ξ, N m/rad: the total distributed moment per radian of a rigid
-    /// section rotation, from the hoop-strain energy U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so
-    /// K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring limit is 2π E I / R_c with I = a b³/12 (Timoshenko,
-    /// Strength of Materials II, ring twisted by uniformly distributed couples).
+    /// Twist stiffness of the whole ring K_ξ, N m/rad (the override if set, else): the total distributed
+    /// moment per radian of a rigid section rotation, from the hoop-strain energy
+    /// U = π E ξ² b³ ln(r_o/r_i) / 12 (ε = −ξ Δz / r), so K_ξ = π E b³ ln(D / (D − 2a)) / 6. Its thin-ring
+    /// limit is 2π E I / R_c with I = a b³/12 (Timoshenko, Strength of Materials II, ring twisted by
+    /// uniformly distributed couples).
     ///
     /// Thesis 2.31 prints π D E b³ ln(D/(D − 2a)) / (6 (D − a)), i.e. this value times D/(D − a) (1.04 for
     /// the default top ring): it scales the per-centroid-length stiffness by the bore circumference; see
     /// [`Self::twist_stiffness_thesis`]. The moment balance here integrates every force over its own
     /// surface, which is consistent with the energy form.
     pub fn twist_stiffness(&self) -> f64 {
+        if let Some(k) = self.twist_stiffness_override {
+            return k;
+        }
         PI * self.youngs_modulus * self.height.powi(3) * (self.bore / (self.bore - 2.0 * self.width)).ln() / 6.0
     }
 
@@ -285,20 +314,37 @@ impl RingGeometry {
     /// the force on the ring is −C ẏ with C = μ L w_e³ / h³ (L: overlap circumference). h = gap + flank
     /// roughness. A partly filled gap keeps its oil volume as a band of width w_e = w min(1, oil_film / h)
     /// (continuous at the filling point). The opening gap cavitates and gives no suction (only the closing
-    /// gap is passed here). Fully flooded, the last micrometres of an approach are slow (C ∝ h⁻³; the
-    /// default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close from 2 σ_f to σ_f), so an oiled ring rests on
-    /// the squeeze film a micrometre or so above the flank: its flank reaction is then 0 and the load is
-    /// carried by [`AxialStep::damping`].
+    /// gap is passed here). The sliding term 6 μ U ∂h/∂x of 2.29 vanishes: the flanks are parallel and do
+    /// not slide on each other (no ring rotation in 2D). Fully flooded, the last micrometres of an
+    /// approach are slow (C ∝ h⁻³; the default top ring under 1 kN with μ = 0.01 Pa s needs ~0.5 s to close
+    /// from 2 σ_f to σ_f), so an oiled ring rests on the squeeze film a micrometre or so above the flank:
+    /// its flank reaction is then 0 and the load is carried by [`AxialStep::damping`] (see
+    /// [`AxialStep::flank_support`]).
     pub fn squeeze_coefficient(&self, gap: f64, oil_film: f64, mu: f64) -> f64 {
+        self.squeeze_with_slope(gap, oil_film, mu).0
+    }
+
+    /// (C, −d ln C / d gap) of [`Self::squeeze_coefficient`]: C ∝ h⁻³ flooded, ∝ h⁻⁶ partly filled,
+    /// constant once the nominal gap is closed.
+    fn squeeze_with_slope(&self, gap: f64, oil_film: f64, mu: f64) -> (f64, f64) {
         if !(oil_film > 0.0 && mu > 0.0) {
-            return 0.0;
+            return (0.0, 0.0);
         }
         let h = gap.max(0.0) + self.flank_roughness;
         if h <= 0.0 {
-            return f64::INFINITY;
+            return (f64::INFINITY, 0.0);
         }
-        let we = self.flank_overlap() * (oil_film / h).min(1.0);
-        mu * self.overlap_circumference() * we.powi(3) / h.powi(3)
+        let fill = oil_film / h;
+        let we = self.flank_overlap() * fill.min(1.0);
+        let c = mu * self.overlap_circumference() * we.powi(3) / h.powi(3);
+        let n = if gap <= 0.0 {
+            0.0
+        } else if fill >= 1.0 {
+            3.0
+        } else {
+            6.0
+        };
+        (c, n / h)
     }
 }
 
@@ -336,6 +382,10 @@ pub struct AxialStep {
     pub flank_reaction: f64,
     /// Squeeze damping force at the end of the step, N, positive upward.
     pub damping: f64,
+    /// Force the groove transmits to the ring through a flank, N: `flank_reaction + damping` (> 0 from
+    /// below). A ring floating on the squeeze film a micrometre above a flank is carried by the film, not
+    /// by contact: pass this to [`TwistLoads::flank_reaction`].
+    pub flank_support: f64,
     /// Sum of gas, inertia, friction, gravity and extra forces, N, positive upward.
     pub external: f64,
     /// Whether the ring hit a flank during this step (its velocity was set to zero: inelastic impact).
@@ -373,6 +423,12 @@ impl AxialState {
         self.y / self.geometry.groove_clearance
     }
 
+    /// Axial gaps (lower, upper) between the ring flanks and the groove flanks, m: (y, c − y), for the
+    /// groove-clearance orifices of the gas network.
+    pub fn gaps(&self) -> (f64, f64) {
+        (self.y, self.geometry.groove_clearance - self.y)
+    }
+
     /// External (non-damping) axial force, N, upward: gas (flank model of
     /// [`RingGeometry::gas_axial_force`]) + inertia m a_piston (2.25 in the piston frame) + friction −
     /// m g + extra.
@@ -399,10 +455,10 @@ impl AxialState {
     /// Advance by `dt` (s) with the forces `f` and return the lift fraction in [0, 1].
     ///
     /// Scheme: implicit Euler, m (v' − v) = dt (F_ext + F_d(y + dt v', v')), y' = y + dt v'. The residual
-    /// is monotone in v' (d/dv' of C(y(v')) v' > 0 for the closing gap), so its root is found by bisection
-    /// in [0, v + dt F_ext / m] — unconditionally stable however stiff the squeeze term. If y' leaves
+    /// is monotone in v' (d/dv' of C(y(v')) v' > 0 for the closing gap), so its root is found by safeguarded
+    /// Newton in [0, v + dt F_ext / m] — unconditionally stable however stiff the squeeze term. If y' leaves
     /// [0, c] the ring lands on that flank with v' = 0 (inelastic impact: no bounce-through, no energy
-    /// gain).
+    /// gain). A non-positive or non-finite `dt`, or non-finite forces, leave the state unchanged.
     pub fn step(&mut self, f: &AxialForces, dt: f64) -> f64 {
         self.step_detailed(f, dt).lift
     }
@@ -415,27 +471,49 @@ impl AxialState {
         let (y0, v0) = (self.y, self.v);
         let mut impact = false;
         if dt > 0.0 && dt.is_finite() && fe.is_finite() {
-            let res = |v: f64| m * (v - v0) - dt * (fe + self.damping(y0 + dt * v, v, f));
             let v_free = v0 + dt * fe / m;
+            // residual m (v − v0) − dt (F_ext − C v) and its slope m + dt d(C v)/dv, C at the closing gap
+            // of y0 + dt v (d(Cv)/dv = C (1 + n |v| dt / h) > 0: monotone)
+            let cl = self.geometry.groove_clearance;
+            let res = |v: f64| -> (f64, f64) {
+                let gap = if v > 0.0 { cl - y0 - dt * v } else { y0 + dt * v };
+                let (cc, slope) = if v == 0.0 {
+                    (0.0, 0.0)
+                } else {
+                    self.geometry.squeeze_with_slope(gap, f.oil_film, f.mu_oil)
+                };
+                let r = m * (v - v0) - dt * fe + dt * cc * v;
+                (r, m + dt * cc * (1.0 + slope * v.abs() * dt))
+            };
             // root between 0 and v_free (damping only takes speed away, and has the sign of v)
             let (mut lo, mut hi) = if v_free >= 0.0 { (0.0, v_free) } else { (v_free, 0.0) };
-            let v_new = if res(lo) >= 0.0 {
+            let v_new = if res(lo).0 >= 0.0 {
                 lo
-            } else if res(hi) <= 0.0 {
+            } else if res(hi).0 <= 0.0 {
                 hi
             } else {
+                // safeguarded Newton: Newton steps inside the bracket, bisection otherwise
+                let mut v = 0.5 * (lo + hi);
                 for _ in 0..200 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
+                    let (r, d) = res(v);
+                    if r < 0.0 {
+                        lo = v;
+                    } else if r > 0.0 {
+                        hi = v;
+                    } else {
                         break;
                     }
-                    if res(mid) < 0.0 {
-                        lo = mid;
-                    } else {
-                        hi = mid;
+                    let mut vn = v - r / d;
+                    if !(vn > lo && vn < hi) {
+                        vn = 0.5 * (lo + hi);
+                    }
+                    let done = (vn - v).abs() <= 1e-14 * vn.abs() || hi - lo <= 1e-15 * lo.abs().max(hi.abs());
+                    v = vn;
+                    if done {
+                        break;
                     }
                 }
-                0.5 * (lo + hi)
+                v
             };
             let y_new = y0 + dt * v_new;
             if y_new <= 0.0 {
@@ -463,15 +541,17 @@ impl AxialState {
             lift: self.lift(),
             flank_reaction,
             damping,
+            flank_support: flank_reaction + damping,
             external: fe,
             impact,
         }
     }
 }
 
-/// Loads of the static twist balance (thesis 2.30). All pressures must share one reference (absolute, or
-/// gauge relative to the same pressure as the face load): a uniform pressure on the closed section gives
-/// no moment, so only the reference's consistency matters.
+/// Loads of the static twist balance (thesis 2.30). Pressure references do not matter: the gas pressures
+/// may be absolute or gauge (a common offset cancels between the two flanks, and the inner face's
+/// pressure acts at mid-height), and the face load may be relative to any uniform pressure (e.g. the film
+/// solver's p_cav: a uniform pressure over the face acts at its middle, with no moment).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TwistLoads {
     /// Gas pressure above the ring, Pa (on the upper flank, model of [`RingGeometry::gas_axial_force`]).
@@ -482,14 +562,15 @@ pub struct TwistLoads {
     /// part of the flanks).
     pub p_behind: f64,
     /// Film + asperity force of the liner on the running face, N, pushing the ring inward (whole ring:
-    /// per-width load × π D), in the same pressure reference.
+    /// per-width load × π D), relative to any uniform pressure.
     pub face_load: f64,
     /// Centre of `face_load` from the face's top edge, m (as `FilmOutputs::load_centre`; b/2 if unknown).
     pub face_load_centre: f64,
     /// Axial friction force of the liner on the face, N, positive upward (acts at r = D/2).
     pub friction: f64,
-    /// Flank reaction from the axial step, N (> 0 lower flank pushes up, < 0 upper flank pushes down,
-    /// 0 floating; [`AxialStep::flank_reaction`]).
+    /// Force through a flank from the axial step, N (> 0 lower flank pushes up, < 0 upper flank pushes
+    /// down, 0 floating): [`AxialStep::flank_support`] (contact reaction + squeeze film), treated as acting
+    /// anywhere between the overlap's edges.
     pub flank_reaction: f64,
     /// Any further moment about the centroid, N m, positive as ξ.
     pub extra_moment: f64,
@@ -659,9 +740,10 @@ mod tests {
         ramp_run(1e-5, true);
     }
 
-    /// Quasi-static squeeze of the flank gap under a constant load F: F = μ L w³ (−ḣ)/h³ gives
-    /// h(t)^-2 = h0^-2 + 2 F t / (μ L w³).
-    fn squeeze_run(dt: f64) -> (f64, f64) {
+    /// Quasi-static squeeze of the flank gap under a constant load F. Flooded: F = μ L w³ (−ḣ)/h³ gives
+    /// h^-2 = h0^-2 + 2 F t / (μ L w³). Partly filled (oil layer h_o < h: band w h_o / h):
+    /// F = μ L w³ h_o³ (−ḣ)/h⁶ gives h^-5 = h0^-5 + 5 F t / (μ L w³ h_o³).
+    fn squeeze_run(dt: f64, oil_film: f64, t_end: f64) -> (f64, f64) {
         let mut g = RingGeometry::top_ring();
         g.mass = 1e-6; // inertia time m/C ~ 1e-11 s: the quasi-static closed form holds
         g.flank_roughness = 0.0;
@@ -673,36 +755,63 @@ mod tests {
         let mut f = quiet(1e5);
         f.extra = -force;
         f.mu_oil = mu;
-        f.oil_film = 1.0;
-        let t_end = 0.06;
+        f.oil_film = oil_film;
         let n = (t_end / dt).round() as usize;
         for _ in 0..n {
-            s.step(&f, dt);
+            let st = s.step_detailed(&f, dt);
+            // quasi-static: the squeeze film carries the load (m Δv/dt of 1e-6 kg stays below 1 % of F, the
+            // first step of the fast partly-filled case being the largest)
+            assert!((st.flank_support - force).abs() < 1e-2 * force, "{}", st.flank_support);
+            assert_eq!(st.flank_reaction, 0.0);
         }
+        assert_eq!(s.gaps().0, s.y);
         let w = g.flank_overlap();
         let l = g.overlap_circumference();
-        let exact = (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5);
+        let exact = if oil_film >= h0 {
+            (h0.powi(-2) + 2.0 * force * t_end / (mu * l * w.powi(3))).powf(-0.5)
+        } else {
+            (h0.powi(-5) + 5.0 * force * t_end / (mu * l * w.powi(3) * oil_film.powi(3))).powf(-0.2)
+        };
+        assert!(
+            exact > (if oil_film < h0 { oil_film } else { 0.0 }) && exact < 0.5 * h0,
+            "the case squeezes well: {exact}"
+        );
         (s.y, exact)
     }
 
     #[test]
     fn squeeze_approach_matches_closed_form() {
-        let (y1, ex) = squeeze_run(2e-4);
-        let (y2, _) = squeeze_run(1e-4);
-        let (y3, _) = squeeze_run(0.5e-4);
-        let e = |y: f64| (y - ex).abs() / ex;
-        // first order: each halving about halves the error
-        assert!(
-            e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
-            "{} {} {}",
-            e(y1),
-            e(y2),
-            e(y3)
-        );
-        // Richardson extrapolation of the two finest removes the O(dt) term
-        let rich = 2.0 * y3 - y2;
-        assert!((rich - ex).abs() / ex < 1e-4, "{rich} vs {ex}");
-        assert!(ex < 8e-6 && ex > 4e-6, "the case squeezes from 20 to ~5 um: {ex}");
+        // flooded (20 -> ~5 um in 60 ms) and partly filled (2 um oil layer, 20 -> ~5 um in 1.8 ms)
+        for (oil, t_end, dt) in [(1.0, 0.06, 2e-4), (2e-6, 1.8e-3, 6e-6)] {
+            let (y1, ex) = squeeze_run(dt, oil, t_end);
+            let (y2, _) = squeeze_run(dt / 2.0, oil, t_end);
+            let (y3, _) = squeeze_run(dt / 4.0, oil, t_end);
+            let e = |y: f64| (y - ex).abs() / ex;
+            eprintln!(
+                "squeeze, oil {oil} m: rel. errors {:.2e} {:.2e} {:.2e}, Richardson {:.1e}",
+                e(y1),
+                e(y2),
+                e(y3),
+                e(2.0 * y3 - y2)
+            );
+            // first order: each halving about halves the error
+            assert!(
+                e(y2) < 0.6 * e(y1) && e(y3) < 0.6 * e(y2),
+                "{} {} {}",
+                e(y1),
+                e(y2),
+                e(y3)
+            );
+            // Richardson extrapolation of the two finest removes the O(dt) term
+            let rich = 2.0 * y3 - y2;
+            assert!(
+                (rich - ex).abs() / ex < 1e-4,
+                "oil {oil}: {rich} vs {ex} ({} {} {})",
+                e(y1),
+                e(y2),
+                e(y3)
+            );
+        }
     }
 
     #[test]
@@ -833,6 +942,33 @@ mod tests {
     }
 
     #[test]
+    fn twist_does_not_depend_on_pressure_references() {
+        let g = RingGeometry::top_ring();
+        let (w_g, x_g) = (900.0, 0.35 * g.height);
+        let mut l = no_loads(0.0);
+        l.p_above = 80e5;
+        l.p_below = 20e5;
+        l.p_behind = 70e5;
+        l.face_load = w_g;
+        l.face_load_centre = x_g;
+        l.friction = -40.0;
+        let t0 = g.twist(&l).angle;
+        // gauge -> absolute gas pressures, and the face load relative to p_ref -> absolute
+        let p_ref = 20e5;
+        let extra = p_ref * g.height * PI * g.bore;
+        let mut m = l;
+        m.p_above += 1e5;
+        m.p_below += 1e5;
+        m.p_behind += 1e5;
+        m.face_load = w_g + extra;
+        m.face_load_centre = (w_g * x_g + extra * g.height / 2.0) / (w_g + extra);
+        let t1 = g.twist(&m).angle;
+        // rounding of moments ~ 1e5 Pa × mm² levers against a net ~ 1 N m
+        assert!((t1 - t0).abs() < 1e-9 * t0.abs().max(1e-3), "{t0} vs {t1}");
+        assert!(t0 != g.pre_twist);
+    }
+
+    #[test]
     fn twist_gas_moment_matches_hand_integral() {
         // p_above = p_behind on the upper flank (uniform), p_below outside rising linearly to p_behind inside
         // on the lower flank: M = ∫ (p_low − p_up)(r − r_c) 2π r dr, by hand for the linear part.
@@ -847,7 +983,8 @@ mod tests {
         let w = rm - ri;
         // outer annulus: (pb − pa) ∫ (r − rc) 2π r dr
         let i1 = |r0: f64, r1: f64| 2.0 * PI * ((r1.powi(3) - r0.powi(3)) / 3.0 - rc * (r1 * r1 - r0 * r0) / 2.0);
-        // overlap deficit (pb − pa)(r − ri)/w: ∫ (r − ri)(r − rc) r dr = ∫ [r³ − (ri + rc) r² + ri rc r] dr
+        // overlap deficit (pb − pa)(r − ri)/w: ∫ (r − ri)(r − rc) r dr
+        //   = ∫ [r³ − (ri + rc) r² + ri rc r] dr
         let i2 = 2.0 * PI / w
             * ((rm.powi(4) - ri.powi(4)) / 4.0 - (ri + rc) * (rm.powi(3) - ri.powi(3)) / 3.0
                 + ri * rc * (rm * rm - ri * ri) / 2.0);
@@ -897,6 +1034,18 @@ mod tests {
             // heavy-duty ring masses are tens of grams
             assert!(g.mass > 0.02 && g.mass < 0.1, "{}", g.mass);
         }
+        let mut g = RingGeometry::top_ring();
+        // groove volume behind: 2π r_mid Δr (b + c), exact for an annulus at its mid radius
+        let vb = 2.0 * PI * (g.bore / 2.0 - g.width - 0.3e-3) * 0.6e-3 * (g.height + g.groove_clearance);
+        assert!(
+            (g.groove_volume_behind() - vb).abs() < 1e-12 * vb,
+            "{} vs {vb}",
+            g.groove_volume_behind()
+        );
+        g.twist_stiffness_override = Some(123.0);
+        assert_eq!(g.twist_stiffness(), 123.0);
+        g.twist_stiffness_override = Some(-1.0);
+        assert!(g.validate().is_err());
         let mut g = RingGeometry::top_ring();
         g.groove_depth = g.width;
         assert!(matches!(

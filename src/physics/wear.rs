@@ -124,6 +124,22 @@ impl RingWear {
         self.time
     }
 
+    /// Wear load per face cell, W/m² (thesis 2.18: the Archard integral over the simulated time; 0 before
+    /// any time has passed).
+    pub fn wear_load(&self) -> Vec<f64> {
+        let t = self.time;
+        self.integral
+            .iter()
+            .map(|&i| if t > 0.0 { i / t } else { 0.0 })
+            .collect()
+    }
+
+    /// Forget what was gathered (e.g. to keep only the last, periodic cycle).
+    pub fn reset(&mut self) {
+        self.integral.iter_mut().for_each(|v| *v = 0.0);
+        self.time = 0.0;
+    }
+
     /// Wear depth per face cell after a running time `t_acc` s (thesis 2.19), m. Add it to the face profile
     /// (the worn face recedes: a larger gap) and re-zero the profile's minimum.
     pub fn depth(&self, t_acc: f64) -> Vec<f64> {
@@ -131,6 +147,18 @@ impl RingWear {
             .iter()
             .map(|&i| self.law.depth(i, self.time, t_acc))
             .collect()
+    }
+
+    /// The worn face profile per cell, m: `profile[i]` + wear depth after `t_acc` s, shifted so that its
+    /// minimum is 0 (the film offset stays the minimum nominal gap). Cells beyond the shorter length are
+    /// dropped.
+    pub fn worn_profile(&self, profile: &[f64], t_acc: f64) -> Vec<f64> {
+        let mut out: Vec<f64> = profile.iter().zip(self.depth(t_acc)).map(|(p, d)| p + d).collect();
+        let lo = out.iter().cloned().fold(f64::INFINITY, f64::min);
+        if lo.is_finite() {
+            out.iter_mut().for_each(|v| *v -= lo);
+        }
+        out
     }
 
     /// Worn volume of the whole ring after `t_acc` s, m³: Σ depth dx × π D.
@@ -245,6 +273,22 @@ impl LinerWear {
         self.time
     }
 
+    /// Wear load per bin, W/m² (thesis 2.18 over the simulated time; 0 before any time has passed).
+    pub fn wear_load(&self) -> Vec<f64> {
+        let t = self.time;
+        self.integral
+            .iter()
+            .map(|&i| if t > 0.0 { i / t } else { 0.0 })
+            .collect()
+    }
+
+    /// Forget what was gathered, including the lost part and the time.
+    pub fn reset(&mut self) {
+        self.integral.iter_mut().for_each(|v| *v = 0.0);
+        self.lost = 0.0;
+        self.time = 0.0;
+    }
+
     /// Bin centre positions, m.
     pub fn centres(&self) -> Vec<f64> {
         (0..self.integral.len())
@@ -326,6 +370,14 @@ mod tests {
         for h in r.depth(t_acc) {
             assert!((h - expect).abs() < 1e-12 * expect, "{h} vs {expect}");
         }
+        for w in r.wear_load() {
+            assert!((w - p * mu * u).abs() < 1e-12 * p * mu * u);
+        }
+        // uniform wear leaves the face shape unchanged
+        let prof: Vec<f64> = (0..10).map(|i| 1e-6 * (i as f64 - 4.5).powi(2)).collect();
+        let worn = r.worn_profile(&prof, t_acc);
+        let lo = prof.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(worn.iter().zip(&prof).all(|(w, p)| (w - (p - lo)).abs() < 1e-18));
         assert!((acceleration_factor(t_acc, r.time()) - t_acc / (n as f64 * dt)).abs() < 1e-6);
     }
 
@@ -466,5 +518,7 @@ mod tests {
             Err(WearError::Invalid { what: "hardness", .. })
         ));
         assert!(LinerWear::new(law, 0.0, 0.0, 10).is_err());
+        l.reset();
+        assert!(l.integral().iter().all(|&v| v == 0.0) && l.time() == 0.0 && l.wear_load()[4] == 0.0);
     }
 }
