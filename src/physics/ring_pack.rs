@@ -51,7 +51,8 @@ impl AxialModel {
             AxialModel::Rigid(state) => (0.0, -state.external_force(forces)),
             AxialModel::Groove(state) => {
                 let s = state.step_detailed(forces, dt);
-                (s.lift, s.flank_reaction)
+                // contact plus squeeze film: what holds the ring against a flank for the twist balance
+                (s.lift, s.flank_support)
             }
         }
     }

@@ -157,6 +157,7 @@ fn ring_geometry(cfg: &ModelConfig, r: &RingSpec, land_clearance: f64) -> RingGe
         land_clearance,
         pre_twist: r.pre_twist,
         flank_roughness: 0.5e-6,
+        twist_stiffness_override: None,
     }
 }
 
