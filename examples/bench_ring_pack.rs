@@ -21,12 +21,27 @@ fn cpu_time() -> f64 {
 
 fn main() {
     let lp_index: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(5);
-    let cfg = ModelConfig::load(Path::new(&std::env::var("TOPO_PIPELINES").unwrap_or("pipelines".into()))).expect("pipelines/ loads");
+    let cfg = ModelConfig::load(Path::new(
+        &std::env::var("TOPO_PIPELINES").unwrap_or("pipelines".into()),
+    ))
+    .expect("pipelines/ loads");
     let lp = cfg.load_map[lp_index - 1].clone();
     let sigma = 0.4e-6;
     let model = build_model(&cfg, &lp, sigma).expect("model");
     let cyl = cylinder_model(&cfg, &lp).expect("cylinder");
-    let contact = GreenwoodTripp::new(std::env::var("GT_EBS").ok().and_then(|s| s.parse().ok()).unwrap_or(0.05), std::env::var("GT_SOB").ok().and_then(|s| s.parse().ok()).unwrap_or(0.01), sigma, 82.6e9).expect("gt");
+    let contact = GreenwoodTripp::new(
+        std::env::var("GT_EBS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0.05),
+        std::env::var("GT_SOB")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0.01),
+        sigma,
+        82.6e9,
+    )
+    .expect("gt");
     let (t0, c0) = (Instant::now(), cpu_time());
     let r = run_ring_pack(&model, cyl.as_ref(), &Smooth, &contact).expect("run");
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);

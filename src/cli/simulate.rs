@@ -78,7 +78,10 @@ fn stamp(out: &Path, stage: &str, hash: &str) -> anyhow::Result<()> {
 /// worst exit code.
 fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
     let has_scans = std::fs::read_dir(&a.surfaces_dir)
-        .map(|rd| rd.filter_map(|e| e.ok()).any(|e| topo::formats::is_supported(&e.path())))
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .any(|e| topo::formats::is_supported(&e.path()))
+        })
         .unwrap_or(false);
     if !has_scans {
         let code = synth::run(synth::Args {
@@ -116,7 +119,14 @@ fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
     }
     let char_cfg = PathBuf::from("pipelines/characterise.toml");
     let char_hash = hash_files(&[a.out.join(".stamps").join("ingest"), char_cfg.clone()]);
-    if a.force || !up_to_date(&a.out, "characterise", &char_hash, &["flow_factors.parquet", "contact_curves.parquet"]) {
+    if a.force
+        || !up_to_date(
+            &a.out,
+            "characterise",
+            &char_hash,
+            &["flow_factors.parquet", "contact_curves.parquet"],
+        )
+    {
         let code = characterise::run(characterise::Args {
             config: char_cfg,
             surfaces: vec![],
@@ -145,13 +155,21 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     }
     // Surfaces and their scan files from the ingest table.
     let table = a.out.join("surfaces.parquet");
-    let batch = topo::tables::read_parquet(&table).with_context(|| "reading the ingest table (run `topo ingest` first)")?;
+    let batch =
+        topo::tables::read_parquet(&table).with_context(|| "reading the ingest table (run `topo ingest` first)")?;
     let ids = topo::tables::column_str(&batch, "surface_id", &table)?;
     let sources = topo::tables::column_str(&batch, "source", &table)?;
     for s in &a.surfaces {
-        anyhow::ensure!(ids.contains(s), "surface {s} is not in {} (ingest it first)", table.display());
+        anyhow::ensure!(
+            ids.contains(s),
+            "surface {s} is not in {} (ingest it first)",
+            table.display()
+        );
     }
-    let chosen: Vec<&String> = ids.iter().filter(|id| a.surfaces.is_empty() || a.surfaces.contains(id)).collect();
+    let chosen: Vec<&String> = ids
+        .iter()
+        .filter(|id| a.surfaces.is_empty() || a.surfaces.contains(id))
+        .collect();
     let n_lp = cfg.load_map.len();
     for &n in &a.load_points {
         anyhow::ensure!(
@@ -160,10 +178,19 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             a.config.join("loadmap.toml").display()
         );
     }
-    let lps: Vec<usize> = if a.load_points.is_empty() { (1..=n_lp).collect() } else { a.load_points.clone() };
+    let lps: Vec<usize> = if a.load_points.is_empty() {
+        (1..=n_lp).collect()
+    } else {
+        a.load_points.clone()
+    };
     let cases: Vec<Case> = chosen
         .iter()
-        .flat_map(|id| lps.iter().map(|&lp| Case { surface: (*id).clone(), load_point: lp }))
+        .flat_map(|id| {
+            lps.iter().map(|&lp| Case {
+                surface: (*id).clone(),
+                load_point: lp,
+            })
+        })
         .collect();
     let shard = match &a.shard {
         Some(s) => Some(Shard::parse(s)?),
@@ -171,7 +198,13 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     };
     let cases = match shard {
         Some(s) => {
-            println!("shard {}/{}: {} of {} cases", s.k, s.n, s.select(&cases).len(), cases.len());
+            println!(
+                "shard {}/{}: {} of {} cases",
+                s.k,
+                s.n,
+                s.select(&cases).len(),
+                cases.len()
+            );
             s.select(&cases)
         }
         None => cases,
@@ -185,7 +218,12 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let pb = progress::bar(cases.len() as u64, "simulate", a.quiet);
     let t1 = std::time::Instant::now();
     let report = run_cases(&cfg, &cases, &inputs, &|c, skipped| {
-        pb.set_message(format!("{} lp{}{}", c.surface, c.load_point, if skipped { " (up to date)" } else { "" }));
+        pb.set_message(format!(
+            "{} lp{}{}",
+            c.surface,
+            c.load_point,
+            if skipped { " (up to date)" } else { "" }
+        ));
         pb.inc(1);
     })?;
     pb.finish_and_clear();
@@ -248,13 +286,21 @@ fn copy_tree(from: &Path, to: &Path) -> anyhow::Result<usize> {
 pub fn merge(a: MergeArgs) -> anyhow::Result<ExitCode> {
     let mut files = 0;
     for d in &a.from {
-        anyhow::ensure!(d.join("cases").is_dir(), "{}: no cases/ folder (not a `topo simulate` output)", d.display());
+        anyhow::ensure!(
+            d.join("cases").is_dir(),
+            "{}: no cases/ folder (not a `topo simulate` output)",
+            d.display()
+        );
         if d.canonicalize().ok() != a.out.canonicalize().ok() {
             files += copy_tree(&d.join("traces"), &a.out.join("traces"))?;
             files += copy_tree(&d.join("cases"), &a.out.join("cases"))?;
         }
     }
     let rows = assemble_summary(&a.from, &a.out)?;
-    println!("merged {} shards: {rows} summary rows, {files} files copied -> {}", a.from.len(), a.out.display());
+    println!(
+        "merged {} shards: {rows} summary rows, {files} files copied -> {}",
+        a.from.len(),
+        a.out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }

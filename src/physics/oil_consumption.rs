@@ -136,7 +136,7 @@ mod tests {
         assert!((e.saturation_pressure(473.15) - 10.0).abs() < 1e-12);
         // ln(p2/p1) = -ΔH/R (1/T2 - 1/T1): 100 kJ/mol between 450 and 500 K.
         let ratio = e.saturation_pressure(500.0) / e.saturation_pressure(450.0);
-        let expect = (1.0e5 / 8.314_462_618 * (1.0 / 450.0 - 1.0 / 500.0)).exp();
+        let expect = (1.0e5f64 / 8.314_462_618 * (1.0 / 450.0 - 1.0 / 500.0)).exp();
         assert!((ratio / expect - 1.0).abs() < 1e-12);
         // 2.22 by hand at 200 °C: 0.02 / (8.3145/0.4 * 473.15) * 10 = 2.0335e-5 kg/(m² s).
         let f = e.flux(473.15);

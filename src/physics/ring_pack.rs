@@ -15,8 +15,7 @@
 use crate::physics::cylinder::CylinderPressure;
 use crate::physics::gas::ring_pack::{groove, CRANKCASE, LAND_2, LAND_3, TOP_LAND};
 use crate::physics::gas::{
-    normal_litres_per_minute, EndGapThermal, GasError, GasProperties, RingPackGas, RingPackGeometry,
-    RingPackInputs,
+    normal_litres_per_minute, EndGapThermal, GasError, GasProperties, RingPackGas, RingPackGeometry, RingPackInputs,
 };
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::liner_film::LinerFilm;
@@ -130,6 +129,8 @@ pub struct RingPackModel {
     pub liner_temperature: LinerTemperature,
     /// Crankcase pressure, Pa, and temperature, K.
     pub crankcase: (f64, f64),
+    /// Gravity along the bore axis, m/s², positive toward the crank (9.81 for an upright engine).
+    pub gravity: f64,
     /// Supply at the oil ring's bottom edge on the downstroke.
     pub oil_ring_supply: Supply,
     /// Liner film before the first cycle, m.
@@ -352,7 +353,8 @@ pub fn run_ring_pack(
     let s_top_tdc = model.rings[0].position;
     let liner_t = |s: f64| model.liner_temperature.at(s - s_top_tdc);
     // Evaporation flux per liner cell (its temperature does not change within a run).
-    let evap_flux: Vec<f64> = (0..liner.cells().len())
+    let evap_cells = (liner.length() / liner.dz()).round() as usize;
+    let evap_flux: Vec<f64> = (0..evap_cells)
         .map(|k| model.evaporation.flux(liner_t((k as f64 + 0.5) * liner.dz())))
         .collect();
     let t_liner_ring = |i: usize, z: f64| liner_t(z + model.rings[i].position + 0.5 * model.rings[i].profile.length());
@@ -383,9 +385,11 @@ pub fn run_ring_pack(
         }
         g
     };
-    let gas_err = |phi: f64| move |e| RingPackError::Gas {
-        crank_angle_deg: phi.to_degrees(),
-        source: e,
+    let gas_err = |phi: f64| {
+        move |e| RingPackError::Gas {
+            crank_angle_deg: phi.to_degrees(),
+            source: e,
+        }
     };
     let mut gas = RingPackGas::new(
         model.gas_geometry.clone(),
@@ -522,10 +526,18 @@ pub fn run_ring_pack(
                     supply_top,
                     supply_bottom,
                     // FILM-API tilt: tilt[i],
-                // FILM-API extra_load: 0.0,
+                    // FILM-API extra_load: 0.0,
                 };
                 let (o, it) = films[i]
-                    .step(&c, Some(dt), model.sigma, model.boundary_friction, flow, contact, &model.params)
+                    .step(
+                        &c,
+                        Some(dt),
+                        model.sigma,
+                        model.boundary_friction,
+                        flow,
+                        contact,
+                        &model.params,
+                    )
                     .map_err(|e| RingPackError::Film {
                         ring: ring.name.clone(),
                         crank_angle_deg: phi.to_degrees(),
@@ -557,7 +569,7 @@ pub fn run_ring_pack(
                     p_behind: pbh,
                     piston_acceleration: accel,
                     friction: -friction,
-                    gravity: 9.81,
+                    gravity: model.gravity,
                     mu_oil: mu,
                     oil_film: GROOVE_OIL_FILM,
                     extra: 0.0,
@@ -566,8 +578,8 @@ pub fn run_ring_pack(
                 lift[i] = new_lift;
                 tilt[i] = match ring.twist {
                     TwistModel::Off => 0.0,
-                    TwistModel::Static => ring
-                        .geometry
+                    TwistModel::Static => {
+                        ring.geometry
                             .twist(&TwistLoads {
                                 p_above: pa - pb,
                                 p_below: 0.0,
@@ -578,7 +590,8 @@ pub fn run_ring_pack(
                                 flank_reaction: reaction,
                                 extra_moment: 0.0,
                             })
-                        .angle,
+                            .angle
+                    }
                 };
                 // Wear: asperity pressure per face cell at the solved gap.
                 let prof = ring.profile.at_cells();
@@ -738,8 +751,7 @@ fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingP
 
 /// Oil held by the pack, m³: liner record, ring films, top land and 2nd land inventories.
 fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64) -> f64 {
-    let n = liner.cells().len() as f64 * liner.dz();
-    (liner.volume(0.0, n) + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
+    (liner.volume(0.0, liner.length()) + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
         + books.top_land
         + books.land2
 }

@@ -13,3 +13,4 @@ mod pipeline;
 mod cli;
 mod simulate_config;
 mod ring_dynamics;
+mod ring_pack;

@@ -51,7 +51,10 @@ impl Shard {
             detail: "expected K/N with 1 <= K <= N, e.g. 3/8".into(),
         };
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
-        let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if k == 0 || n == 0 || k > n {
             return Err(bad());
         }
@@ -95,7 +98,9 @@ pub fn traces_path(out: &Path, c: &Case) -> PathBuf {
 
 /// Path of a case's one-row summary.
 pub fn case_summary_path(out: &Path, c: &Case) -> PathBuf {
-    out.join("cases").join(&c.surface).join(format!("lp{}_{DYNAMICS_2D}.parquet", c.load_point))
+    out.join("cases")
+        .join(&c.surface)
+        .join(format!("lp{}_{DYNAMICS_2D}.parquet", c.load_point))
 }
 
 /// Metadata key of a case's input hash.
@@ -149,8 +154,10 @@ pub fn run_cases(
     let mut ids: Vec<&str> = cases.iter().map(|c| c.surface.as_str()).collect();
     ids.sort();
     ids.dedup();
-    let surfaces: Vec<(String, Result<super::SurfaceInputs>)> =
-        ids.par_iter().map(|id| (id.to_string(), load_surface(&inp.out, id, cfg))).collect();
+    let surfaces: Vec<(String, Result<super::SurfaceInputs>)> = ids
+        .par_iter()
+        .map(|id| (id.to_string(), load_surface(&inp.out, id, cfg)))
+        .collect();
     let outcomes: Vec<(Case, std::result::Result<bool, String>)> = cases
         .par_iter()
         .map(|c| {
@@ -177,7 +184,11 @@ fn run_one(
     inp: &BatchInputs,
     surfaces: &[(String, Result<super::SurfaceInputs>)],
 ) -> Result<bool> {
-    let scan = inp.scans.iter().find(|(id, _)| id == &c.surface).map(|(_, p)| p.as_path());
+    let scan = inp
+        .scans
+        .iter()
+        .find(|(id, _)| id == &c.surface)
+        .map(|(_, p)| p.as_path());
     let hash = input_hash(cfg, scan, inp.characterise_settings.as_deref(), c);
     let summary_path = case_summary_path(&inp.out, c);
     if !inp.force && traces_path(&inp.out, c).exists() && stored_hash(&summary_path).as_deref() == Some(hash.as_str()) {
@@ -198,10 +209,17 @@ fn run_one(
             })
         }
     };
-    let lp: &LoadPoint = cfg.load_map.get(c.load_point.wrapping_sub(1)).ok_or_else(|| Error::Case {
-        case: c.label(),
-        detail: format!("the load map has {} points (1..={})", cfg.load_map.len(), cfg.load_map.len()),
-    })?;
+    let lp: &LoadPoint = cfg
+        .load_map
+        .get(c.load_point.wrapping_sub(1))
+        .ok_or_else(|| Error::Case {
+            case: c.label(),
+            detail: format!(
+                "the load map has {} points (1..={})",
+                cfg.load_map.len(),
+                cfg.load_map.len()
+            ),
+        })?;
     let result = simulate_case(cfg, surface, lp)?;
     let traces = traces_batch(&result, &c.surface, lp, cfg)?;
     tables::write_parquet_atomic(&traces_path(&inp.out, c), &traces)?;

@@ -558,9 +558,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
     if !["greenwood_tripp", "bem_elastic", "bem_elastic_plastic"].contains(&contact_curve.as_str()) {
         return Err(sf.wrap(ConfigError::OutOfRange {
             key: sf.key("contact_curve"),
-            detail: format!(
-                "{contact_curve:?}: use \"greenwood_tripp\", \"bem_elastic\" or \"bem_elastic_plastic\""
-            ),
+            detail: format!("{contact_curve:?}: use \"greenwood_tripp\", \"bem_elastic\" or \"bem_elastic_plastic\""),
         }));
     }
     let int = |s: &Section, key: &str, lo: f64, hi: f64| -> Result<usize, ConfigError> {

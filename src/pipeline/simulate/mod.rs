@@ -56,7 +56,10 @@ pub fn face_profile(face: &Face, height: f64, cells: usize) -> Result<GapProfile
         } => {
             let w = *land_width;
             if 2.0 * w >= height {
-                return Err(case_err(case, format!("two lands of {w} m do not fit a face of {height} m")));
+                return Err(case_err(
+                    case,
+                    format!("two lands of {w} m do not fit a face of {height} m"),
+                ));
             }
             let k = drop / (0.5 * w).powi(2);
             GapProfile::from_fn(cells, height, |x| {
@@ -138,8 +141,14 @@ pub fn cylinder_model(cfg: &ModelConfig, lp: &LoadPoint) -> Result<Box<dyn Cylin
             Ok(Box::new(Wiebe::new(params).map_err(|e| case_err(&case, e))?))
         }
         (Combustion::Trace, Some(path)) => Ok(Box::new(
-            MeasuredTrace::from_csv(path, &geometry, 330.0, GasProperties::default().gas_constant, 0.1f64.to_radians())
-                .map_err(|e| case_err(&case, e))?,
+            MeasuredTrace::from_csv(
+                path,
+                &geometry,
+                330.0,
+                GasProperties::default().gas_constant,
+                0.1f64.to_radians(),
+            )
+            .map_err(|e| case_err(&case, e))?,
         )),
         (Combustion::Trace, None) => Err(case_err(&case, "combustion model \"trace\" needs a trace CSV")),
     }
@@ -170,7 +179,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
     let s = &cfg.settings;
     let fx = &s.effects;
     let case = format!("load point {}", lp.index);
-    let crank = SliderCrank::new(0.5 * e.stroke, e.conrod, e.pin_offset, lp.speed).map_err(|err| case_err(&case, err))?;
+    let crank =
+        SliderCrank::new(0.5 * e.stroke, e.conrod, e.pin_offset, lp.speed).map_err(|err| case_err(&case, err))?;
     // temperatures fall toward part load: the full drop at 25 % load
     let drop = e.part_load_drop * ((1.0 - lp.load) / 0.75).clamp(-0.2, 1.0);
     let (mut top, mut bottom) = (e.liner_top - drop, e.liner_bottom - drop);
@@ -184,7 +194,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         let profile = face_profile(&r.face, r.height, s.cells_per_ring)
             .map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
         let geometry = ring_geometry(cfg, r, lands[i.min(2)]);
-        let state = AxialState::on_lower_flank(geometry.clone()).map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
+        let state =
+            AxialState::on_lower_flank(geometry.clone()).map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
         rings.push(RingModel {
             name: r.name.clone(),
             position: r.position,
@@ -214,7 +225,10 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         });
     }
     if rings.len() != 3 {
-        return Err(case_err("ringpack.toml", format!("{} rings: the gas network needs three", rings.len())));
+        return Err(case_err(
+            "ringpack.toml",
+            format!("{} rings: the gas network needs three", rings.len()),
+        ));
     }
     let pos: Vec<f64> = cfg.rings.iter().map(|r| r.position).collect();
     let hts: Vec<f64> = cfg.rings.iter().map(|r| r.height).collect();
@@ -223,7 +237,11 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         land_height: [pos[0], pos[1] - pos[0] - hts[0], pos[2] - pos[1] - hts[1]],
         land_clearance: lands,
         ring_height: [hts[0], hts[1], hts[2]],
-        ring_radial_width: [cfg.rings[0].radial_width, cfg.rings[1].radial_width, cfg.rings[2].radial_width],
+        ring_radial_width: [
+            cfg.rings[0].radial_width,
+            cfg.rings[1].radial_width,
+            cfg.rings[2].radial_width,
+        ],
         groove_axial_clearance: [
             cfg.rings[0].groove_axial_clearance,
             cfg.rings[1].groove_axial_clearance,
@@ -252,6 +270,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
             stroke: e.stroke,
         },
         crankcase: (e.crankcase_pressure, e.crankcase_temperature),
+        gravity: 9.81, // upright engine
         oil_ring_supply: match fx.starvation {
             Some(h) => Supply::Film(h),
             None => l.oil_ring_supply,
@@ -268,7 +287,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         blow_up_factor: l.loc.blow_up_factor,
         sigma,
         boundary_friction: s.wear.boundary_friction,
-        liner_wear: ArchardLaw::new(s.wear.liner_coefficient, s.wear.liner_hardness).map_err(|err| case_err(&case, err))?,
+        liner_wear: ArchardLaw::new(s.wear.liner_coefficient, s.wear.liner_hardness)
+            .map_err(|err| case_err(&case, err))?,
         step: s.crank_step,
         liner_cells: s.liner_cells,
         max_cycles: s.max_cycles,
@@ -315,7 +335,9 @@ pub fn load_surface(out: &Path, id: &str, cfg: &ModelConfig) -> Result<SurfaceIn
     let mut roughness = Vec::new();
     let mut sigma = f64::NAN;
     for f in batch.schema().fields() {
-        if f.data_type() != &arrow_schema::DataType::Float64 || ["dx_um", "dy_um", "mask_fraction"].contains(&f.name().as_str()) {
+        if f.data_type() != &arrow_schema::DataType::Float64
+            || ["dx_um", "dy_um", "mask_fraction"].contains(&f.name().as_str())
+        {
             continue;
         }
         let col = crate::tables::column_f64(&batch, f.name(), &path)?;
@@ -326,7 +348,10 @@ pub fn load_surface(out: &Path, id: &str, cfg: &ModelConfig) -> Result<SurfaceIn
         roughness.push((f.name().clone(), unit, col[row]));
     }
     if !(sigma.is_finite() && sigma > 0.0) {
-        return Err(case_err(&format!("surface {id}"), format!("no positive Sq_um in {}", path.display())));
+        return Err(case_err(
+            &format!("surface {id}"),
+            format!("no positive Sq_um in {}", path.display()),
+        ));
     }
     let flow = crate::tables::readers::load_flow_factors(out, id, &cfg.settings.flow_factors)?;
     let contact = crate::tables::readers::load_contact_curve(out, id, &cfg.settings.contact_curve)?;
@@ -362,29 +387,122 @@ pub fn traces_batch(r: &RingPackResult, surface: &str, lp: &LoadPoint, cfg: &Mod
     let lmin = |m: f64| crate::physics::gas::normal_litres_per_minute(m, &gas);
     let mut b = TableBuilder::new()
         .text("surface_id", "surface id", std::iter::repeat_n(surface.to_string(), n))
-        .int("load_point", "load point (1-based, pipelines/loadmap.toml)", std::iter::repeat_n(lp.index as i64, n))
-        .text("dynamics", "ring dynamics model", std::iter::repeat_n(DYNAMICS_2D.to_string(), n))
-        .float("crank_deg", "deg", "crank angle, 0 = firing TDC", t.iter().map(|s| s.crank_angle_deg))
-        .float("piston_speed_m_s", "m/s", "piston speed, positive toward the crank", t.iter().map(|s| s.piston_speed))
-        .float("p_cyl_bar", "bar", "cylinder pressure (absolute)", t.iter().map(|s| s.p_cylinder * bar))
-        .float("p_top_land_bar", "bar", "top-land pressure (absolute)", t.iter().map(|s| s.p_lands[0] * bar))
-        .float("p_2nd_land_bar", "bar", "2nd-land (inter-ring) pressure (absolute)", t.iter().map(|s| s.p_lands[1] * bar))
-        .float("p_3rd_land_bar", "bar", "3rd-land pressure (absolute)", t.iter().map(|s| s.p_lands[2] * bar))
-        .float("blowby_l_min", "l/min", "blow-by into the crankcase at 1.013 bar, 20 degC", t.iter().map(|s| lmin(s.blow_by)))
-        .float("blowback_l_min", "l/min", "blow-back into the combustion chamber at 1.013 bar, 20 degC", t.iter().map(|s| lmin(s.blow_back)));
+        .int(
+            "load_point",
+            "load point (1-based, pipelines/loadmap.toml)",
+            std::iter::repeat_n(lp.index as i64, n),
+        )
+        .text(
+            "dynamics",
+            "ring dynamics model",
+            std::iter::repeat_n(DYNAMICS_2D.to_string(), n),
+        )
+        .float(
+            "crank_deg",
+            "deg",
+            "crank angle, 0 = firing TDC",
+            t.iter().map(|s| s.crank_angle_deg),
+        )
+        .float(
+            "piston_speed_m_s",
+            "m/s",
+            "piston speed, positive toward the crank",
+            t.iter().map(|s| s.piston_speed),
+        )
+        .float(
+            "p_cyl_bar",
+            "bar",
+            "cylinder pressure (absolute)",
+            t.iter().map(|s| s.p_cylinder * bar),
+        )
+        .float(
+            "p_top_land_bar",
+            "bar",
+            "top-land pressure (absolute)",
+            t.iter().map(|s| s.p_lands[0] * bar),
+        )
+        .float(
+            "p_2nd_land_bar",
+            "bar",
+            "2nd-land (inter-ring) pressure (absolute)",
+            t.iter().map(|s| s.p_lands[1] * bar),
+        )
+        .float(
+            "p_3rd_land_bar",
+            "bar",
+            "3rd-land pressure (absolute)",
+            t.iter().map(|s| s.p_lands[2] * bar),
+        )
+        .float(
+            "blowby_l_min",
+            "l/min",
+            "blow-by into the crankcase at 1.013 bar, 20 degC",
+            t.iter().map(|s| lmin(s.blow_by)),
+        )
+        .float(
+            "blowback_l_min",
+            "l/min",
+            "blow-back into the combustion chamber at 1.013 bar, 20 degC",
+            t.iter().map(|s| lmin(s.blow_back)),
+        );
     for (i, ring) in cfg.rings.iter().enumerate() {
         let nm = &ring.name;
         let col = |s: &str| format!("{s}_{nm}");
         b = b
-            .float(&col("h_min_um"), "um", "minimum film of the ring", t.iter().map(|s| s.rings[i].h_min * 1e6))
-            .float(&col("friction_N"), "N", "friction force on the ring, positive toward the crank (thesis 2.26-2.28)", t.iter().map(|s| s.rings[i].friction))
-            .float(&col("friction_power_W"), "W", "friction power of the ring", t.iter().map(|s| s.rings[i].power))
-            .float(&col("load_hydro_N"), "N", "hydrodynamic load of the ring's film", t.iter().map(|s| s.rings[i].load_hydro))
-            .float(&col("load_asperity_N"), "N", "asperity contact load (thesis 2.16-2.17)", t.iter().map(|s| s.rings[i].load_asperity))
-            .float(&col("lift"), "1", "axial position in the groove: 0 lower flank, 1 upper flank", t.iter().map(|s| s.rings[i].lift))
-            .float(&col("twist_deg"), "deg", "static twist, positive = bottom edge toward the liner (thesis 2.30)", t.iter().map(|s| s.rings[i].twist.to_degrees()))
-            .float(&col("p_behind_bar"), "bar", "groove pressure behind the ring (absolute)", t.iter().map(|s| s.rings[i].p_behind * bar))
-            .float(&col("newton_iterations"), "1", "Newton iterations of the film step", t.iter().map(|s| s.rings[i].iterations as f64));
+            .float(
+                &col("h_min_um"),
+                "um",
+                "minimum film of the ring",
+                t.iter().map(|s| s.rings[i].h_min * 1e6),
+            )
+            .float(
+                &col("friction_N"),
+                "N",
+                "friction force on the ring, positive toward the crank (thesis 2.26-2.28)",
+                t.iter().map(|s| s.rings[i].friction),
+            )
+            .float(
+                &col("friction_power_W"),
+                "W",
+                "friction power of the ring",
+                t.iter().map(|s| s.rings[i].power),
+            )
+            .float(
+                &col("load_hydro_N"),
+                "N",
+                "hydrodynamic load of the ring's film",
+                t.iter().map(|s| s.rings[i].load_hydro),
+            )
+            .float(
+                &col("load_asperity_N"),
+                "N",
+                "asperity contact load (thesis 2.16-2.17)",
+                t.iter().map(|s| s.rings[i].load_asperity),
+            )
+            .float(
+                &col("lift"),
+                "1",
+                "axial position in the groove: 0 lower flank, 1 upper flank",
+                t.iter().map(|s| s.rings[i].lift),
+            )
+            .float(
+                &col("twist_deg"),
+                "deg",
+                "static twist, positive = bottom edge toward the liner (thesis 2.30)",
+                t.iter().map(|s| s.rings[i].twist.to_degrees()),
+            )
+            .float(
+                &col("p_behind_bar"),
+                "bar",
+                "groove pressure behind the ring (absolute)",
+                t.iter().map(|s| s.rings[i].p_behind * bar),
+            )
+            .float(
+                &col("newton_iterations"),
+                "1",
+                "Newton iterations of the film step",
+                t.iter().map(|s| s.rings[i].iterations as f64),
+            );
     }
     Ok(b.finish("traces", &provenance(cfg, r))?)
 }
@@ -414,41 +532,142 @@ impl SummaryRow {
     /// The summary of a case, with the surface's roughness parameters joined in.
     pub fn new(r: &RingPackResult, surface: &SurfaceInputs, lp: &LoadPoint) -> Self {
         let mut v: Vec<(String, String, String, f64)> = Vec::new();
-        let mut put = |name: String, unit: &str, desc: &str, x: f64| v.push((name, unit.to_string(), desc.to_string(), x));
+        let mut put =
+            |name: String, unit: &str, desc: &str, x: f64| v.push((name, unit.to_string(), desc.to_string(), x));
         let gh = 3.6e6; // kg/s -> g/h
         let per_h = 3600.0 * 1e6; // m/s -> um/h
         put("speed_rpm".into(), "rpm", "engine speed", lp.rpm());
         put("load_pct".into(), "%", "engine load", lp.load * 100.0);
-        put("friction_power_W_total".into(), "W", "ring-pack mean friction power", r.mean_power);
-        put("fmep_bar_total".into(), "bar", "ring-pack friction mean effective pressure", r.fmep * 1e-5);
+        put(
+            "friction_power_W_total".into(),
+            "W",
+            "ring-pack mean friction power",
+            r.mean_power,
+        );
+        put(
+            "fmep_bar_total".into(),
+            "bar",
+            "ring-pack friction mean effective pressure",
+            r.fmep * 1e-5,
+        );
         for ring in &r.rings {
             let n = &ring.name;
-            put(format!("friction_power_W_{n}"), "W", "mean friction power of the ring", ring.mean_power);
-            put(format!("fmep_bar_{n}"), "bar", "friction mean effective pressure of the ring", ring.fmep * 1e-5);
-            put(format!("h_min_um_{n}"), "um", "smallest minimum film over the cycle", ring.h_min * 1e6);
-            put(format!("asperity_share_{n}"), "1", "asperity share of the ring's friction work", ring.asperity_share);
-            put(format!("wear_rate_um_h_{n}"), "um/h", "largest face wear rate (Archard, thesis 2.19)", ring.wear_rate * per_h);
-            put(format!("max_lift_{n}"), "1", "largest lift fraction in the groove", ring.max_lift);
+            put(
+                format!("friction_power_W_{n}"),
+                "W",
+                "mean friction power of the ring",
+                ring.mean_power,
+            );
+            put(
+                format!("fmep_bar_{n}"),
+                "bar",
+                "friction mean effective pressure of the ring",
+                ring.fmep * 1e-5,
+            );
+            put(
+                format!("h_min_um_{n}"),
+                "um",
+                "smallest minimum film over the cycle",
+                ring.h_min * 1e6,
+            );
+            put(
+                format!("asperity_share_{n}"),
+                "1",
+                "asperity share of the ring's friction work",
+                ring.asperity_share,
+            );
+            put(
+                format!("wear_rate_um_h_{n}"),
+                "um/h",
+                "largest face wear rate (Archard, thesis 2.19)",
+                ring.wear_rate * per_h,
+            );
+            put(
+                format!("max_lift_{n}"),
+                "1",
+                "largest lift fraction in the groove",
+                ring.max_lift,
+            );
         }
-        put("wear_rate_um_h_liner".into(), "um/h", "largest liner wear rate along the stroke (Archard)", r.liner_wear_rate * per_h);
-        put("wear_volume_mm3_h_liner".into(), "mm3/h", "liner worn volume rate", r.liner_wear_volume_rate * 3600.0 * 1e9);
-        put("oil_consumption_g_h_evaporation".into(), "g/h", "oil evaporated from the liner (thesis 2.22)", r.oil_evaporation * gh);
-        put("oil_consumption_g_h_throw_off".into(), "g/h", "oil thrown off the top land (thesis 2.23)", r.oil_throw_off * gh);
-        put("oil_consumption_g_h_blow_up".into(), "g/h", "oil blown up through the top-ring gap (thesis 2.24)", r.oil_blow_up * gh);
+        put(
+            "wear_rate_um_h_liner".into(),
+            "um/h",
+            "largest liner wear rate along the stroke (Archard)",
+            r.liner_wear_rate * per_h,
+        );
+        put(
+            "wear_volume_mm3_h_liner".into(),
+            "mm3/h",
+            "liner worn volume rate",
+            r.liner_wear_volume_rate * 3600.0 * 1e9,
+        );
+        put(
+            "oil_consumption_g_h_evaporation".into(),
+            "g/h",
+            "oil evaporated from the liner (thesis 2.22)",
+            r.oil_evaporation * gh,
+        );
+        put(
+            "oil_consumption_g_h_throw_off".into(),
+            "g/h",
+            "oil thrown off the top land (thesis 2.23)",
+            r.oil_throw_off * gh,
+        );
+        put(
+            "oil_consumption_g_h_blow_up".into(),
+            "g/h",
+            "oil blown up through the top-ring gap (thesis 2.24)",
+            r.oil_blow_up * gh,
+        );
         put(
             "oil_consumption_g_h_total".into(),
             "g/h",
             "total lube-oil consumption",
             (r.oil_evaporation + r.oil_throw_off + r.oil_blow_up) * gh,
         );
-        put("blowby_l_min".into(), "l/min", "mean blow-by at 1.013 bar, 20 degC", r.blow_by_l_min);
-        put("p2_peak_bar".into(), "bar", "peak 2nd-land pressure (absolute)", r.p2_peak * 1e-5);
-        put("p2_rms_bar".into(), "bar", "RMS 2nd-land pressure (absolute)", r.p2_rms * 1e-5);
-        put("p_cyl_peak_bar".into(), "bar", "peak cylinder pressure", r.p_cyl_peak * 1e-5);
+        put(
+            "blowby_l_min".into(),
+            "l/min",
+            "mean blow-by at 1.013 bar, 20 degC",
+            r.blow_by_l_min,
+        );
+        put(
+            "p2_peak_bar".into(),
+            "bar",
+            "peak 2nd-land pressure (absolute)",
+            r.p2_peak * 1e-5,
+        );
+        put(
+            "p2_rms_bar".into(),
+            "bar",
+            "RMS 2nd-land pressure (absolute)",
+            r.p2_rms * 1e-5,
+        );
+        put(
+            "p_cyl_peak_bar".into(),
+            "bar",
+            "peak cylinder pressure",
+            r.p_cyl_peak * 1e-5,
+        );
         put("cycles".into(), "1", "cycles run", r.cycles as f64);
-        put("periodic".into(), "1", "1 if the periodicity tolerance was met", if r.periodic { 1.0 } else { 0.0 });
-        put("oil_balance".into(), "1", "oil mass balance of the last cycle (relative)", r.oil_balance);
-        put("mean_newton_iterations".into(), "1", "Newton iterations per ring step", r.mean_iterations);
+        put(
+            "periodic".into(),
+            "1",
+            "1 if the periodicity tolerance was met",
+            if r.periodic { 1.0 } else { 0.0 },
+        );
+        put(
+            "oil_balance".into(),
+            "1",
+            "oil mass balance of the last cycle (relative)",
+            r.oil_balance,
+        );
+        put(
+            "mean_newton_iterations".into(),
+            "1",
+            "Newton iterations per ring step",
+            r.mean_iterations,
+        );
         for (name, unit, x) in &surface.roughness {
             put(name.clone(), unit, "surface parameter from surfaces.parquet", *x);
         }
@@ -471,11 +690,22 @@ pub fn summary_batch(rows: &[SummaryRow], cfg: &ModelConfig) -> Result<RecordBat
     };
     let mut b = TableBuilder::new()
         .text("surface_id", "surface id", rows.iter().map(|r| r.surface_id.clone()))
-        .int("load_point", "load point (1-based, pipelines/loadmap.toml)", rows.iter().map(|r| r.load_point))
-        .text("dynamics", "ring dynamics model", rows.iter().map(|r| r.dynamics.clone()));
+        .int(
+            "load_point",
+            "load point (1-based, pipelines/loadmap.toml)",
+            rows.iter().map(|r| r.load_point),
+        )
+        .text(
+            "dynamics",
+            "ring dynamics model",
+            rows.iter().map(|r| r.dynamics.clone()),
+        );
     for (k, (name, unit, desc, _)) in first.values.iter().enumerate() {
         if rows.iter().any(|r| r.values.get(k).map(|v| &v.0) != Some(name)) {
-            return Err(case_err("summary", format!("rows disagree on column {name}: surfaces with different parameters")));
+            return Err(case_err(
+                "summary",
+                format!("rows disagree on column {name}: surfaces with different parameters"),
+            ));
         }
         b = b.float(name, unit, desc, rows.iter().map(|r| r.values[k].3));
     }
