@@ -315,7 +315,7 @@ impl Wiebe {
         for i in 0..half {
             let phi0 = -PI + i as f64 * step;
             let burning = phi0 + step > params.start && phi0 < params.start + params.duration;
-            let nsub = if burning { sub_burn } else { 4 };
+            let nsub = if burning { sub_burn.max(4) } else { 4 };
             let h = step / nsub as f64;
             for k in 0..nsub {
                 let x = phi0 + k as f64 * h;
