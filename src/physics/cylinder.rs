@@ -379,21 +379,44 @@ pub struct MeasuredTrace {
     table: Table,
 }
 
+/// How a measured trace is turned into p(phi), T(phi): engine geometry (for the volume), the gas state at
+/// the BDC before firing (T_bdc; the pressure is the trace's), gas properties and the output grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceOptions {
+    /// Engine geometry.
+    pub geometry: CylinderGeometry,
+    /// Gas temperature at the BDC before firing, K (sets the trapped mass with the trace's pressure there).
+    pub t_bdc: f64,
+    /// Specific gas constant R, J/(kg K).
+    pub gas_constant: f64,
+    /// Isentropic exponent for the exhaust-stroke temperature (blow-down from the state at phi = π).
+    pub gamma: f64,
+    /// Output grid spacing over the 720° cycle, rad (<= 1°).
+    pub resolution: f64,
+}
+
+impl Default for TraceOptions {
+    /// physics.md's engine, T_bdc 340 K, R 287 J/(kg K), γ 1.33, 0.1° grid (as [`WiebeParams::default`]).
+    fn default() -> Self {
+        TraceOptions {
+            geometry: CylinderGeometry::default(),
+            t_bdc: 340.0,
+            gas_constant: 287.0,
+            gamma: 1.33,
+            resolution: 0.1f64.to_radians(),
+        }
+    }
+}
+
 impl MeasuredTrace {
     /// Read a CSV file: two numeric columns `crank_deg, pressure_bar` (comma, semicolon, tab or spaces),
     /// an optional non-numeric header line, `#` comment lines and blank lines ignored. Angles strictly
     /// increasing and spanning a full cycle (720° including the step back to the first sample); samples
-    /// beyond the first 720° are ignored. `resolution` is the output grid spacing, rad (<= 1°).
+    /// beyond the first 720° are ignored. The output grid and temperature come from `options`.
     ///
     /// # Errors
     /// [`CylinderError::Io`], [`CylinderError::BadRow`] (file and line), [`CylinderError::Trace`].
-    pub fn from_csv(
-        path: &Path,
-        geometry: &CylinderGeometry,
-        t_bdc: f64,
-        gas_constant: f64,
-        resolution: f64,
-    ) -> Result<Self, CylinderError> {
+    pub fn from_csv(path: &Path, options: &TraceOptions) -> Result<Self, CylinderError> {
         let text = std::fs::read_to_string(path).map_err(|source| CylinderError::Io {
             path: path.to_path_buf(),
             source,
@@ -448,7 +471,7 @@ impl MeasuredTrace {
             deg.push(a);
             bar.push(p);
         }
-        Self::build(path, &deg, &bar, geometry, t_bdc, gas_constant, resolution)
+        Self::build(path, &deg, &bar, options)
     }
 
     /// Build from in-memory samples (degrees, bar abs), same rules as [`MeasuredTrace::from_csv`].
@@ -458,10 +481,7 @@ impl MeasuredTrace {
     pub fn from_samples(
         crank_deg: &[f64],
         pressure_bar: &[f64],
-        geometry: &CylinderGeometry,
-        t_bdc: f64,
-        gas_constant: f64,
-        resolution: f64,
+        options: &TraceOptions,
     ) -> Result<Self, CylinderError> {
         let path = Path::new("<samples>");
         if crank_deg.len() != pressure_bar.len() {
@@ -479,19 +499,21 @@ impl MeasuredTrace {
                 });
             }
         }
-        Self::build(path, crank_deg, pressure_bar, geometry, t_bdc, gas_constant, resolution)
+        Self::build(path, crank_deg, pressure_bar, options)
     }
 
-    fn build(
-        path: &Path,
-        deg: &[f64],
-        bar: &[f64],
-        geometry: &CylinderGeometry,
-        t_bdc: f64,
-        gas_constant: f64,
-        resolution: f64,
-    ) -> Result<Self, CylinderError> {
-        let vol = Volume::new(geometry)?;
+    fn build(path: &Path, deg: &[f64], bar: &[f64], options: &TraceOptions) -> Result<Self, CylinderError> {
+        let TraceOptions {
+            geometry,
+            t_bdc,
+            gas_constant,
+            gamma,
+            resolution,
+        } = *options;
+        let vol = Volume::new(&geometry)?;
+        if !(gamma.is_finite() && gamma > 1.0) {
+            return Err(param("gamma", format!("{gamma} must be > 1")));
+        }
         let pos = |x: f64| x.is_finite() && x > 0.0;
         if !pos(t_bdc) || !pos(gas_constant) {
             return Err(param(
@@ -565,8 +587,8 @@ impl MeasuredTrace {
             } else if phi < 2.0 * PI {
                 let i_evo = n / 2;
                 let t_evo = table.p[i_evo] * vol.v(PI) / (mass * gas_constant);
-                // Exhaust stroke: isentropic expansion (γ = 1.33, physics.md) from the state at BDC.
-                t_evo * (table.p[i] / table.p[i_evo]).powf(0.33 / 1.33)
+                // Exhaust stroke: isentropic expansion from the state at BDC.
+                t_evo * (table.p[i] / table.p[i_evo]).powf((gamma - 1.0) / gamma)
             } else {
                 t_bdc
             };

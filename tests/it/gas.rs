@@ -4,7 +4,7 @@
 //! a bisection steady state, conservation of mass, step refinement, published critical ratios.
 use crate::common::rel;
 use std::f64::consts::PI;
-use topo::physics::cylinder::{CylinderError, CylinderGeometry, CylinderPressure, MeasuredTrace, Wiebe, WiebeParams};
+use topo::physics::cylinder::{CylinderError, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
 use topo::physics::gas::orifice::{IsentropicOrifice, REG_BAND};
 use topo::physics::gas::ring_pack::{groove, LAND_2, LAND_3, TOP_LAND};
 use topo::physics::gas::{
@@ -435,9 +435,12 @@ fn measured_trace_round_trip_and_periodic_resampling() {
     let (pa, pb) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
     std::fs::write(&pa, a).unwrap();
     std::fs::write(&pb, b).unwrap();
-    let g = CylinderGeometry::default();
-    let ta = MeasuredTrace::from_csv(&pa, &g, 340.0, R, 0.5f64.to_radians()).unwrap();
-    let tb = MeasuredTrace::from_csv(&pb, &g, 340.0, R, 0.5f64.to_radians()).unwrap();
+    let o = TraceOptions {
+        resolution: 0.5f64.to_radians(),
+        ..Default::default()
+    };
+    let ta = MeasuredTrace::from_csv(&pa, &o).unwrap();
+    let tb = MeasuredTrace::from_csv(&pb, &o).unwrap();
     for deg in [-180.0f64, -30.0, 0.0, 9.5, 100.0, 300.0, 539.5] {
         let phi = deg.to_radians();
         // Grid nodes coincide with the samples: the values written (printed at 17 digits) come back.
@@ -460,8 +463,10 @@ fn measured_trace_round_trip_and_periodic_resampling() {
 #[test]
 fn measured_trace_bad_input_is_reported_with_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
-    let g = CylinderGeometry::default();
-    let res = 1f64.to_radians();
+    let o = TraceOptions {
+        resolution: 1f64.to_radians(),
+        ..Default::default()
+    };
     let write = |name: &str, body: &str| {
         let p = dir.path().join(name);
         std::fs::write(&p, body).unwrap();
@@ -481,7 +486,7 @@ fn measured_trace_bad_input_is_reported_with_file_and_line() {
     };
     // Not a number on file line 6 (header is line 1, sample i is line i + 2).
     let p = write("nan.csv", &full("4,abc", 4));
-    match MeasuredTrace::from_csv(&p, &g, 340.0, R, res) {
+    match MeasuredTrace::from_csv(&p, &o) {
         Err(e @ CylinderError::BadRow { line: 6, .. }) => {
             let msg = e.to_string();
             assert!(msg.contains("nan.csv") && msg.contains(":6:"), "{msg}");
@@ -495,7 +500,7 @@ fn measured_trace_bad_input_is_reported_with_file_and_line() {
         ("neg.csv", "10,-1", 12),
     ] {
         let p = write(name, &full(row, 10));
-        match MeasuredTrace::from_csv(&p, &g, 340.0, R, res) {
+        match MeasuredTrace::from_csv(&p, &o) {
             Err(CylinderError::BadRow { line: l, .. }) => assert_eq!(l, line, "{name}"),
             other => panic!("{name}: {other:?}"),
         }
@@ -506,14 +511,14 @@ fn measured_trace_bad_input_is_reported_with_file_and_line() {
         half.push_str(&format!("{i} 2.0\n"));
     }
     let p = write("half.csv", &half);
-    match MeasuredTrace::from_csv(&p, &g, 340.0, R, res) {
+    match MeasuredTrace::from_csv(&p, &o) {
         Err(e @ CylinderError::Trace { .. }) => assert!(e.to_string().contains("720"), "{e}"),
         other => panic!("{other:?}"),
     }
     // Missing file.
     let missing = dir.path().join("none.csv");
     assert!(matches!(
-        MeasuredTrace::from_csv(&missing, &g, 340.0, R, res),
+        MeasuredTrace::from_csv(&missing, &o),
         Err(CylinderError::Io { .. })
     ));
 }
