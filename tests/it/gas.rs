@@ -522,3 +522,71 @@ fn measured_trace_bad_input_is_reported_with_file_and_line() {
         Err(CylinderError::Io { .. })
     ));
 }
+
+#[test]
+fn ring_pack_survives_violent_inputs_within_pressure_bounds() {
+    // Cylinder pressure jumping 1 ↔ 250 bar every step, steps from 1e-7 to 1e-1 s, rings flipping flanks,
+    // gaps closing. Constant temperatures, so implicit Euler keeps every chamber pressure within
+    // [min, max] of the previous pressures and the boundaries (discrete maximum principle).
+    let geom = RingPackGeometry::default();
+    let mut inp = RingPackInputs::nominal(&geom, 1e5, 900.0, 1.013e5, 360.0);
+    let mut pack = RingPackGas::new(geom, GasProperties::default(), &inp).unwrap();
+    let mut prev = pack.pressures();
+    for k in 0..400 {
+        inp.p_cylinder = if k % 2 == 0 { 250e5 } else { 1e5 };
+        inp.lift = [(k % 3) as f64 / 2.0, ((k + 1) % 2) as f64, 0.3];
+        inp.end_gap[1] = if k % 5 == 0 { 0.0 } else { 0.65e-3 };
+        let dt = 10f64.powi(-7 + (k % 7) as i32);
+        let s = pack.step(dt, &inp).unwrap();
+        let lo = prev
+            .iter()
+            .chain([inp.p_cylinder, inp.p_crankcase].iter())
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        let hi = prev
+            .iter()
+            .chain([inp.p_cylinder, inp.p_crankcase].iter())
+            .cloned()
+            .fold(0.0, f64::max);
+        for &p in &s.pressures[1..7] {
+            // 1e-9 relative slack: the Newton tolerance.
+            assert!(
+                p >= lo * (1.0 - 1e-9) && p <= hi * (1.0 + 1e-9),
+                "step {k}: {p} outside [{lo}, {hi}]"
+            );
+        }
+        prev = s.pressures;
+    }
+}
+
+#[test]
+fn ring_pack_substep_fallback_conserves_mass() {
+    // Starve Newton (5 iterations) so that big steps fail and the sub-step fallback runs; the reported
+    // flows must still account for the mass moved (crown in − blow-by out = stored change).
+    let geom = RingPackGeometry::default();
+    let mut inp = RingPackInputs::nominal(&geom, 150e5, 900.0, 1.013e5, 360.0);
+    let mut pack = RingPackGas::new(geom, GasProperties::default(), &inp).unwrap();
+    for _ in 0..5 {
+        pack.step(2e-4, &inp).unwrap();
+    }
+    // These 150 ↔ 2 bar jumps need 7–10 iterations at dt = 0.2 ms: 5 forces the fallback.
+    pack.network_mut().set_max_iterations(5);
+    let mut fell_back = 0;
+    for k in 0..40 {
+        inp.p_cylinder = if k % 2 == 0 { 150e5 } else { 2e5 };
+        let m0 = pack.network().total_mass();
+        let dt = 2e-4;
+        match pack.step(dt, &inp) {
+            Ok(s) => {
+                if s.newton_iterations > 5 {
+                    fell_back += 1;
+                }
+                let stored = pack.network().total_mass() - m0;
+                let moved = dt * (s.crown_flow - s.blow_by);
+                assert!((moved - stored).abs() < 1e-9 * m0, "step {k}: {moved} vs {stored}");
+            }
+            Err(e) => panic!("step {k}: {e}"),
+        }
+    }
+    assert!(fell_back > 0, "the fallback path was not exercised");
+}

@@ -67,6 +67,8 @@ pub struct GasNetwork {
     tolerance: f64,
     max_iterations: usize,
     last_iterations: usize,
+    /// Length of the last successful step, s (0 before the first).
+    last_dt: f64,
 }
 
 fn check_pos(field: impl FnOnce() -> String, v: f64) -> Result<(), GasError> {
@@ -108,6 +110,7 @@ impl GasNetwork {
             tolerance: 1e-10,
             max_iterations: 60,
             last_iterations: 0,
+            last_dt: 0.0,
         })
     }
 
@@ -345,6 +348,11 @@ impl GasNetwork {
         }
     }
 
+    /// Set the Newton iteration limit (default 60; at least 1).
+    pub fn set_max_iterations(&mut self, n: usize) {
+        self.max_iterations = n.max(1);
+    }
+
     /// Pressure of chamber `i` under the trial pressures `p` of the unknowns.
     #[inline]
     fn p_of(&self, i: usize, p: &[f64]) -> f64 {
@@ -438,8 +446,13 @@ impl GasNetwork {
         let mut p_scale: f64 = 0.0;
         for c in &self.chambers {
             if !c.boundary {
-                // Predictor: linear extrapolation of the last step's change (Newton's start only).
-                let guess = c.pressure + (c.pressure - c.p_prev);
+                // Predictor: linear extrapolation of the last step's rate (Newton's start only).
+                let ratio = if self.last_dt > 0.0 {
+                    (dt / self.last_dt).min(4.0)
+                } else {
+                    0.0
+                };
+                let guess = c.pressure + ratio * (c.pressure - c.p_prev);
                 p[c.unknown] = if guess > 0.5 * c.pressure { guess } else { c.pressure };
             }
             p_scale = p_scale.max(c.pressure);
@@ -497,6 +510,7 @@ impl GasNetwork {
                 c.pressure = c.mass * r * c.temperature / c.volume;
             }
             self.last_iterations = it;
+            self.last_dt = dt;
             Ok(())
         } else {
             Err(GasError::NoConvergence {

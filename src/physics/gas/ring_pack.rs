@@ -339,6 +339,12 @@ impl RingPackGas {
         &self.net
     }
 
+    /// The underlying network, mutable for its solver settings ([`GasNetwork::set_tolerance`],
+    /// [`GasNetwork::set_max_iterations`]); areas, temperatures and boundaries are overwritten every step.
+    pub fn network_mut(&mut self) -> &mut GasNetwork {
+        &mut self.net
+    }
+
     /// Current pressures in [`CHAMBER_NAMES`] order, Pa abs.
     pub fn pressures(&self) -> [f64; 8] {
         let mut p = [0.0; 8];
@@ -370,33 +376,85 @@ impl RingPackGas {
     }
 
     /// Advance by `dt` seconds with these inputs (held over the step; implicit Euler, see
-    /// [`GasNetwork::step`]).
+    /// [`GasNetwork::step`]). Should Newton fail (not seen for physical inputs), the step is retried as
+    /// 4, 16, then 64 equal sub-steps; the reported flows are then the sub-step averages (dt × flow is
+    /// always the mass moved in the step).
     ///
     /// # Errors
-    /// [`GasError::Parameter`] for a bad input (named), [`GasError::NoConvergence`] from the network.
+    /// [`GasError::Parameter`] for a bad input (named), [`GasError::NoConvergence`] if even 64 sub-steps
+    /// fail (the state is then unchanged).
     pub fn step(&mut self, dt: f64, inputs: &RingPackInputs) -> Result<RingPackStep, GasError> {
         check_inputs(inputs)?;
         self.apply(inputs)?;
-        self.net.step(dt)?;
-        let f = |id: OrificeId| self.net.flow(id);
         let mut out = RingPackStep {
-            pressures: self.pressures(),
-            crown_flow: f(self.crown),
+            pressures: [0.0; 8],
+            crown_flow: 0.0,
             end_gap_flow: [0.0; 3],
             upper_flank_flow: [0.0; 3],
             lower_flank_flow: [0.0; 3],
-            drain_flow: f(self.drain),
+            drain_flow: 0.0,
             blow_by: 0.0,
-            blow_back: -f(self.crown),
-            newton_iterations: self.net.last_iterations(),
+            blow_back: 0.0,
+            newton_iterations: 0,
         };
-        for i in 0..3 {
-            out.end_gap_flow[i] = f(self.gap[i]);
-            out.upper_flank_flow[i] = f(self.upper[i]);
-            out.lower_flank_flow[i] = f(self.lower[i]);
+        match self.net.step(dt) {
+            Ok(()) => {
+                self.collect(&mut out, 1.0);
+                out.newton_iterations = self.net.last_iterations();
+            }
+            Err(GasError::NoConvergence { .. }) => {
+                // Rare path: snapshot and retry with sub-steps (allocates, by design only here).
+                let snapshot = self.net.clone();
+                let mut last = None;
+                for nsub in [4usize, 16, 64] {
+                    self.net = snapshot.clone();
+                    out = RingPackStep {
+                        newton_iterations: 0,
+                        ..out
+                    };
+                    out.crown_flow = 0.0;
+                    out.end_gap_flow = [0.0; 3];
+                    out.upper_flank_flow = [0.0; 3];
+                    out.lower_flank_flow = [0.0; 3];
+                    out.drain_flow = 0.0;
+                    let mut ok = true;
+                    for _ in 0..nsub {
+                        if let Err(e) = self.net.step(dt / nsub as f64) {
+                            last = Some(e);
+                            ok = false;
+                            break;
+                        }
+                        self.collect(&mut out, 1.0 / nsub as f64);
+                        out.newton_iterations += self.net.last_iterations();
+                    }
+                    if ok {
+                        last = None;
+                        break;
+                    }
+                }
+                if let Some(e) = last {
+                    self.net = snapshot;
+                    return Err(e);
+                }
+            }
+            Err(e) => return Err(e),
         }
+        out.pressures = self.pressures();
+        out.blow_back = -out.crown_flow;
         out.blow_by = out.end_gap_flow[2] + out.lower_flank_flow[2] + out.drain_flow;
         Ok(out)
+    }
+
+    /// Add `weight` × the network's last-step flows to `out`.
+    fn collect(&self, out: &mut RingPackStep, weight: f64) {
+        let f = |id: OrificeId| weight * self.net.flow(id);
+        out.crown_flow += f(self.crown);
+        out.drain_flow += f(self.drain);
+        for i in 0..3 {
+            out.end_gap_flow[i] += f(self.gap[i]);
+            out.upper_flank_flow[i] += f(self.upper[i]);
+            out.lower_flank_flow[i] += f(self.lower[i]);
+        }
     }
 }
 
