@@ -405,6 +405,8 @@ fn ring_lift_switches_the_groove_between_lands() {
             rel(p[groove(0)], near) < 0.01 && rel(p[groove(0)], far) > 0.05,
             "lift {lift}: {p:?}"
         );
+        assert_eq!(s.ring_pressures(0), (p[TOP_LAND], p[groove(0)], p[LAND_2]));
+        assert_eq!(s.ring_pressures(2), (p[LAND_3], p[groove(2)], p[7]));
         // Steady state: blow-by equals the crown inflow.
         assert!(rel(s.blow_by, s.crown_flow) < 1e-6, "{} {}", s.blow_by, s.crown_flow);
     }

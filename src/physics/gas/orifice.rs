@@ -9,7 +9,8 @@
 //! Regularisation: ψ ≈ sqrt(1 − r) as r → 1, so dṁ/dΔp is infinite at Δp = 0 and Newton fails there.
 //! For ε = 1 − r < [`REG_BAND`] we use ψ = ψ(1 − ε_b) (5 s − s³)/4 with s = ε/ε_b: value and slope match
 //! sqrt(ε) at the band edge (to O(ε_b)), odd in Δp, finite slope at 0. The flow inside the band is at most
-//! C_d A sqrt(2 ρ_u p_u ε_b), i.e. 1 % of the flow at a 1 % pressure difference.
+//! C_d A sqrt(2 ρ_u p_u ε_b) (Bernoulli at Δp = ε_b p_u), i.e. 10 % of the flow at a 1 % pressure difference
+//! (ṁ ∝ sqrt Δp there); at 186 bar the band is Δp < 1.9 kPa, at 1 bar 10 Pa.
 use super::GasProperties;
 
 /// Relative pressure difference ε_b = Δp / p_u below which the flow function is regularised (see module doc).

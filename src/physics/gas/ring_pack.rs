@@ -261,10 +261,24 @@ pub struct RingPackStep {
     pub drain_flow: f64,
     /// Blow-by: net flow into the crankcase (signed; negative when the crankcase feeds the pack).
     pub blow_by: f64,
-    /// Blow-back: net flow into the combustion chamber (signed; = −crown_flow).
+    /// Blow-back: net flow into the combustion chamber (signed; = −crown_flow). Positive during expansion,
+    /// when the top land's crevice gas returns to the cylinder, and with reverse blow-by.
     pub blow_back: f64,
     /// Newton iterations of the step.
     pub newton_iterations: usize,
+}
+
+impl RingPackStep {
+    /// Pressures acting on ring `i` (0 = top ring), Pa abs: (land above, groove behind, land below). The ring
+    /// face on an open flank sees the groove pressure, on a seated flank the pressure of its land.
+    pub fn ring_pressures(&self, i: usize) -> (f64, f64, f64) {
+        let i = i.min(2);
+        (
+            self.pressures[2 * i + 1],
+            self.pressures[2 * i + 2],
+            self.pressures[2 * i + 3],
+        )
+    }
 }
 
 /// The three-ring gas network (module doc), stepped with per-step [`RingPackInputs`].
