@@ -114,15 +114,17 @@ impl Default for RingPackGeometry {
 }
 
 impl RingPackGeometry {
-    /// Volume of land `i` (0 = top land), m³: the annulus π (D − c) c h.
+    /// Volume of land `i` (0 = top land; i > 2 is taken as 2), m³: the annulus π (D − c) c h.
     pub fn land_volume(&self, i: usize) -> f64 {
+        let i = i.min(2);
         let c = self.land_clearance[i];
         PI * (self.bore - c) * c * self.land_height[i]
     }
 
     /// Volume of the groove behind ring `i`, m³: the annulus behind the ring over the groove height plus the
-    /// flank clearance over the ring's radial width.
+    /// flank clearance over the ring's radial width (i > 2 is taken as 2).
     pub fn groove_volume(&self, i: usize) -> f64 {
+        let i = i.min(2);
         let (w, b, cax) = (
             self.ring_radial_width[i],
             self.groove_back_clearance[i],
