@@ -14,3 +14,4 @@ mod cli;
 mod simulate_config;
 mod ring_dynamics;
 mod ring_pack;
+mod gas;
