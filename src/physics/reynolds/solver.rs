@@ -257,7 +257,8 @@ impl GapProfile {
     }
 }
 
-/// One solve's data (all SI). The gap is `h(x) = offset + profile(x)` at the new time level.
+/// One solve's data (all SI). The gap is `h(x) = offset + profile(x) - tilt (x - L/2)` at the new time level
+/// (offset and tilt are solver state, [`FilmSolver::set_offset`], [`FilmSolver::set_tilt`]).
 #[derive(Clone, Copy)]
 pub struct FilmInput<'a> {
     /// Dynamic viscosity over the face, Pa s (> 0).
@@ -306,6 +307,9 @@ pub struct FilmOutputs {
     pub load_centre: f64,
     /// Asperity load int p_a dx, N/m.
     pub load_asperity: f64,
+    /// Centre of the asperity load from the left edge, m (NaN if the asperity load is zero); with
+    /// `load_centre` it gives the moment of the face forces about any axis (ring twist).
+    pub asperity_centre: f64,
     /// Smallest nominal gap, m.
     pub h_min: f64,
     /// Largest pressure, Pa (absolute, i.e. including p_cav).
@@ -361,6 +365,11 @@ struct Workspace {
     p_save: Vec<f64>,
     th_save: Vec<f64>,
     cbar: Vec<f64>, // effective old content of the time scheme
+    wt: Vec<f64>,   // Poiseuille weight of each face: 1, or the upwind fill fraction at the cavity split
+    split_dl: f64,  // d(split-face flux)/d(theta left of it)
+    split_dr: f64,  // d(split-face flux)/d(theta right of it)
+    p_start: Vec<f64>,
+    th_start: Vec<f64>,
 }
 
 impl Workspace {
@@ -394,6 +403,11 @@ impl Workspace {
             p_save: v(n),
             th_save: v(n),
             cbar: v(n),
+            wt: vec![1.0; n + 1],
+            split_dl: 0.0,
+            split_dr: 0.0,
+            p_start: v(n),
+            th_start: v(n),
         }
     }
 }
@@ -479,6 +493,8 @@ pub struct FilmSolver {
     n: usize,
     dx: f64,
     offset: f64,
+    tilt: f64,
+    offset_start: f64,
     p: Vec<f64>,     // gauge pressure p - p_cav
     theta: Vec<f64>, // fill fraction
     content_old: Vec<f64>,
@@ -489,7 +505,7 @@ pub struct FilmSolver {
     w_scale: f64,
     // (offset, sigma, contact curve address) at which the cell arrays (c, dc, pc, dpc) were filled: they
     // depend on nothing else, so a new step at an unchanged offset skips them
-    cell_key: Option<(f64, f64, usize)>,
+    cell_key: Option<(f64, f64, f64, usize)>,
     ws: Workspace,
 }
 
@@ -503,6 +519,8 @@ impl FilmSolver {
             n,
             dx,
             offset,
+            tilt: 0.0,
+            offset_start: offset,
             p: vec![0.0; n],
             theta: vec![1.0; n],
             content_old: vec![0.0; n],
@@ -541,6 +559,66 @@ impl FilmSolver {
     pub fn set_offset(&mut self, offset: f64) {
         self.offset = offset;
     }
+    /// Face tilt (twist) angle, rad: the gap is h(x) = offset + profile(x) - tilt (x - L/2), so a positive tilt
+    /// narrows the gap at the right edge (x = L) and widens it at the left edge.
+    pub fn tilt(&self) -> f64 {
+        self.tilt
+    }
+    /// Set the face tilt angle, rad (see [`FilmSolver::tilt`]); the next solve uses it. The change of the gap
+    /// between steps enters the squeeze term, so the mass balance still closes.
+    pub fn set_tilt(&mut self, tilt: f64) {
+        self.tilt = tilt;
+    }
+    /// Gap at cell centre i without the offset, m: profile + tilt term.
+    #[inline]
+    fn rel_cell(&self, i: usize) -> f64 {
+        self.profile.cell[i] - self.tilt * ((i as f64 + 0.5) * self.dx - 0.5 * self.profile.length)
+    }
+    /// Left and right limits of the gap at face j without the offset, m.
+    #[inline]
+    fn rel_face(&self, j: usize) -> (f64, f64) {
+        let t = -self.tilt * (j as f64 * self.dx - 0.5 * self.profile.length);
+        (self.profile.face_l[j] + t, self.profile.face_r[j] + t)
+    }
+    /// Smallest gap without the offset (cells and face limits), m.
+    fn rel_min(&self) -> f64 {
+        if self.tilt == 0.0 {
+            return self.profile.min();
+        }
+        let mut m = f64::INFINITY;
+        for i in 0..self.n {
+            m = m.min(self.rel_cell(i));
+        }
+        for j in 0..=self.n {
+            let (a, b) = self.rel_face(j);
+            m = m.min(a).min(b);
+        }
+        m
+    }
+    /// Undo a failed solve: p, theta and offset return to their values at the start of the last call to
+    /// [`FilmSolver::solve`] (the old content is only advanced by a successful solve, so it needs no undo).
+    pub fn restore_start(&mut self) {
+        self.p.copy_from_slice(&self.ws.p_start);
+        self.theta.copy_from_slice(&self.ws.th_start);
+        self.offset = self.offset_start;
+    }
+    /// Cell contents theta h_T dx of the last converged time level, m² per cell.
+    pub fn cell_contents(&self) -> &[f64] {
+        &self.content_old
+    }
+    /// Replace the contents of the time level before the last one (the BDF2 history c^{n-1}), m² per cell;
+    /// used after a step was split into sub-steps so the next BDF2 step sees the constant-step history.
+    /// Slices of another length are ignored.
+    pub fn set_previous_contents(&mut self, c: &[f64]) {
+        if c.len() == self.n {
+            self.content_old2.copy_from_slice(c);
+        }
+    }
+    /// Whether the next transient solve may use BDF2 (a previous time level exists); `false` makes the next
+    /// step implicit Euler.
+    pub fn set_history(&mut self, history: bool) {
+        self.history = history;
+    }
     /// Gauge pressure p - p_cav per cell, Pa.
     pub fn pressure(&self) -> &[f64] {
         &self.p
@@ -559,7 +637,7 @@ impl FilmSolver {
         for i in 0..self.n {
             self.theta[i] = theta;
             self.p[i] = 0.0;
-            self.content_old[i] = theta * mean_gap(self.offset + self.profile.cell[i], sigma).0 * self.dx;
+            self.content_old[i] = theta * mean_gap(self.offset + self.rel_cell(i), sigma).0 * self.dx;
         }
         self.content_old2.copy_from_slice(&self.content_old);
         self.history = false;
@@ -577,6 +655,7 @@ impl FilmSolver {
             self.theta[i] = (1.0 - w) * other.theta[k] + w * other.theta[k + 1];
         }
         self.offset = other.offset;
+        self.tilt = other.tilt;
     }
 
     fn validate(&self, inp: &FilmInput, params: &ReynoldsParams) -> Result<(), ReynoldsError> {
@@ -629,7 +708,7 @@ impl FilmSolver {
             return bad("tol", params.tol, "must be > 0");
         }
         if inp.sigma == 0.0 {
-            let hmin = self.offset + self.profile.min();
+            let hmin = self.offset + self.rel_min();
             if !(hmin > 0.0) {
                 return Err(ReynoldsError::InvalidProfile {
                     x: f64::NAN,
@@ -645,10 +724,12 @@ impl FilmSolver {
     fn coefficients(&mut self, inp: &FilmInput) {
         let n = self.n;
         let half = 0.5 * self.dx;
+        let (dx, tilt, xc) = (self.dx, self.tilt, 0.5 * self.profile.length);
+        let prof = &self.profile;
         let ws = &mut self.ws;
         for j in 0..=n {
-            let hl = self.offset + self.profile.face_l[j];
-            let hr = self.offset + self.profile.face_r[j];
+            let t = self.offset - tilt * (j as f64 * dx - xc);
+            let (hl, hr) = (prof.face_l[j] + t, prof.face_r[j] + t);
             if j == 0 || j == n {
                 // Boundary faces: the gap of the single adjacent cell, over half a cell.
                 let (g, a, dg, da) = side(if j == 0 { hr } else { hl }, inp);
@@ -679,6 +760,7 @@ impl FilmSolver {
         }
         let key = (
             self.offset,
+            self.tilt,
             inp.sigma,
             if inp.load.is_some() {
                 inp.contact as *const dyn ContactCurve as *const () as usize
@@ -691,7 +773,7 @@ impl FilmSolver {
         }
         self.cell_key = Some(key);
         for i in 0..n {
-            let h = self.offset + self.profile.cell[i];
+            let h = self.offset + prof.cell[i] - tilt * ((i as f64 + 0.5) * dx - xc);
             let (ht, dht) = mean_gap(h, inp.sigma);
             ws.hc[i] = h;
             ws.c[i] = ht * self.dx;
@@ -746,6 +828,27 @@ impl FilmSolver {
                 ws.a[j] * if full { 1.0 } else { self.theta[j] }
             };
             ws.flux[j] = -ws.g[j] * (pb - pa) + couette;
+            ws.wt[j] = 1.0;
+        }
+        // At the face between the two cavitation pressures (crown) the gas pressure difference can drive a
+        // Poiseuille flow out of a partly filled cell; only its oil fraction theta moves oil (the gas passes:
+        // blow-by). Without this weight an emptied cell would have to deliver oil it does not hold and the
+        // step has no solution. Elsewhere a cell with theta < 1 sits at the lowest pressure and never
+        // drives a flow out, so the weight is 1 there.
+        ws.split_dl = 0.0;
+        ws.split_dr = 0.0;
+        if !full && split > 0 && split < n {
+            let j = split;
+            let q = -ws.g[j] * (abs(&self.p, j) - abs(&self.p, j - 1));
+            let (w, dl, dr) = if q > 0.0 {
+                (self.theta[j - 1], q, 0.0)
+            } else {
+                (self.theta[j], 0.0, q)
+            };
+            ws.flux[j] += (w - 1.0) * q;
+            ws.wt[j] = w;
+            ws.split_dl = dl;
+            ws.split_dr = dr;
         }
         let inv_f = 1.0 / self.f_scale;
         let mut norm = 0.0f64;
@@ -800,6 +903,9 @@ impl FilmSolver {
         self.validate(inp, params)?;
         let mode = params.cavitation;
         let n = self.n;
+        self.ws.p_start.copy_from_slice(&self.p);
+        self.ws.th_start.copy_from_slice(&self.theta);
+        self.offset_start = self.offset;
         let bdf2 = params.scheme == TimeScheme::Bdf2 && self.history && inp.dt.is_some();
         // BDF2 as kc (c - cbar)/dt with kc = 3/2, cbar = (4 c^n - c^{n-1})/3
         let kc = if bdf2 { 1.5 } else { 1.0 };
@@ -828,7 +934,8 @@ impl FilmSolver {
         for i in 0..n {
             sq += (self.ws.c[i] - self.ws.cbar[i]).abs() * inv_dt;
         }
-        let hmin = (self.offset + self.profile.min()).max(inp.sigma).max(1e-9);
+        let rel_min = self.rel_min();
+        let hmin = (self.offset + rel_min).max(inp.sigma).max(1e-9);
         let dp_edges = (inp.p_left - inp.p_cav)
             .abs()
             .max((inp.p_right - inp.p_cav).abs())
@@ -870,7 +977,7 @@ impl FilmSolver {
                     }
                 }
                 if inp.load.is_some() {
-                    let h_old = off0 + self.profile.min();
+                    let h_old = off0 + rel_min;
                     let mut d = lambda * dh;
                     // keep a smooth gap positive; with roughness limit the move to a few sigma per iteration
                     let lim = if inp.sigma > 0.0 {
@@ -961,11 +1068,12 @@ impl FilmSolver {
         for i in 0..n {
             let th = |k: usize| if full { 1.0 } else { self.theta[k] };
             // pressure Jacobian
-            let jl = -ws.g[i];
-            let jd = ws.g[i] + ws.g[i + 1];
-            let ju = -ws.g[i + 1];
+            let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
+            let jl = -gl;
+            let jd = gl + gu;
+            let ju = -gu;
             // theta Jacobian (upwind)
-            let (tl, td, tu) = if full {
+            let (mut tl, mut td, mut tu) = if full {
                 (0.0, 0.0, 0.0)
             } else if fwd {
                 (if i > 0 { -ws.a[i] } else { 0.0 }, ws.c[i] * inv_dt + ws.a[i + 1], 0.0)
@@ -976,6 +1084,16 @@ impl FilmSolver {
                     if i + 1 < n { ws.a[i + 1] } else { 0.0 },
                 )
             };
+            // theta dependence of the weighted split face (see `residual`)
+            if !full && split > 0 && split < n {
+                if i + 1 == split {
+                    td += ws.split_dl;
+                    tu += ws.split_dr;
+                } else if i == split {
+                    tl -= ws.split_dl;
+                    td -= ws.split_dr;
+                }
+            }
             let mut lo = 0.0;
             let mut up = 0.0;
             let mut rhs = -ws.res[i];
@@ -1028,7 +1146,7 @@ impl FilmSolver {
                     } else {
                         ws.da[j] * th(j)
                     };
-                    -ws.dg[j] * (pb - pa) + dcou
+                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
                 };
                 let dfr = {
                     let j = i + 1;
@@ -1041,7 +1159,7 @@ impl FilmSolver {
                     } else {
                         ws.da[j] * th(j)
                     };
-                    -ws.dg[j] * (pb - pa) + dcou
+                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
                 };
                 ws.col[i] = (th(i) * ws.dc[i] * inv_dt + dfr - dfl) * inv_f;
             } else {
@@ -1111,6 +1229,7 @@ impl FilmSolver {
         let ws = &self.ws;
         let mut o = FilmOutputs::default();
         let mut moment = 0.0;
+        let mut moment_a = 0.0;
         let mut hmin = f64::INFINITY;
         let mut cav = 0usize;
         let pl = inp.p_left - inp.p_cav;
@@ -1122,10 +1241,10 @@ impl FilmSolver {
         let reuse_pc = inp.load.is_some()
             && self
                 .cell_key
-                .is_some_and(|k| k.2 == inp.contact as *const dyn ContactCurve as *const () as usize);
+                .is_some_and(|k| k.3 == inp.contact as *const dyn ContactCurve as *const () as usize);
         for i in 0..n {
             let x = self.x(i);
-            let h = self.offset + self.profile.cell[i];
+            let h = self.offset + self.rel_cell(i);
             hmin = hmin.min(h);
             let pi = abs(i);
             o.load_hydro += pi * dx;
@@ -1134,6 +1253,7 @@ impl FilmSolver {
             // the cell arrays are those of the last solve (same offset and sigma)
             let pc = if reuse_pc { ws.pc[i] } else { inp.contact.pressure(h) };
             o.load_asperity += pc * dx;
+            moment_a += pc * x * dx;
             o.content += self.theta[i] * ws.c[i];
             if self.theta[i] < 1.0 {
                 cav += 1;
@@ -1156,13 +1276,19 @@ impl FilmSolver {
             o.friction += (tau_h + tau_a) * dx;
             o.friction_asperity += tau_a * dx;
         }
-        for h in self.profile.face_l.iter().chain(&self.profile.face_r) {
-            hmin = hmin.min(self.offset + h);
+        for j in 0..=n {
+            let (a, b) = self.rel_face(j);
+            hmin = hmin.min(self.offset + a.min(b));
         }
         o.h_min = hmin;
         o.p_max += inp.p_cav;
         o.load_centre = if o.load_hydro > 0.0 {
             moment / o.load_hydro
+        } else {
+            f64::NAN
+        };
+        o.asperity_centre = if o.load_asperity > 0.0 {
+            moment_a / o.load_asperity
         } else {
             f64::NAN
         };
