@@ -171,8 +171,10 @@ pub struct RingStep {
     pub flux_top: f64,
     /// Flux through the bottom edge, m³/s, positive downward.
     pub flux_bottom: f64,
-    /// Newton iterations of the step.
+    /// Newton iterations of the step (summed over sub-steps).
     pub iterations: usize,
+    /// Implicit-Euler sub-steps the step needed: 1 normally, 2^k after k halvings (see [`RingFilm::step`]).
+    pub substeps: usize,
 }
 
 /// Results of a ring-cycle run: the last (periodic) cycle.
@@ -207,6 +209,8 @@ pub struct RingCycleResult {
     pub mass_balance: f64,
     /// Mean Newton iterations per step.
     pub mean_iterations: f64,
+    /// Steps of the last cycle that needed sub-steps (a failed full step, retried in halved steps).
+    pub substepped: usize,
 }
 
 /// The film of one ring with its load balance: one call per crank step.
@@ -217,7 +221,14 @@ pub struct RingFilm {
     elastic: f64,
     height: f64,
     split: usize,
+    /// Offsets of the last two accepted transient steps (predictor), m.
+    last_offsets: [f64; 2],
+    /// How many of `last_offsets` are valid (0..=2).
+    n_last: usize,
 }
+
+/// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
+pub const MAX_SUBSTEPS: usize = 16;
 
 /// Conditions of one ring step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -236,6 +247,12 @@ pub struct RingConditions {
     pub supply_top: Supply,
     /// Supply at the bottom edge (downstroke).
     pub supply_bottom: Supply,
+    /// Face tilt (ring twist) angle, rad; positive = face rotated so that the bottom edge moves toward the
+    /// liner: the gap is h(x) = offset + profile(x) - tilt (x - b/2), b = ring height, x from the top edge.
+    pub tilt: f64,
+    /// Extra radial load pushing the ring toward the liner, N/m of circumference (e.g. ring inertia or
+    /// other radial forces; negative pulls it away): added to the gas and tension load of the balance.
+    pub extra_load: f64,
 }
 
 impl RingFilm {
@@ -270,6 +287,8 @@ impl RingFilm {
         params: &ReynoldsParams,
     ) -> Result<(), ReynoldsError> {
         let inp = self.input(c, Some(dt), sigma, 0.0, flow, contact);
+        self.solver.set_tilt(c.tilt);
+        self.n_last = 0;
         self.ramp(&inp, dt, params)
     }
 
@@ -285,7 +304,7 @@ impl RingFilm {
         // A cavity above the crown is open to the gas above, one below it to the gas below; the groove
         // gas and the tension push the ring out.
         let p_cav = c.p_below;
-        let w = (c.p_behind - p_cav) * self.height + self.elastic;
+        let w = (c.p_behind - p_cav) * self.height + self.elastic + c.extra_load;
         FilmInput {
             mu: c.mu,
             u_mean: 0.5 * c.liner_speed,
@@ -318,6 +337,8 @@ impl RingFilm {
             elastic,
             height,
             split,
+            last_offsets: [h0; 2],
+            n_last: 0,
         }
     }
 
@@ -326,7 +347,15 @@ impl RingFilm {
         &self.solver
     }
 
-    /// Solve one step (`dt` = None: the steady, quasi-static solution) and return the per-width outputs.
+    /// Solve one step (`dt` = None: the steady, quasi-static solution) and return the per-width outputs and
+    /// the Newton iterations.
+    ///
+    /// Transient steps start from a linear extrapolation of the last two offsets (predictor). A transient
+    /// step that does not converge is undone and retried as 2, 4, ... [`MAX_SUBSTEPS`] implicit-Euler
+    /// sub-steps of dt/m at the step's conditions (smaller steps move the ring less per solve); the edge
+    /// fluxes, film left behind and scraped oil returned are then the averages over the sub-steps, so
+    /// content change = dt x mean net inflow holds exactly, and the next BDF2 step sees the constant-step
+    /// history. Only if the finest split fails too is the error returned (with its residual).
     ///
     /// # Errors
     /// The film solver's error.
@@ -340,16 +369,133 @@ impl RingFilm {
         contact: &dyn ContactCurve,
         params: &ReynoldsParams,
     ) -> Result<(FilmOutputs, usize), ReynoldsError> {
+        self.step_counted(c, dt, sigma, boundary_friction, flow, contact, params)
+            .map(|(o, it, _)| (o, it))
+    }
+
+    /// As [`RingFilm::step`], also returning the number of sub-steps used (1 when the full step converged).
+    ///
+    /// # Errors
+    /// The film solver's error.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_counted(
+        &mut self,
+        c: &RingConditions,
+        dt: Option<f64>,
+        sigma: f64,
+        boundary_friction: f64,
+        flow: &dyn FlowFactors,
+        contact: &dyn ContactCurve,
+        params: &ReynoldsParams,
+    ) -> Result<(FilmOutputs, usize, usize), ReynoldsError> {
         let inp = self.input(c, dt, sigma, boundary_friction, flow, contact);
-        if dt.is_none() {
+        self.solver.set_tilt(c.tilt);
+        let Some(dt_full) = dt else {
             // Steady start: pseudo-time continuation (implicit Euler with growing steps) from the initial
             // guess, so the load balance never has to jump far in one Newton solve.
             self.ramp(&inp, 1.0, params)?;
+            let info = self.solver.solve(&inp, params)?;
+            self.n_last = 0;
+            return Ok((self.solver.outputs(&inp), info.iterations, 1));
+        };
+        // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
+        let off0 = self.solver.offset();
+        if self.n_last == 2 && PREDICT {
+            let guess = 2.0 * self.last_offsets[1] - self.last_offsets[0];
+            // never predict more than halving the film (the Newton step limits do the rest)
+            self.solver.set_offset(guess.max(0.5 * off0));
         }
-        let info = self.solver.solve(&inp, params)?;
-        Ok((self.solver.outputs(&inp), info.iterations))
+        let first = self.solver.solve(&inp, params);
+        let (out, iters, subs) = match first {
+            Ok(info) => (self.solver.outputs(&inp), info.iterations, 1),
+            Err(err @ ReynoldsError::NotConverged { .. }) => {
+                self.solver.restore_start();
+                self.solver.set_offset(off0);
+                self.substeps(&inp, dt_full, params).map_err(|_| err)?
+            }
+            Err(e) => return Err(e),
+        };
+        let off = self.solver.offset();
+        if self.n_last == 0 {
+            self.last_offsets = [off, off];
+            self.n_last = 1;
+        } else {
+            self.last_offsets = [self.last_offsets[1], off];
+            self.n_last = 2;
+        }
+        Ok((out, iters, subs))
+    }
+
+    /// The sub-step retry of [`RingFilm::step`]: m = 2, 4, ... implicit-Euler steps of dt/m from the state
+    /// at the start of the step.
+    fn substeps(
+        &mut self,
+        inp: &FilmInput,
+        dt: f64,
+        params: &ReynoldsParams,
+    ) -> Result<(FilmOutputs, usize, usize), ReynoldsError> {
+        let ie = ReynoldsParams {
+            scheme: TimeScheme::ImplicitEuler,
+            ..*params
+        };
+        // The state at the start of the step (a rare path: the copy is allowed to allocate).
+        let start = self.solver.clone();
+        let mut m = 2;
+        let mut last_err = None;
+        while m <= MAX_SUBSTEPS {
+            let sub = FilmInput {
+                dt: Some(dt / m as f64),
+                ..*inp
+            };
+            let mut iters = 0;
+            let mut mean = FilmOutputs::default();
+            let mut ok = true;
+            for k in 0..m {
+                match self.solver.solve(&sub, &ie) {
+                    Ok(info) => {
+                        iters += info.iterations;
+                        let o = self.solver.outputs(&sub);
+                        let w = 1.0 / m as f64;
+                        mean.flux_left += w * o.flux_left;
+                        mean.flux_right += w * o.flux_right;
+                        mean.film_left_behind += w * o.film_left_behind;
+                        mean.scraped += w * o.scraped;
+                        if k + 1 == m {
+                            mean = FilmOutputs {
+                                flux_left: mean.flux_left,
+                                flux_right: mean.flux_right,
+                                film_left_behind: mean.film_left_behind,
+                                scraped: mean.scraped,
+                                ..o
+                            };
+                        }
+                    }
+                    Err(e) => {
+                        last_err = Some(e);
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            if ok {
+                // the next BDF2 step needs c^{n-1} = the content at the start of this step
+                self.solver.set_previous_contents(start.cell_contents());
+                self.solver.set_history(true);
+                return Ok((mean, iters, m));
+            }
+            // undo the partial sequence: back to the state at the start of the step
+            self.solver.clone_from(&start);
+            m *= 2;
+        }
+        Err(last_err.unwrap_or(ReynoldsError::NotConverged {
+            iterations: 0,
+            residual: f64::NAN,
+        }))
     }
 }
+
+/// Use the offset predictor in [`RingFilm::step`].
+const PREDICT: bool = true;
 
 /// Run one ring over engine cycles until periodic (or `max_cycles`), returning the last cycle.
 ///
@@ -430,6 +576,8 @@ pub fn run_ring_cycle(
             mu,
             supply_top: Supply::Film(supply),
             supply_bottom: cfg.supply_below,
+            tilt: 0.0,
+            extra_load: 0.0,
         }
     };
     // start: settle at the first crank angle with growing implicit-Euler steps
@@ -446,6 +594,7 @@ pub fn run_ring_cycle(
     let (mut content_change, mut net_in, mut abs_flux) = (0.0, 0.0, 0.0);
     let (mut oil_up, mut oil_down, mut work, mut work_asp, mut iters) = (0.0, 0.0, 0.0, 0.0, 0usize);
     let mut scraped = 0.0;
+    let mut substepped = 0usize;
     for cycle in 0..cfg.max_cycles.max(1) {
         cycles = cycle + 1;
         out.clear();
@@ -458,13 +607,14 @@ pub fn run_ring_cycle(
         work = 0.0;
         work_asp = 0.0;
         iters = 0;
+        substepped = 0;
         let mut z_old = cfg.crank.position(phi0);
         let mut was_down = false;
         for k in 0..steps {
             let phi = phi0 + (k + 1) as f64 * cfg.step;
             let c = conditions(phi, &record, z_old);
-            let (o, it) = ring
-                .step(
+            let (o, it, subs) = ring
+                .step_counted(
                     &c,
                     Some(dt),
                     cfg.sigma,
@@ -507,6 +657,9 @@ pub fn run_ring_cycle(
             work += power * dt;
             work_asp += o.friction_asperity * c.liner_speed * circ * dt;
             iters += it;
+            if subs > 1 {
+                substepped += 1;
+            }
             out.push(RingStep {
                 crank_angle_deg: phi.to_degrees(),
                 liner_speed: c.liner_speed,
@@ -519,6 +672,7 @@ pub fn run_ring_cycle(
                 flux_top: o.flux_left * circ,
                 flux_bottom: o.flux_right * circ,
                 iterations: it,
+                substeps: subs,
             });
         }
         content_change = ring.solver().bdf2_content() - c_start;
@@ -554,6 +708,7 @@ pub fn run_ring_cycle(
         content_change: content_change * circ,
         mass_balance: (content_change - net_in).abs() / abs_flux.max(1e-300),
         mean_iterations: iters as f64 / steps as f64,
+        substepped,
         steps: out,
     })
 }
