@@ -220,7 +220,6 @@ pub struct RingFilm {
     /// Per-width load from the tension, N/m.
     elastic: f64,
     height: f64,
-    split: usize,
     /// Offsets of the last two accepted transient steps (predictor), m.
     last_offsets: [f64; 2],
     /// How many of `last_offsets` are valid (0..=2).
@@ -286,8 +285,10 @@ impl RingFilm {
         contact: &dyn ContactCurve,
         params: &ReynoldsParams,
     ) -> Result<(), ReynoldsError> {
-        let inp = self.input(c, Some(dt), sigma, 0.0, flow, contact);
         self.solver.set_tilt(c.tilt);
+        let inp = self.input(c, Some(dt), sigma, 0.0, flow, contact);
+        // full film with the mean true gap of the rough face as the initial content
+        self.solver.set_uniform_state(1.0, sigma);
         self.n_last = 0;
         self.ramp(&inp, dt, params)
     }
@@ -313,7 +314,7 @@ impl RingFilm {
             p_left: c.p_above,
             p_right: c.p_below,
             p_cav,
-            cav_split: self.split,
+            cav_split: self.solver.crown_cell(),
             p_cav_left: c.p_above,
             supply_left: c.supply_top,
             supply_right: c.supply_bottom,
@@ -329,14 +330,10 @@ impl RingFilm {
     /// `h0` (m).
     pub fn new(profile: GapProfile, elastic: f64, h0: f64) -> Self {
         let height = profile.length();
-        // first cell at or below the crown (profile minimum)
-        let cells = profile.at_cells();
-        let split = (0..cells.len()).fold(0, |k, i| if cells[i] < cells[k] { i } else { k });
         RingFilm {
             solver: FilmSolver::new(profile, h0),
             elastic,
             height,
-            split,
             last_offsets: [h0; 2],
             n_last: 0,
         }
@@ -388,11 +385,12 @@ impl RingFilm {
         contact: &dyn ContactCurve,
         params: &ReynoldsParams,
     ) -> Result<(FilmOutputs, usize, usize), ReynoldsError> {
-        let inp = self.input(c, dt, sigma, boundary_friction, flow, contact);
         self.solver.set_tilt(c.tilt);
+        let inp = self.input(c, dt, sigma, boundary_friction, flow, contact);
         let Some(dt_full) = dt else {
             // Steady start: pseudo-time continuation (implicit Euler with growing steps) from the initial
-            // guess, so the load balance never has to jump far in one Newton solve.
+            // guess (full film), so the load balance never has to jump far in one Newton solve.
+            self.solver.set_uniform_state(1.0, sigma);
             self.ramp(&inp, 1.0, params)?;
             let info = self.solver.solve(&inp, params)?;
             self.n_last = 0;

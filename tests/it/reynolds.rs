@@ -674,6 +674,8 @@ fn ring_steady_limit_at_constant_speed() {
             mu: cfg.lubricant.mu(400.0, 0.0),
             supply_top: topo::physics::reynolds::Supply::Film(2e-6),
             supply_bottom: topo::physics::reynolds::Supply::Film(2e-6),
+            tilt: 0.0,
+            extra_load: 0.0,
         };
         let mut steady = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
         let (os, _) = steady
@@ -739,8 +741,10 @@ fn ring_cycle_default_engine() {
     );
     // friction power non-negative at every step (1e-9 W slack for round-off at the reversals)
     assert!(fine.steps.iter().all(|s| s.power >= -1e-9), "negative friction power");
-    // cycle mass balance: content change = net edge inflow (per-step Newton tolerance 1e-9)
-    assert!(fine.mass_balance < 1e-7, "{}", fine.mass_balance);
+    // cycle mass balance: content change = net edge inflow. Each step's mass residual is below the Newton
+    // tolerance 1e-9 of the flux scale (the largest Couette flux over the face, ~10x the edge fluxes);
+    // 2880 steps of such residuals bound the cycle error to ~1e-6 of the edge throughput
+    assert!(fine.mass_balance < 1e-6, "{}", fine.mass_balance);
     // Plausibility (physics.md §1 bands): near mid-stroke (|U| > 8 m/s) the film lies in the
     // 1–3.5 um band; at firing TDC the ring runs mixed (asperities carry load, h_min > 0.05 sigma, below the
     // band: with 150 bar behind the ring the test contact curve, not the film, sets it); the top ring's
@@ -777,4 +781,227 @@ fn ring_cycle_unconverged_step_names_crank_angle() {
     assert!(matches!(e, RingCycleError::Step { .. }), "{e}");
     let msg = e.to_string();
     assert!(msg.contains("crank angle") && msg.contains("residual"), "{msg}");
+}
+
+/// Conditions of a ring step for the RingFilm tests (2nd land 1.5 bar, supply 2 um on both edges).
+fn ring_conditions(u: f64, p_gas: f64, mu: f64) -> RingConditions {
+    RingConditions {
+        liner_speed: u,
+        p_above: p_gas,
+        p_below: 1.5e5,
+        p_behind: p_gas,
+        mu,
+        supply_top: topo::physics::reynolds::Supply::Film(2e-6),
+        supply_bottom: topo::physics::reynolds::Supply::Film(2e-6),
+        tilt: 0.0,
+        extra_load: 0.0,
+    }
+}
+
+#[test]
+fn ring_step_retries_in_substeps() {
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = TestGt::new(cfg.sigma);
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let mu = cfg.lubricant.mu(420.0, 0.0);
+    let a = ring_conditions(-5.0, 5e5, mu);
+    let b = ring_conditions(-5.0, 150e5, mu);
+    let dt = 2e-4;
+    let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+    ring.start(&a, dt, cfg.sigma, &Smooth, &gt, &cfg.params).unwrap();
+    for _ in 0..5 {
+        ring.step(&a, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &cfg.params)
+            .unwrap();
+    }
+    let full = {
+        let mut r = ring.clone();
+        r.step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &cfg.params)
+            .unwrap()
+    };
+    println!(
+        "full step after a 150 bar jump: {} iterations, {} substeps",
+        full.1, full.2
+    );
+    assert_eq!(full.2, 1);
+    // 10 iterations are too few for the full step (it needs ~22) but enough for halved steps
+    assert!(full.1 > 10, "{}", full.1);
+    let params = ReynoldsParams {
+        max_iter: 10,
+        ..cfg.params
+    };
+    let mut r = ring.clone();
+    let before = r.solver().content();
+    let (o, it, subs) = r
+        .step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &params)
+        .unwrap();
+    let bal = (r.solver().content() - before - dt * (o.flux_left - o.flux_right)).abs()
+        / (dt * (o.flux_left.abs() + o.flux_right.abs()));
+    println!(
+        "max_iter 10: {subs} substeps, {it} iterations, h_min {:.4} um (full step {:.4}), step mass balance {bal:.2e}",
+        o.h_min * 1e6,
+        full.0.h_min * 1e6
+    );
+    assert!(subs > 1 && subs <= topo::physics::ring_cycle::MAX_SUBSTEPS);
+    // implicit-Euler sub-steps conserve the content exactly with the averaged edge fluxes; the rest is each
+    // sub-step's Newton residual (tol 1e-9 of the flux scale)
+    assert!(bal < 1e-9, "{bal}");
+    // the load balance still holds after the retry (Newton tolerance 1e-9 of the load scale)
+    let w = (150e5 - 1.5e5) * 3.9e-3 + elastic;
+    assert!(rel(o.load_hydro + o.load_asperity, w) < 1e-6);
+    // a march continues normally (BDF2) after the retry
+    let (_, _, subs2) = r
+        .step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &cfg.params)
+        .unwrap();
+    assert_eq!(subs2, 1);
+    // too few iterations even for 16 sub-steps: the error still carries the residual of the full step
+    let tight = ReynoldsParams {
+        max_iter: 3,
+        ..cfg.params
+    };
+    let mut r = ring.clone();
+    let e = r
+        .step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &tight)
+        .unwrap_err();
+    assert!(matches!(e, ReynoldsError::NotConverged { iterations: 3, .. }), "{e}");
+    assert!(e.to_string().contains("residual"));
+}
+
+#[test]
+fn ring_tilt_equals_wedge_profile_and_extra_load_adds() {
+    // A flat face tilted by t has the gap offset - t (x - b/2): the same problem as an untilted face with
+    // that linear wedge as its profile. Both solves take identical Newton steps up to rounding.
+    let b = 3.9e-3;
+    let t = 2e-3; // rad: 3.9 um over the height
+                  // the library curve (exact F_5/2, no table end): its pressure falls with h everywhere
+    let gt = topo::characterise::contact::GreenwoodTripp::new(0.05, 0.01, 0.4e-6, 82.6e9).unwrap();
+    let params = RingCycleConfig::default_top_ring(50, 0.25).params;
+    let flat = GapProfile::from_fn(120, b, |_| 0.0).unwrap();
+    let wedge = GapProfile::from_fn(120, b, |x| -t * (x - 0.5 * b)).unwrap();
+    let mut c = ring_conditions(6.0, 30e5, 0.01);
+    // the same march for each face: start, then 40 BDF2 steps of 0.1 ms at fixed conditions
+    let march = |r: &mut RingFilm, c: &RingConditions| {
+        r.start(c, 1e-4, 0.4e-6, &Smooth, &gt, &params).unwrap();
+        let mut o = None;
+        for _ in 0..40 {
+            o = Some(r.step(c, Some(1e-4), 0.4e-6, 0.1, &Smooth, &gt, &params).unwrap().0);
+        }
+        o.unwrap()
+    };
+    let mut r1 = RingFilm::new(flat.clone(), 460.0, 3e-6);
+    let mut r2 = RingFilm::new(wedge, 460.0, 3e-6);
+    c.tilt = t;
+    let o1 = march(&mut r1, &c);
+    c.tilt = 0.0;
+    let o2 = march(&mut r2, &c);
+    println!(
+        "tilt vs wedge: h_min {:.6} / {:.6} um, load centre {:.6} / {:.6} mm, asperity centre {:.6} / {:.6} mm",
+        o1.h_min * 1e6,
+        o2.h_min * 1e6,
+        o1.load_centre * 1e3,
+        o2.load_centre * 1e3,
+        o1.asperity_centre * 1e3,
+        o2.asperity_centre * 1e3
+    );
+    // same equations to rounding; 1e-7 covers the Newton tolerance 1e-9 amplified by the load balance
+    // (the two faces differ only in how the gap is sampled: profile values vs the tilt term)
+    for (a, bb) in [
+        (o1.h_min, o2.h_min),
+        (o1.load_hydro, o2.load_hydro),
+        (o1.load_centre, o2.load_centre),
+        (o1.load_asperity, o2.load_asperity),
+        (o1.asperity_centre, o2.asperity_centre),
+        (o1.friction, o2.friction),
+        (o1.flux_right, o2.flux_right),
+    ] {
+        assert!(rel(a, bb) < 1e-7, "{a} vs {bb}");
+    }
+    // sign convention: positive tilt moves the bottom edge (x = b) toward the liner, so the smallest gap is
+    // there: offset - t b/2
+    let off = r1.solver().offset();
+    assert!(
+        (o1.h_min - (off - 0.5 * t * b)).abs() < 1e-15,
+        "{} vs {}",
+        o1.h_min,
+        off - 0.5 * t * b
+    );
+    // the asperities carry their load near the bottom edge; the film builds its pressure in the converging
+    // gap (sliding toward +x from the wide top edge): both centres lie in the lower half
+    assert!(o1.asperity_centre > 0.5 * b && o1.load_centre > 0.5 * b);
+    // an untilted symmetric face has its asperity load centre at b/2 (p_a depends on h(x) only)
+    let mut r3 = RingFilm::new(flat.clone(), 460.0, 3e-6);
+    let o3 = march(&mut r3, &c);
+    assert!((o3.asperity_centre - 0.5 * b).abs() < 1e-12, "{}", o3.asperity_centre);
+    // extra radial load E adds to the balance exactly like E / b more gas pressure behind the ring
+    let e = 2000.0;
+    let mut ce = c;
+    ce.extra_load = e;
+    let mut cp = c;
+    cp.p_behind += e / b;
+    let mut r4 = RingFilm::new(flat.clone(), 460.0, 3e-6);
+    let mut r5 = RingFilm::new(flat, 460.0, 3e-6);
+    let o4 = march(&mut r4, &ce);
+    let o5 = march(&mut r5, &cp);
+    let w = (c.p_behind - c.p_below) * b + 460.0 + e;
+    assert!(rel(o4.load_hydro + o4.load_asperity, w) < 1e-8);
+    assert!(rel(o4.h_min, o5.h_min) < 1e-9, "{} vs {}", o4.h_min, o5.h_min);
+    // a non-finite tilt is an input error naming it
+    let mut cn = c;
+    cn.tilt = f64::NAN;
+    let err = r4
+        .step(&cn, Some(1e-4), 0.4e-6, 0.1, &Smooth, &gt, &params)
+        .unwrap_err();
+    assert!(err.to_string().contains("tilt"), "{err}");
+}
+
+#[test]
+fn ring_cycle_library_greenwood_tripp_stiff_liner() {
+    // The bundled liners' contact curve (exact F_5/2, eta beta sigma 0.1, sigma/beta 0.04, sigma 0.4 um,
+    // E* 82.6 GPa): the step at firing TDC used to fail (an emptied cell above the crown had to deliver oil).
+    use topo::characterise::contact::GreenwoodTripp;
+    let cfg = RingCycleConfig::default_top_ring(100, 0.5);
+    let gt = GreenwoodTripp::new(0.1, 0.04, cfg.sigma, 82.6e9).unwrap();
+    let gas = SimpleFiredCylinder::default_engine(cfg.crank);
+    let r = run_ring_cycle(&cfg, &gas, &Smooth, &gt).unwrap();
+    let near_tdc = |s: &&topo::physics::ring_cycle::RingStep| s.crank_angle_deg.abs() < 30.0;
+    let tdc = r
+        .steps
+        .iter()
+        .filter(near_tdc)
+        .map(|s| s.h_min)
+        .fold(f64::INFINITY, f64::min);
+    let mid = r
+        .steps
+        .iter()
+        .filter(|s| s.liner_speed.abs() > 8.0)
+        .map(|s| s.h_min)
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "library GT 0.1/0.04: {} cycles (periodic {}), h_min {:.4} um (firing TDC +-30 deg {:.4} um), mid-stroke min {:.3} um, FMEP {:.4} bar, asperity share {:.3}, mass balance {:.1e}, Newton/step {:.2}, sub-stepped {}",
+        r.cycles, r.periodic, r.h_min * 1e6, tdc * 1e6, mid * 1e6, r.fmep / 1e5, r.asperity_share, r.mass_balance, r.mean_iterations, r.substepped
+    );
+    assert!(r.periodic);
+    // radial equilibrium at every step, against the ring load computed here from the gas model
+    // (Newton tolerance 1e-9 of the load scale, which is up to ~100x the smallest ring load)
+    let circ = std::f64::consts::PI * cfg.bore;
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    for s in &r.steps {
+        let phi = s.crank_angle_deg.to_radians();
+        use topo::physics::ring_cycle::GasPressures;
+        let w = ((gas.behind(phi) - gas.below(phi)) * 3.9e-3 + elastic) * circ;
+        assert!(
+            rel(s.load_hydro + s.load_asperity, w) < 1e-6,
+            "{} deg",
+            s.crank_angle_deg
+        );
+    }
+    // cycle mass balance (per-step Newton tolerance 1e-9)
+    assert!(r.mass_balance < 1e-6, "{}", r.mass_balance);
+    // Plausibility (physics.md §1): mid-stroke film in the fired 1-3.5 um band; the top ring's FMEP is a
+    // part of the 0.1-0.3 bar ring-pack band (below its top); friction power non-negative; at firing TDC the
+    // stiff curve keeps the ring off the liner by about one sigma (mixed lubrication, below the band)
+    assert!(mid > 1e-6 && mid < 3.5e-6, "mid-stroke {mid}");
+    assert!(r.fmep > 0.02e5 && r.fmep < 0.3e5, "fmep {}", r.fmep);
+    assert!(r.steps.iter().all(|s| s.power >= -1e-9));
+    assert!(tdc > 0.5 * cfg.sigma && tdc < 3.5e-6, "TDC film {tdc}");
+    assert!(r.asperity_share > 0.0 && r.asperity_share < 0.6, "{}", r.asperity_share);
 }

@@ -533,7 +533,8 @@ impl FilmSolver {
             ws: Workspace::new(n),
         };
         for i in 0..n {
-            s.content_old[i] = (s.offset + s.profile.cell[i]) * dx;
+            // a closed smooth gap holds no oil (rough gaps: set_uniform_state with the roughness)
+            s.content_old[i] = (s.offset + s.profile.cell[i]).max(0.0) * dx;
         }
         s.content_old2.copy_from_slice(&s.content_old);
         s
@@ -579,6 +580,11 @@ impl FilmSolver {
     fn rel_face(&self, j: usize) -> (f64, f64) {
         let t = -self.tilt * (j as f64 * self.dx - 0.5 * self.profile.length);
         (self.profile.face_l[j] + t, self.profile.face_r[j] + t)
+    }
+    /// The crown: the first cell with the smallest gap (profile + tilt term). A ring's cavities above it are
+    /// open to the gas above, those below it to the gas below ([`FilmInput::cav_split`]).
+    pub fn crown_cell(&self) -> usize {
+        (0..self.n).fold(0, |k, i| if self.rel_cell(i) < self.rel_cell(k) { i } else { k })
     }
     /// Smallest gap without the offset (cells and face limits), m.
     fn rel_min(&self) -> f64 {
@@ -706,6 +712,9 @@ impl FilmSolver {
         }
         if !(params.tol > 0.0) {
             return bad("tol", params.tol, "must be > 0");
+        }
+        if !self.tilt.is_finite() {
+            return bad("tilt", self.tilt, "face tilt angle must be finite (rad)");
         }
         if inp.sigma == 0.0 {
             let hmin = self.offset + self.rel_min();
@@ -1040,7 +1049,8 @@ impl FilmSolver {
                 let b = 1.0 - self.theta[i];
                 let r = (a * a + b * b).sqrt();
                 let (da, db) = if r > 1e-14 {
-                    (1.0 - a / r, 1.0 - b / r)
+                    let ir = 1.0 / r;
+                    (1.0 - a * ir, 1.0 - b * ir)
                 } else {
                     (
                         1.0 - std::f64::consts::FRAC_1_SQRT_2,
@@ -1049,13 +1059,13 @@ impl FilmSolver {
                 };
                 // dC/d(p/ps) = da, dC/dtheta = -db
                 let bt = -db;
-                let nrm2 = da * da + bt * bt;
-                let nrm = nrm2.sqrt();
+                let inv2 = 1.0 / (da * da + bt * bt);
+                let inv = inv2.sqrt();
                 let c = ws.fb[i];
-                ws.ca[i] = -c * da / nrm2;
-                ws.ct[i] = -c * bt / nrm2;
-                ws.sa[i] = -bt / nrm;
-                ws.st[i] = da / nrm;
+                ws.ca[i] = -c * da * inv2;
+                ws.ct[i] = -c * bt * inv2;
+                ws.sa[i] = -bt * inv;
+                ws.st[i] = da * inv;
             } else {
                 ws.ca[i] = 0.0;
                 ws.ct[i] = 0.0;
