@@ -149,6 +149,27 @@ impl LinerFilm {
         }
     }
 
+    /// Add a volume per circumference `v` (m²) spread uniformly over [a, b] (a sliver of 1 nm when a == b):
+    /// the film there thickens by v / (b − a). Unlike [`Self::deposit`] it never removes oil, so a ring
+    /// edge laying its outflow where some film remains (across a stroke reversal) conserves it.
+    pub fn add(&mut self, a: f64, b: f64, v: f64) {
+        let (mut a, mut b) = self.clamp(a, b);
+        if b - a < 1e-9 {
+            (a, b) = ((b - 1e-9).max(0.0), (a + 1e-9).min(self.length()));
+        }
+        if b <= a || v == 0.0 {
+            return;
+        }
+        let i = self.split(a);
+        let j = self.split(b);
+        let dh = v / (b - a);
+        for k in i..j {
+            self.h[k] = (self.h[k] + dh).max(0.0);
+        }
+        self.coarsen(j - 1);
+        self.coarsen(i.min(self.h.len() - 1));
+    }
+
     /// Remove a volume per circumference `v` (m², e.g. evaporated) spread uniformly in thickness over
     /// [a, b], never below zero film; returns the volume actually removed.
     pub fn remove(&mut self, a: f64, b: f64, v: f64) -> f64 {
@@ -199,6 +220,16 @@ mod tests {
         }
         // Reading inside the swept part returns the laid film.
         assert!((many.read(0.15, 0.25) - 2e-6).abs() < 1e-18);
+    }
+
+    #[test]
+    fn add_conserves_volume_also_on_slivers() {
+        let mut f = LinerFilm::new(0.1, 100, 1e-6);
+        f.add(0.03, 0.05, 2e-8);
+        f.add(0.07, 0.07, 1e-9); // a reversal sliver
+        let expect = 1e-6 * 0.1 + 2e-8 + 1e-9;
+        assert!((f.volume(0.0, 0.1) / expect - 1.0).abs() < 1e-12);
+        assert!((f.read(0.035, 0.045) - 2e-6).abs() < 1e-15);
     }
 
     #[test]

@@ -38,6 +38,9 @@ pub enum AxialModel {
     Groove(AxialState),
 }
 
+/// Most lands a pack may have in all (three rings, a few lands each).
+pub const MAX_LANDS: usize = 8;
+
 /// Oil layer assumed on each groove flank for the squeeze damping, m (volume per area; the groove oil is
 /// not tracked, a film of the order of the liner film is assumed).
 pub const GROOVE_OIL_FILM: f64 = 1e-6;
@@ -85,6 +88,23 @@ impl EndGapModel {
     }
 }
 
+/// A running land of a ring face: its own film and load balance.
+///
+/// A two-land oil ring's lands are solved as two films each carrying its share of the tension, with the
+/// relief between them at the groove pressure behind the ring (it is vented through the ring's slots):
+/// then each land's balance (p_behind − p_relief) w + share · 2F_t/D = film + asperity load is exactly the
+/// ring's, and the lands' radial offsets may differ (no rigid-body coupling; the rails of a three-piece
+/// ring, or a one-piece ring flexible enough to conform).
+#[derive(Debug, Clone)]
+pub struct Land {
+    /// Top edge of the land below the ring's top edge, m.
+    pub offset: f64,
+    /// Land profile (x = 0 at the land's top edge; minimum 0).
+    pub profile: GapProfile,
+    /// Share of the ring's elastic load.
+    pub load_share: f64,
+}
+
 /// One ring of the pack, resolved to physics values.
 #[derive(Debug, Clone)]
 pub struct RingModel {
@@ -92,8 +112,10 @@ pub struct RingModel {
     pub name: String,
     /// Top edge below the piston crown, m.
     pub position: f64,
-    /// Face profile (x = 0 at the top edge; minimum 0).
-    pub profile: GapProfile,
+    /// Axial height b of the ring, m.
+    pub height: f64,
+    /// The running lands of the face (one for compression rings, two for a two-land oil ring).
+    pub lands: Vec<Land>,
     /// Elastic load per width from the tangential tension, 2 F_t / D, N/m.
     pub elastic: f64,
     /// Section, mass, groove (dynamics, twist).
@@ -308,6 +330,7 @@ pub struct RingPackResult {
 #[derive(Debug, Clone, Copy, Default)]
 struct OilBooks {
     inflow: f64,
+    drawn: f64,
     drained: f64,
     evaporated: f64,
     thrown: f64,
@@ -347,7 +370,7 @@ pub fn run_ring_pack(
     let pack_depth = model
         .rings
         .iter()
-        .map(|r| r.position + r.profile.length())
+        .map(|r| r.position + r.height)
         .fold(0.0, f64::max);
     let mut liner = LinerFilm::new(stroke + pack_depth + 1e-3, model.liner_cells, model.initial_liner_film);
     let s_top_tdc = model.rings[0].position;
@@ -357,7 +380,21 @@ pub fn run_ring_pack(
     let evap_flux: Vec<f64> = (0..evap_cells)
         .map(|k| model.evaporation.flux(liner_t((k as f64 + 0.5) * liner.dz())))
         .collect();
-    let t_liner_ring = |i: usize, z: f64| liner_t(z + model.rings[i].position + 0.5 * model.rings[i].profile.length());
+    let t_liner_ring = |i: usize, z: f64| liner_t(z + model.rings[i].position + 0.5 * model.rings[i].height);
+    // Every land of every ring, with the ring it belongs to, in pack order (top to bottom).
+    let lands: Vec<(usize, &Land)> = model
+        .rings
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| r.lands.iter().map(move |l| (i, l)))
+        .collect();
+    let n_lands = lands.len();
+    if n_lands > MAX_LANDS || model.rings.iter().any(|r| r.lands.is_empty()) {
+        return Err(RingPackError::Model(format!(
+            "{n_lands} lands: each ring needs 1 to {} lands, {MAX_LANDS} in all",
+            MAX_LANDS - 2
+        )));
+    }
 
     let p_cc = model.crankcase.0;
     let gas_inputs = |phi: f64, lift: [f64; 3], gaps: [f64; 3]| RingPackInputs {
@@ -398,10 +435,11 @@ pub fn run_ring_pack(
     )
     .map_err(gas_err(phi0))?;
 
-    let mut films: Vec<RingFilm> = model
-        .rings
+    let mut films: Vec<RingFilm> = lands
         .iter()
-        .map(|r| RingFilm::new(r.profile.clone(), r.elastic, 4.0 * model.sigma.max(0.5e-6)))
+        .map(|(i, l)| {
+            RingFilm::new(l.profile.clone(), l.load_share * model.rings[*i].elastic, 4.0 * model.sigma.max(0.5e-6))
+        })
         .collect();
     let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
     let mut lift = [0.0f64; 3];
@@ -415,17 +453,30 @@ pub fn run_ring_pack(
         let below = [LAND_2, LAND_3, CRANKCASE][i];
         (p[above], p[below], p[groove(i)])
     };
-    let edges = |i: usize, z: f64| {
-        let top = z + model.rings[i].position;
-        (top, top + model.rings[i].profile.length())
+    // Liner positions of land f's top and bottom edges at piston position z.
+    let edges = |f: usize, z: f64| {
+        let (i, l) = lands[f];
+        let top = z + model.rings[i].position + l.offset;
+        (top, top + l.profile.length())
     };
+    // Gas above and below land f: the ring's lands see the relief (at the groove pressure) between them.
+    let land_gas = |p: &[f64; 8], f: usize| -> (f64, f64, f64) {
+        let (i, _) = lands[f];
+        let (pa, pb, pbh) = around(p, i);
+        let first = f == 0 || lands[f - 1].0 != i;
+        let last = f + 1 == n_lands || lands[f + 1].0 != i;
+        (if first { pa } else { pbh }, if last { pb } else { pbh }, pbh)
+    };
+    let is_first = |f: usize| f == 0 || lands[f - 1].0 != lands[f].0;
+    let is_last = |f: usize| f + 1 == n_lands || lands[f + 1].0 != lands[f].0;
 
     // Settle the films at the start.
     {
         let z = model.crank.position(phi0);
         let p = gas.pressures();
-        for (i, f) in films.iter_mut().enumerate() {
-            let (pa, pb, pbh) = around(&p, i);
+        for (f, film) in films.iter_mut().enumerate() {
+            let i = lands[f].0;
+            let (pa, pb, pbh) = land_gas(&p, f);
             let c = RingConditions {
                 liner_speed: -model.crank.velocity(phi0),
                 p_above: pa,
@@ -433,15 +484,15 @@ pub fn run_ring_pack(
                 p_behind: pbh,
                 mu: model.lubricant.mu(t_liner_ring(i, z), 0.0),
                 supply_top: Supply::Film(model.initial_liner_film),
-                supply_bottom: if i == 2 {
+                supply_bottom: if f + 1 == n_lands {
                     model.oil_ring_supply
                 } else {
                     Supply::Film(model.initial_liner_film)
                 },
-                // FILM-API tilt: 0.0,
-                // FILM-API extra_load: 0.0,
+                tilt: 0.0,
+                extra_load: 0.0,
             };
-            f.start(&c, dt, model.sigma, flow, contact, &model.params)
+            film.start(&c, dt, model.sigma, flow, contact, &model.params)
                 .map_err(|e| RingPackError::Film {
                     ring: model.rings[i].name.clone(),
                     crank_angle_deg: phi0.to_degrees(),
@@ -473,10 +524,11 @@ pub fn run_ring_pack(
             land2: books.land2,
             ..Default::default()
         };
-        ring_wear = model
-            .rings
+        ring_wear = lands
             .iter()
-            .map(|r| RingWear::new(r.wear, r.profile.cells(), r.profile.length() / r.profile.cells() as f64))
+            .map(|(i, l)| {
+                RingWear::new(model.rings[*i].wear, l.profile.cells(), l.profile.length() / l.profile.cells() as f64)
+            })
             .collect::<Result<_, _>>()
             .map_err(|e| RingPackError::Model(e.to_string()))?;
         liner_wear = new_liner_wear(model, stroke + pack_depth)?;
@@ -491,31 +543,44 @@ pub fn run_ring_pack(
             let gstep = gas.step(dt, &gas_inputs(phi, lift, gaps_at(z))).map_err(gas_err(phi))?;
             let p = gstep.pressures;
             let down = v > 0.0;
-            let mut rt = [RingTrace::default(); 3];
-            // Rings in the order they pass a liner point: oil ring first on the downstroke.
-            let order: [usize; 3] = if down { [2, 1, 0] } else { [0, 1, 2] };
-            for &i in &order {
-                let ring = &model.rings[i];
-                let (pa, pb, pbh) = around(&p, i);
-                let (top_old, bot_old) = edges(i, z_old);
-                let (top, bot) = edges(i, z);
-                let t_ring = t_liner_ring(i, z);
-                let mu = model.lubricant.mu(t_ring, 0.0);
-                // Inflow edge reads (and takes) the liner film it sweeps; the oil ring's downstroke
-                // inflow is the crankcase supply.
+            let mut rt = [RingTrace {
+                h_min: f64::INFINITY,
+                ..RingTrace::default()
+            }; 3];
+            let mut outs = [None; MAX_LANDS];
+            // Lands in the order they pass a liner point: the lowest first on the downstroke.
+            for step_f in 0..n_lands {
+                let f = if down { n_lands - 1 - step_f } else { step_f };
+                let i = lands[f].0;
+                let (pa, pb, pbh) = land_gas(&p, f);
+                let (top_old, bot_old) = edges(f, z_old);
+                let (top, bot) = edges(f, z);
+                let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
+                // Inflow edge reads (and takes) the liner film it sweeps; the lowest land's downstroke
+                // inflow is the crankcase supply. The film solver turns a supply film into the flux |U| h
+                // with the step-end speed U, so the film passed is scaled by swept length / (|U| dt): the
+                // volume entering is then exactly the volume taken off the liner, also across a reversal.
+                let passed = |h: f64, len: f64| {
+                    let u_dt = v.abs() * dt;
+                    if u_dt > 0.0 {
+                        h * len / u_dt
+                    } else {
+                        0.0
+                    }
+                };
                 let (supply_top, supply_bottom) = if down {
-                    let s = if i == 2 {
+                    let s = if f + 1 == n_lands {
                         model.oil_ring_supply
                     } else {
                         let h = liner.read(bot_old, bot);
                         liner.deposit(bot_old, bot, 0.0);
-                        Supply::Film(h)
+                        Supply::Film(passed(h, (bot - bot_old).abs()))
                     };
                     (Supply::Film(0.0), s)
                 } else {
                     let h = liner.read(top, top_old);
                     liner.deposit(top, top_old, 0.0);
-                    (Supply::Film(h), Supply::Film(0.0))
+                    (Supply::Film(passed(h, (top_old - top).abs())), Supply::Film(0.0))
                 };
                 let c = RingConditions {
                     liner_speed: -v,
@@ -525,44 +590,79 @@ pub fn run_ring_pack(
                     mu,
                     supply_top,
                     supply_bottom,
-                    // FILM-API tilt: tilt[i],
-                    // FILM-API extra_load: 0.0,
+                    // rotation about the ring's centre: the land's constant part goes into its offset
+                    tilt: tilt[i],
+                    extra_load: 0.0,
                 };
-                let (o, it) = films[i]
-                    .step(
-                        &c,
-                        Some(dt),
-                        model.sigma,
-                        model.boundary_friction,
-                        flow,
-                        contact,
-                        &model.params,
-                    )
+                let (o, it) = films[f]
+                    .step(&c, Some(dt), model.sigma, model.boundary_friction, flow, contact, &model.params)
                     .map_err(|e| RingPackError::Film {
-                        ring: ring.name.clone(),
+                        ring: model.rings[i].name.clone(),
                         crank_angle_deg: phi.to_degrees(),
                         cycle: cycles,
                         source: e,
                     })?;
                 iterations += it;
-                // Outflow edge lays its film on the liner it uncovers.
-                if down {
-                    liner.deposit(top_old, top, o.film_left_behind);
+                // Outflow edge lays what left the gap this step on the liner it uncovers (by volume: the
+                // film is outflow dt / swept length; a sliver at a reversal is merged by the liner record).
+                let (out, a, b) = if down {
+                    (-o.flux_left, top_old, top)
                 } else {
-                    liner.deposit(bot, bot_old, o.film_left_behind);
-                }
-                // Oil bookkeeping (m³ per whole bore).
+                    (o.flux_right, bot, bot_old)
+                };
+                liner.add(a, b, out.max(0.0) * dt);
+                // Gas pressure can push oil into the gap at the trailing edge: it comes from the oil
+                // standing on the piston land behind the ring.
+                books.drawn += (-out).max(0.0) * circ * dt;
+                // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the
+                // piston on that side; what an inner edge scrapes goes to the relief and drains.
                 let scraped = o.scraped * circ * dt;
-                if i == 2 && down {
+                if std::env::var("TOPO_DEBUG_OIL").is_ok() {
+                    let (sup, inflow) = if down { (supply_bottom, -o.flux_right) } else { (supply_top, o.flux_left) };
+                    if let Supply::Film(h) = sup {
+                        let miss = v.abs() * h - inflow - o.scraped;
+                        if miss.abs() * dt * circ > 1e-12 {
+                            eprintln!("phi {:.2} land {f} supply {:.3e} inflow {:.3e} scraped {:.3e} miss {:.3e}", phi.to_degrees(), v.abs()*h, inflow, o.scraped, miss*dt*circ);
+                        }
+                    }
+                }
+                if f + 1 == n_lands && down {
                     books.inflow += (-o.flux_right).max(0.0) * circ * dt;
                 }
-                match (i, down) {
-                    (0, false) => books.top_land += scraped,
-                    (0, true) | (1, false) => books.land2 += scraped,
+                match (i, down, is_first(f), is_last(f)) {
+                    (0, false, true, _) => books.top_land += scraped,
+                    (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
                     _ => books.drained += scraped,
                 }
+                // Wear: asperity pressure per face cell at the solved gap.
+                let l = lands[f].1;
+                let prof = l.profile.at_cells();
+                let dx = l.profile.length() / prof.len() as f64;
+                let xc = 0.5 * l.profile.length();
+                let off = films[f].solver().offset();
+                contact_p.clear();
+                contact_p.extend(
+                    prof.iter()
+                        .enumerate()
+                        .map(|(j, &h)| contact.pressure(off + h - tilt[i] * ((j as f64 + 0.5) * dx - xc))),
+                );
+                ring_wear[f].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
+                liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
+                let r = &mut rt[i];
+                r.h_min = r.h_min.min(o.h_min);
+                r.friction += o.friction * circ;
+                r.power += o.power * circ;
+                r.load_hydro += o.load_hydro * circ;
+                r.load_asperity += o.load_asperity * circ;
+                r.iterations += it;
+                summary_work[i][0] += o.power * circ * dt;
+                summary_work[i][1] += o.friction_asperity * (-v) * circ * dt;
+                outs[f] = Some((o.load_hydro + o.load_asperity, o.load_centre, l.offset));
+            }
+            for (i, ring) in model.rings.iter().enumerate() {
+                let (pa, pb, pbh) = around(&p, i);
+                let friction = rt[i].friction;
                 // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
-                let friction = o.friction * circ;
                 let forces = AxialForces {
                     p_above: pa,
                     p_below: pb,
@@ -570,12 +670,21 @@ pub fn run_ring_pack(
                     piston_acceleration: accel,
                     friction: -friction,
                     gravity: model.gravity,
-                    mu_oil: mu,
+                    mu_oil: model.lubricant.mu(ring.groove_temperature, 0.0),
                     oil_film: GROOVE_OIL_FILM,
                     extra: 0.0,
                 };
                 let (new_lift, reaction) = axial[i].step(&forces, dt);
                 lift[i] = new_lift;
+                // Face load and its centre over the ring's lands (from the ring's top edge).
+                let (mut w, mut m) = (0.0, 0.0);
+                for (f, _) in lands.iter().enumerate().filter(|(_, (r, _))| *r == i) {
+                    if let Some((load, centre, offset)) = outs[f] {
+                        let c = if centre.is_finite() { centre } else { 0.5 * lands[f].1.profile.length() };
+                        w += load;
+                        m += load * (offset + c);
+                    }
+                }
                 tilt[i] = match ring.twist {
                     TwistModel::Off => 0.0,
                     TwistModel::Static => {
@@ -584,8 +693,8 @@ pub fn run_ring_pack(
                                 p_above: pa - pb,
                                 p_below: 0.0,
                                 p_behind: pbh - pb,
-                                face_load: (o.load_hydro + o.load_asperity) * circ,
-                                face_load_centre: o.load_centre,
+                                face_load: w * circ,
+                                face_load_centre: if w > 0.0 { m / w } else { 0.5 * ring.height },
                                 friction: -friction,
                                 flank_reaction: reaction,
                                 extra_moment: 0.0,
@@ -593,35 +702,12 @@ pub fn run_ring_pack(
                             .angle
                     }
                 };
-                // Wear: asperity pressure per face cell at the solved gap.
-                let prof = ring.profile.at_cells();
-                let dx = ring.profile.length() / prof.len() as f64;
-                let xc = 0.5 * ring.profile.length();
-                let off = films[i].solver().offset();
-                contact_p.clear();
-                contact_p.extend(
-                    prof.iter()
-                        .enumerate()
-                        .map(|(j, &h)| contact.pressure(off + h - tilt[i] * ((j as f64 + 0.5) * dx - xc))),
-                );
-                ring_wear[i].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
-                liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
-                let power = o.power * circ;
-                summary_work[i][0] += power * dt;
-                summary_work[i][1] += o.friction_asperity * (-v) * circ * dt;
-                rt[i] = RingTrace {
-                    h_min: o.h_min,
-                    friction,
-                    power,
-                    load_hydro: o.load_hydro * circ,
-                    load_asperity: o.load_asperity * circ,
-                    lift: lift[i],
-                    twist: tilt[i],
-                    p_above: pa,
-                    p_below: pb,
-                    p_behind: pbh,
-                    iterations: it,
-                };
+                let r = &mut rt[i];
+                r.lift = lift[i];
+                r.twist = tilt[i];
+                r.p_above = pa;
+                r.p_below = pb;
+                r.p_behind = pbh;
             }
             liner_wear.advance(dt);
             // Oil consumption: evaporation from the liner above the crown (exposed to the combustion gas).
@@ -647,7 +733,7 @@ pub fn run_ring_pack(
             let blow = BlowUp {
                 factor: model.blow_up_factor,
                 gap_area: gaps_at(z)[0] * model.gas_geometry.end_gap_height[0],
-                face_width: model.rings[0].profile.length(),
+                face_width: model.rings[0].height,
             };
             let mu_top = model.lubricant.mu(t_liner_ring(0, z), 0.0);
             let up = (blow.rate(rho_top, mu_top, p[LAND_2], p[0]) * dt / rho_top).min(books.land2);
@@ -688,8 +774,10 @@ pub fn run_ring_pack(
     let t_sim = period;
     let rings: Vec<RingSummary> = (0..3)
         .map(|i| {
-            let w = &ring_wear[i];
-            let depth = w.depth(1.0); // depth after 1 s of running = rate, m/s
+            // depth after 1 s of running = rate, m/s; over the ring's lands
+            let mine: Vec<&RingWear> = (0..n_lands).filter(|&f| lands[f].0 == i).map(|f| &ring_wear[f]).collect();
+            let wear_rate = mine.iter().flat_map(|w| w.depth(1.0)).fold(0.0, f64::max);
+            let wear_volume_rate: f64 = mine.iter().map(|w| w.volume(1.0, model.bore)).sum();
             RingSummary {
                 name: model.rings[i].name.clone(),
                 h_min: trace.iter().map(|t| t.rings[i].h_min).fold(f64::INFINITY, f64::min),
@@ -701,8 +789,8 @@ pub fn run_ring_pack(
                 } else {
                     0.0
                 },
-                wear_rate: depth.iter().cloned().fold(0.0, f64::max),
-                wear_volume_rate: w.volume(1.0, model.bore),
+                wear_rate,
+                wear_volume_rate,
                 max_lift: trace.iter().map(|t| t.rings[i].lift).fold(0.0, f64::max),
             }
         })
@@ -716,8 +804,12 @@ pub fn run_ring_pack(
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
     let inventory_end = inventory(&liner, &films, &books, circ);
     let out_total = books.drained + books.evaporated + books.thrown + books.blown_up;
+    if std::env::var("TOPO_DEBUG_OIL").is_ok() {
+        eprintln!("books {books:?} inv start {inventory_start:e} end {inventory_end:e}");
+    }
     let oil_balance =
-        ((inventory_end - inventory_start) - (books.inflow - out_total)).abs() / (books.inflow + out_total).max(1e-300);
+        ((inventory_end - inventory_start) - (books.inflow + books.drawn - out_total)).abs()
+            / (books.inflow + books.drawn + out_total).max(1e-300);
     let liner_depth = liner_wear.profile(1.0);
     Ok(RingPackResult {
         rings,
@@ -739,7 +831,7 @@ pub fn run_ring_pack(
         liner_wear_volume_rate: liner_wear.volume(1.0, model.bore),
         oil_balance,
         oil_in: books.inflow * rho_ref,
-        mean_iterations: iterations as f64 / (3.0 * steps as f64),
+        mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         trace,
     })
 }

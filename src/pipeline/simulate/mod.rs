@@ -7,7 +7,7 @@
 pub mod config;
 pub mod batch;
 
-use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, Wiebe, WiebeParams};
+use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
 use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTemperatureLaw};
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
@@ -15,7 +15,7 @@ use crate::physics::oil_consumption::Evaporation;
 use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
-    run_ring_pack, AxialModel, EndGapModel, RingModel, RingPackModel, RingPackResult, TwistModel,
+    run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, TwistModel,
 };
 use crate::physics::wear::ArchardLaw;
 use crate::physics::{ContactCurve, FlowFactors};
@@ -35,42 +35,34 @@ fn case_err(case: &str, detail: impl std::fmt::Display) -> Error {
     }
 }
 
-/// A ring face profile on `cells` cells over the ring height (x = 0 at the top edge), minimum 0.
+/// The running lands of a ring face on `cells` cells in all: (offset of the land's top edge below the
+/// ring's top edge, m; land profile, minimum 0). One land for barrel, taper and measured faces; a two-land
+/// oil ring gives its two lands (the relief between them carries no film: it is vented to the groove).
 ///
 /// # Errors
 /// [`Error::Case`] for a measured profile that cannot be read or a degenerate face.
-pub fn face_profile(face: &Face, height: f64, cells: usize) -> Result<GapProfile> {
+pub fn face_lands(face: &Face, height: f64, cells: usize) -> Result<Vec<(f64, GapProfile)>> {
     let case = "ring face profile";
-    let profile = match face {
+    let one = |p: std::result::Result<GapProfile, crate::physics::reynolds::ReynoldsError>| {
+        p.map(|p| vec![(0.0, p)]).map_err(|e| case_err(case, e))
+    };
+    match face {
         Face::Barrel { drop, apex_offset } => {
             let apex = 0.5 * height + apex_offset;
             let far = apex.max(height - apex);
             let k = drop / (far * far);
-            GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2))
+            one(GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2)))
         }
-        Face::Taper { drop } => GapProfile::from_fn(cells, height, |x| drop * (1.0 - x / height)),
-        Face::TwoLand {
-            land_width,
-            drop,
-            relief_depth,
-        } => {
+        Face::Taper { drop } => one(GapProfile::from_fn(cells, height, |x| drop * (1.0 - x / height))),
+        Face::TwoLand { land_width, drop, .. } => {
             let w = *land_width;
             if 2.0 * w >= height {
-                return Err(case_err(
-                    case,
-                    format!("two lands of {w} m do not fit a face of {height} m"),
-                ));
+                return Err(case_err(case, format!("two lands of {w} m do not fit a face of {height} m")));
             }
             let k = drop / (0.5 * w).powi(2);
-            GapProfile::from_fn(cells, height, |x| {
-                if x <= w {
-                    k * (x - 0.5 * w).powi(2)
-                } else if x >= height - w {
-                    k * (x - (height - 0.5 * w)).powi(2)
-                } else {
-                    *relief_depth
-                }
-            })
+            let land = GapProfile::from_fn((cells / 2).max(20), w, |x| k * (x - 0.5 * w).powi(2))
+                .map_err(|e| case_err(case, e))?;
+            Ok(vec![(0.0, land.clone()), (height - w, land)])
         }
         Face::Measured(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
@@ -101,10 +93,9 @@ pub fn face_profile(face: &Face, height: f64, cells: usize) -> Result<GapProfile
             }
             let m = samples.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
             samples.iter_mut().for_each(|s| s.1 -= m);
-            GapProfile::from_samples(cells, &samples)
+            one(GapProfile::from_samples(cells, &samples))
         }
-    };
-    profile.map_err(|e| case_err(case, e))
+    }
 }
 
 /// The cylinder-pressure model of a load point.
@@ -143,10 +134,10 @@ pub fn cylinder_model(cfg: &ModelConfig, lp: &LoadPoint) -> Result<Box<dyn Cylin
         (Combustion::Trace, Some(path)) => Ok(Box::new(
             MeasuredTrace::from_csv(
                 path,
-                &geometry,
-                330.0,
-                GasProperties::default().gas_constant,
-                0.1f64.to_radians(),
+                &TraceOptions {
+                    geometry,
+                    ..TraceOptions::default()
+                },
             )
             .map_err(|e| case_err(&case, e))?,
         )),
@@ -188,18 +179,28 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         let mean = 0.5 * (top + bottom);
         (top, bottom) = (mean, mean);
     }
-    let lands = [cfg.lands.top, cfg.lands.second, cfg.lands.third];
+    let land_clearance = [cfg.lands.top, cfg.lands.second, cfg.lands.third];
     let mut rings = Vec::new();
     for (i, r) in cfg.rings.iter().enumerate() {
-        let profile = face_profile(&r.face, r.height, s.cells_per_ring)
+        let face = face_lands(&r.face, r.height, s.cells_per_ring)
             .map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
-        let geometry = ring_geometry(cfg, r, lands[i.min(2)]);
+        let share = 1.0 / face.len() as f64;
+        let lands: Vec<Land> = face
+            .into_iter()
+            .map(|(offset, profile)| Land {
+                offset,
+                profile,
+                load_share: share,
+            })
+            .collect();
+        let geometry = ring_geometry(cfg, r, land_clearance[i.min(2)]);
         let state =
             AxialState::on_lower_flank(geometry.clone()).map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
         rings.push(RingModel {
             name: r.name.clone(),
             position: r.position,
-            profile,
+            height: r.height,
+            lands,
             elastic: 2.0 * r.tangential_tension / e.bore,
             geometry,
             axial: if fx.ring_lift {
@@ -235,7 +236,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
     let gas_geometry = RingPackGeometry {
         bore: e.bore,
         land_height: [pos[0], pos[1] - pos[0] - hts[0], pos[2] - pos[1] - hts[1]],
-        land_clearance: lands,
+        land_clearance,
         ring_height: [hts[0], hts[1], hts[2]],
         ring_radial_width: [
             cfg.rings[0].radial_width,
@@ -253,7 +254,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
             (cfg.rings[2].groove_depth - cfg.rings[2].radial_width).max(1e-4),
         ],
         end_gap: [cfg.rings[0].end_gap, cfg.rings[1].end_gap, cfg.rings[2].end_gap],
-        end_gap_height: lands,
+        end_gap_height: land_clearance,
         ..RingPackGeometry::default()
     };
     let l = &cfg.lubricant;
