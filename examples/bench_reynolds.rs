@@ -71,6 +71,15 @@ impl ContactCurve for Gt {
 }
 
 fn main() {
+    // `bench_reynolds ring` skips the pad benchmark (for profiling the cycle alone)
+    let ring_only = std::env::args().nth(1).is_some_and(|a| a == "ring");
+    if !ring_only {
+        pad();
+    }
+    ring();
+}
+
+fn pad() {
     // 1. Transient B1 pad at 200 cells.
     let l = 0.0762;
     let gap = |x: f64| 25.4e-6 + 25.4e-6 * (2.0 * x / l - 1.0).powi(2);
@@ -115,11 +124,14 @@ fn main() {
         iters as f64 / steps as f64,
         cpu / (iters as f64 * 200.0) * 1e9
     );
+}
 
-    // 2. Ring cycle, default engine, 0.25 deg, 200 cells: one cycle from the quasi-static start, then the
-    //    run to periodicity.
+fn ring() {
+    // 2. Ring cycle, default engine, 0.25 deg, 200 and 100 cells: one cycle from the start, then the run to
+    //    periodicity; then the library Greenwood-Tripp (exact F_5/2 by quadrature at every call) at the
+    //    bundled liners' stiff values.
     let gt = Gt::new(0.4e-6);
-    for (cells, cycles) in [(200usize, 1usize), (200, 8), (100, 1)] {
+    for (cells, cycles) in [(200usize, 1usize), (200, 8), (100, 1), (100, 8)] {
         let mut cfg = RingCycleConfig::default_top_ring(cells, 0.25);
         cfg.max_cycles = cycles;
         let gas = SimpleFiredCylinder::default_engine(cfg.crank);
@@ -141,6 +153,37 @@ fn main() {
             r.fmep / 1e5,
             r.mean_power,
             r.periodic
+        );
+    }
+    let lib = topo::characterise::contact::GreenwoodTripp::new(0.1, 0.04, 0.4e-6, 82.6e9).unwrap();
+    for cells in [200usize, 100] {
+        let cfg = RingCycleConfig::default_top_ring(cells, 0.25);
+        let gas = SimpleFiredCylinder::default_engine(cfg.crank);
+        let c0 = cpu_time();
+        let r = run_ring_cycle(&cfg, &gas, &Smooth, &lib).unwrap();
+        let cpu = cpu_time() - c0;
+        let cached = topo::physics::contact::CachedContact::new(&lib, cfg.sigma);
+        let c1 = cpu_time();
+        let rc = run_ring_cycle(&cfg, &gas, &Smooth, &cached).unwrap();
+        let cpu_c = cpu_time() - c1;
+        println!(
+            "ring_cycle::top_ring_cached_gt(0.1, 0.04)/{cells} cells, 0.25 deg: {} cycles, {:.3} s CPU per cycle, {:.2} Newton iterations per step; h_min {:.4} um (exact curve {:.4}), FMEP {:.5} bar (exact {:.5})",
+            rc.cycles,
+            cpu_c / rc.cycles as f64,
+            rc.mean_iterations,
+            rc.h_min * 1e6,
+            r.h_min * 1e6,
+            rc.fmep / 1e5,
+            r.fmep / 1e5
+        );
+        println!(
+            "ring_cycle::top_ring_library_gt(0.1, 0.04)/{cells} cells, 0.25 deg: {} cycles, {:.3} s CPU per cycle, {:.2} Newton iterations per step, {} sub-stepped steps; h_min {:.3} um, FMEP {:.4} bar",
+            r.cycles,
+            cpu / r.cycles as f64,
+            r.mean_iterations,
+            r.substepped,
+            r.h_min * 1e6,
+            r.fmep / 1e5
         );
     }
 }

@@ -30,3 +30,89 @@ impl ContactCurve for NoContact {
         0.0
     }
 }
+
+/// A contact curve tabulated once for fast evaluation in the film solver's Newton loop: ln p_c(h) by cubic
+/// Hermite interpolation on h in [-6 sigma, 40 sigma] with step sigma/64, nodes from the curve's own pressure
+/// and slope (d ln p/dh = p'/p). Pressure and slope are the interpolant's (consistent for Newton).
+/// Interpolation error of ln p is h^4/384 max|(ln p)''''| ~ 1e-10 for a Gaussian-tail curve such as
+/// Greenwood–Tripp, i.e. ~1e-10 relative in p; outside the table, where the curve is not positive, or
+/// for a curve with kinks (check the error yourself), use the inner curve directly. Area ratio: the
+/// inner curve's.
+pub struct CachedContact<'a> {
+    inner: &'a dyn ContactCurve,
+    h0: f64,
+    inv_dh: f64,
+    dh: f64,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+}
+
+impl<'a> CachedContact<'a> {
+    /// Tabulate `inner` for roughness `sigma` (m). With sigma <= 0 (or not finite) nothing is tabulated and
+    /// every call goes to `inner`. The table ends before the first node where p <= 0 or p' >= 0.
+    pub fn new(inner: &'a dyn ContactCurve, sigma: f64) -> Self {
+        let mut c = CachedContact {
+            inner,
+            h0: 0.0,
+            inv_dh: 0.0,
+            dh: 0.0,
+            y: Vec::new(),
+            dy: Vec::new(),
+        };
+        if !(sigma.is_finite() && sigma > 0.0) {
+            return c;
+        }
+        c.dh = sigma / 64.0;
+        c.inv_dh = 1.0 / c.dh;
+        c.h0 = -6.0 * sigma;
+        for k in 0..=(46 * 64) {
+            let h = c.h0 + k as f64 * c.dh;
+            let (p, dp) = (inner.pressure(h), inner.pressure_slope(h));
+            if !(p > 0.0 && p.is_finite() && dp < 0.0 && dp.is_finite()) {
+                break;
+            }
+            c.y.push(p.ln());
+            c.dy.push(dp / p);
+        }
+        c
+    }
+
+    /// ln p and d ln p/dh of the interpolant, or None outside the table.
+    #[inline]
+    fn eval(&self, h: f64) -> Option<(f64, f64)> {
+        let s = (h - self.h0) * self.inv_dh;
+        if !(s >= 0.0) || self.y.len() < 2 {
+            return None;
+        }
+        let k = s as usize;
+        if k + 1 >= self.y.len() {
+            return None;
+        }
+        let t = s - k as f64;
+        let (y0, y1, m0, m1) = (self.y[k], self.y[k + 1], self.dy[k] * self.dh, self.dy[k + 1] * self.dh);
+        let (t2, t3) = (t * t, t * t * t);
+        let y =
+            (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (3.0 * t2 - 2.0 * t3) * y1 + (t3 - t2) * m1;
+        let dy = ((6.0 * t2 - 6.0 * t) * (y0 - y1) + (3.0 * t2 - 4.0 * t + 1.0) * m0 + (3.0 * t2 - 2.0 * t) * m1)
+            * self.inv_dh;
+        Some((y, dy))
+    }
+}
+
+impl ContactCurve for CachedContact<'_> {
+    fn pressure(&self, h: f64) -> f64 {
+        match self.eval(h) {
+            Some((y, _)) => y.exp(),
+            None => self.inner.pressure(h),
+        }
+    }
+    fn area_ratio(&self, h: f64) -> f64 {
+        self.inner.area_ratio(h)
+    }
+    fn pressure_slope(&self, h: f64) -> f64 {
+        match self.eval(h) {
+            Some((y, dy)) => y.exp() * dy,
+            None => self.inner.pressure_slope(h),
+        }
+    }
+}

@@ -1005,3 +1005,27 @@ fn ring_cycle_library_greenwood_tripp_stiff_liner() {
     assert!(tdc > 0.5 * cfg.sigma && tdc < 3.5e-6, "TDC film {tdc}");
     assert!(r.asperity_share > 0.0 && r.asperity_share < 0.6, "{}", r.asperity_share);
 }
+
+#[test]
+fn cached_contact_matches_the_exact_curve() {
+    use topo::characterise::contact::GreenwoodTripp;
+    use topo::physics::contact::CachedContact;
+    let sigma = 0.4e-6;
+    let gt = GreenwoodTripp::new(0.1, 0.04, sigma, 82.6e9).unwrap();
+    let cached = CachedContact::new(&gt, sigma);
+    let mut worst = (0.0f64, 0.0f64);
+    for k in 0..5000 {
+        // off-node points from -5 sigma to 30 sigma
+        let h = (-5.0 + 35.0 * (k as f64 + 0.37) / 5000.0) * sigma;
+        worst.0 = worst.0.max(rel(cached.pressure(h), gt.pressure(h)));
+        worst.1 = worst.1.max(rel(cached.pressure_slope(h), gt.pressure_slope(h)));
+    }
+    println!(
+        "cached GT: worst relative error pressure {:.2e}, slope {:.2e}",
+        worst.0, worst.1
+    );
+    // cubic Hermite of ln p with step sigma/64: h^4/384 |(ln p)''''| ~ 1e-10; slope one order less
+    assert!(worst.0 < 1e-8 && worst.1 < 1e-6, "{worst:?}");
+    // outside the table the exact curve answers
+    assert_eq!(cached.pressure(-8.0 * sigma), gt.pressure(-8.0 * sigma));
+}
