@@ -224,6 +224,11 @@ pub struct RingFilm {
     last_offsets: [f64; 2],
     /// How many of `last_offsets` are valid (0..=2).
     n_last: usize,
+    /// p and theta of the previous and the current level, and the predicted iterate (one allocation each).
+    p_prev: Vec<f64>,
+    th_prev: Vec<f64>,
+    p_cur: Vec<f64>,
+    th_cur: Vec<f64>,
 }
 
 /// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
@@ -330,12 +335,17 @@ impl RingFilm {
     /// `h0` (m).
     pub fn new(profile: GapProfile, elastic: f64, h0: f64) -> Self {
         let height = profile.length();
+        let n = profile.cells();
         RingFilm {
             solver: FilmSolver::new(profile, h0),
             elastic,
             height,
             last_offsets: [h0; 2],
             n_last: 0,
+            p_prev: vec![0.0; n],
+            th_prev: vec![1.0; n],
+            p_cur: vec![0.0; n],
+            th_cur: vec![1.0; n],
         }
     }
 
@@ -398,17 +408,31 @@ impl RingFilm {
         };
         // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
         let off0 = self.solver.offset();
+        self.p_cur.copy_from_slice(self.solver.pressure());
+        self.th_cur.copy_from_slice(self.solver.theta());
         if self.n_last == 2 && PREDICT {
             let guess = 2.0 * self.last_offsets[1] - self.last_offsets[0];
             // never predict more than halving the film (the Newton step limits do the rest)
             self.solver.set_offset(guess.max(0.5 * off0));
+            if PREDICT_STATE {
+                // p and theta likewise (p_prev becomes the guess; set_state clamps to p >= 0, 0 <= theta <= 1)
+                for i in 0..self.p_cur.len() {
+                    self.p_prev[i] = 2.0 * self.p_cur[i] - self.p_prev[i];
+                    self.th_prev[i] = 2.0 * self.th_cur[i] - self.th_prev[i];
+                }
+                self.solver.set_state(&self.p_prev, &self.th_prev);
+            }
         }
         let first = self.solver.solve(&inp, params);
+        // the level just left becomes the previous one
+        std::mem::swap(&mut self.p_prev, &mut self.p_cur);
+        std::mem::swap(&mut self.th_prev, &mut self.th_cur);
         let (out, iters, subs) = match first {
             Ok(info) => (self.solver.outputs(&inp), info.iterations, 1),
             Err(err @ ReynoldsError::NotConverged { .. }) => {
                 self.solver.restore_start();
                 self.solver.set_offset(off0);
+                self.solver.set_state(&self.p_prev, &self.th_prev);
                 self.substeps(&inp, dt_full, params).map_err(|_| err)?
             }
             Err(e) => return Err(e),
@@ -494,6 +518,8 @@ impl RingFilm {
 
 /// Use the offset predictor in [`RingFilm::step`].
 const PREDICT: bool = true;
+/// Extrapolate p and theta too.
+const PREDICT_STATE: bool = true;
 
 /// Run one ring over engine cycles until periodic (or `max_cycles`), returning the last cycle.
 ///

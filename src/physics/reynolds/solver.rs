@@ -608,6 +608,16 @@ impl FilmSolver {
         self.theta.copy_from_slice(&self.ws.th_start);
         self.offset = self.offset_start;
     }
+    /// Set the iterate p (gauge, Pa, clamped to >= 0) and theta (clamped to [0, 1]) per cell, e.g. a
+    /// predictor before a solve; slices of another length are ignored. The old content is not touched.
+    pub fn set_state(&mut self, p: &[f64], theta: &[f64]) {
+        if p.len() == self.n && theta.len() == self.n {
+            for i in 0..self.n {
+                self.p[i] = p[i].max(0.0);
+                self.theta[i] = theta[i].clamp(0.0, 1.0);
+            }
+        }
+    }
     /// Cell contents theta h_T dx of the last converged time level, m² per cell.
     pub fn cell_contents(&self) -> &[f64] {
         &self.content_old
