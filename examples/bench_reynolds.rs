@@ -155,6 +155,9 @@ fn ring() {
             r.periodic
         );
     }
+    if std::env::args().nth(2).is_some_and(|a| a == "fast") {
+        return;
+    }
     let lib = topo::characterise::contact::GreenwoodTripp::new(0.1, 0.04, 0.4e-6, 82.6e9).unwrap();
     for cells in [200usize, 100] {
         let cfg = RingCycleConfig::default_top_ring(cells, 0.25);

@@ -151,8 +151,18 @@ impl GapProfile {
         let dx = length / n as f64;
         let eps = 1e-12 * length;
         let cell: Vec<f64> = (0..n).map(|i| f((i as f64 + 0.5) * dx)).collect();
-        let face_l: Vec<f64> = (0..=n).map(|j| f((j as f64 * dx - eps).max(0.0))).collect();
-        let face_r: Vec<f64> = (0..=n).map(|j| f((j as f64 * dx + eps).min(length))).collect();
+        let mut face_l: Vec<f64> = (0..=n).map(|j| f((j as f64 * dx - eps).max(0.0))).collect();
+        let mut face_r: Vec<f64> = (0..=n).map(|j| f((j as f64 * dx + eps).min(length))).collect();
+        // A continuous profile differs across the 2e-12 L sampling gap only by rounding-level amounts
+        // (slope x 2e-12 L): treat it as continuous (one face coefficient instead of two half cells in
+        // series). Real steps are many orders larger than this 1e-9 relative threshold.
+        for (a, b) in face_l.iter_mut().zip(face_r.iter_mut()) {
+            if (*a - *b).abs() <= 1e-9 * a.abs().max(b.abs()) {
+                let m = 0.5 * (*a + *b);
+                *a = m;
+                *b = m;
+            }
+        }
         let p = GapProfile {
             length,
             cell,
