@@ -260,19 +260,36 @@ pub struct RingConditions {
 }
 
 impl RingFilm {
-    /// Implicit-Euler steps with dt growing by 4 from 1 us up to `dt_max` (s) at fixed conditions.
+    /// Implicit-Euler steps with dt growing by 4 from 1 us up to `dt_max` (s) at fixed conditions; a step
+    /// that does not converge is undone and the growth factor reduced (4 -> 2 -> 1.41 -> 1.19) before the
+    /// error is returned.
     fn ramp(&mut self, inp: &FilmInput, dt_max: f64, params: &ReynoldsParams) -> Result<(), ReynoldsError> {
         let ie = ReynoldsParams {
             scheme: TimeScheme::ImplicitEuler,
             ..*params
         };
+        let mut growth = 4.0f64;
+        let mut done = 0.0f64; // last converged pseudo-time step
         let mut d = 1e-6f64.min(dt_max);
         loop {
-            self.solver.solve(&FilmInput { dt: Some(d), ..*inp }, &ie)?;
-            if d >= dt_max {
-                return Ok(());
+            match self.solver.solve(&FilmInput { dt: Some(d), ..*inp }, &ie) {
+                Ok(_) => {
+                    if d >= dt_max {
+                        return Ok(());
+                    }
+                    done = d;
+                    d = (growth * d).min(dt_max);
+                }
+                Err(e @ ReynoldsError::NotConverged { .. }) => {
+                    self.solver.restore_start();
+                    growth = growth.sqrt();
+                    if growth < 1.1 || done == 0.0 {
+                        return Err(e);
+                    }
+                    d = (growth * done).min(dt_max);
+                }
+                Err(e) => return Err(e),
             }
-            d = (4.0 * d).min(dt_max);
         }
     }
 
