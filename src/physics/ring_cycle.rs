@@ -8,6 +8,15 @@
 //! positive downward), so on the downstroke oil enters at the bottom edge and on the upstroke at the top
 //! edge (inflow edge switching with the sign of the sliding speed). Per-width quantities (N/m, m²/s) are
 //! multiplied by the bore circumference pi D for whole-ring values.
+//!
+//! [`RingFilm::step`] is the per-ring, per-crank-step entry for a ring pack: conditions include a face tilt
+//! (ring twist, [`RingConditions::tilt`]) and an extra radial load ([`RingConditions::extra_load`]); the
+//! outputs give the hydrodynamic and the asperity load with their centres (twist moment). The crown (the
+//! cell with the smallest gap, tilt included) separates cavities open to the gas above from those open to
+//! the gas below. Each transient step starts from a linear extrapolation of offset, p and theta; a step that
+//! does not converge is retried in halved implicit-Euler sub-steps before the error is returned. For
+//! contact curves that are costly to evaluate (the exact Greenwood–Tripp integrals) wrap them in
+//! [`crate::physics::contact::CachedContact`] (6x faster cycles, ~1e-11 relative table error).
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::{LinerTemperature, Lubricant};
 use crate::physics::reynolds::{
