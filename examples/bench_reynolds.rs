@@ -3,7 +3,10 @@
 //! Reports (one core): microseconds per time step at 200 cells (B1 pad oscillating with sliding, fixed
 //! gap per step; and the ring face with the load balance as an extra unknown), Newton iterations per step,
 //! and the wall time of a full single-ring cycle at 0.25 deg (default engine, Greenwood–Tripp contact with
-//! F_5/2 by quadrature, tabulated).
+//! F_5/2 by quadrature, tabulated), at 200 and 100 cells; then the cycle with the library Greenwood–Tripp
+//! at the bundled liners' stiff values (eta beta sigma 0.1, sigma/beta 0.04, E* 82.6 GPa), exact and
+//! wrapped in `CachedContact`. `bench_reynolds ring` skips the pad, `bench_reynolds ring fast` also the
+//! library curve.
 use std::time::Instant;
 
 /// CPU time of this thread on the CPU, s (/proc/self/schedstat, ns; wall time if unavailable). The machine
