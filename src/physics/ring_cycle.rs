@@ -8,6 +8,15 @@
 //! positive downward), so on the downstroke oil enters at the bottom edge and on the upstroke at the top
 //! edge (inflow edge switching with the sign of the sliding speed). Per-width quantities (N/m, m²/s) are
 //! multiplied by the bore circumference pi D for whole-ring values.
+//!
+//! [`RingFilm::step`] is the per-ring, per-crank-step entry for a ring pack: conditions include a face tilt
+//! (ring twist, [`RingConditions::tilt`]) and an extra radial load ([`RingConditions::extra_load`]); the
+//! outputs give the hydrodynamic and the asperity load with their centres (twist moment). The crown (the
+//! cell with the smallest gap, tilt included) separates cavities open to the gas above from those open to
+//! the gas below. Each transient step starts from a linear extrapolation of offset, p and theta; a step that
+//! does not converge is retried in halved implicit-Euler sub-steps before the error is returned. For
+//! contact curves that are costly to evaluate (the exact Greenwood–Tripp integrals) wrap them in
+//! [`crate::physics::contact::CachedContact`] (6x faster cycles, ~1e-11 relative table error).
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::{LinerTemperature, Lubricant};
 use crate::physics::reynolds::{
@@ -224,6 +233,11 @@ pub struct RingFilm {
     last_offsets: [f64; 2],
     /// How many of `last_offsets` are valid (0..=2).
     n_last: usize,
+    /// p and theta of the previous and the current level, and the predicted iterate (one allocation each).
+    p_prev: Vec<f64>,
+    th_prev: Vec<f64>,
+    p_cur: Vec<f64>,
+    th_cur: Vec<f64>,
 }
 
 /// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
@@ -255,19 +269,36 @@ pub struct RingConditions {
 }
 
 impl RingFilm {
-    /// Implicit-Euler steps with dt growing by 4 from 1 us up to `dt_max` (s) at fixed conditions.
+    /// Implicit-Euler steps with dt growing by 4 from 1 us up to `dt_max` (s) at fixed conditions; a step
+    /// that does not converge is undone and the growth factor reduced (4 -> 2 -> 1.41 -> 1.19) before the
+    /// error is returned.
     fn ramp(&mut self, inp: &FilmInput, dt_max: f64, params: &ReynoldsParams) -> Result<(), ReynoldsError> {
         let ie = ReynoldsParams {
             scheme: TimeScheme::ImplicitEuler,
             ..*params
         };
+        let mut growth = 4.0f64;
+        let mut done = 0.0f64; // last converged pseudo-time step
         let mut d = 1e-6f64.min(dt_max);
         loop {
-            self.solver.solve(&FilmInput { dt: Some(d), ..*inp }, &ie)?;
-            if d >= dt_max {
-                return Ok(());
+            match self.solver.solve(&FilmInput { dt: Some(d), ..*inp }, &ie) {
+                Ok(_) => {
+                    if d >= dt_max {
+                        return Ok(());
+                    }
+                    done = d;
+                    d = (growth * d).min(dt_max);
+                }
+                Err(e @ ReynoldsError::NotConverged { .. }) => {
+                    self.solver.restore_start();
+                    growth = growth.sqrt();
+                    if growth < 1.1 || done == 0.0 {
+                        return Err(e);
+                    }
+                    d = (growth * done).min(dt_max);
+                }
+                Err(e) => return Err(e),
             }
-            d = (4.0 * d).min(dt_max);
         }
     }
 
@@ -330,12 +361,17 @@ impl RingFilm {
     /// `h0` (m).
     pub fn new(profile: GapProfile, elastic: f64, h0: f64) -> Self {
         let height = profile.length();
+        let n = profile.cells();
         RingFilm {
             solver: FilmSolver::new(profile, h0),
             elastic,
             height,
             last_offsets: [h0; 2],
             n_last: 0,
+            p_prev: vec![0.0; n],
+            th_prev: vec![1.0; n],
+            p_cur: vec![0.0; n],
+            th_cur: vec![1.0; n],
         }
     }
 
@@ -398,17 +434,31 @@ impl RingFilm {
         };
         // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
         let off0 = self.solver.offset();
+        self.p_cur.copy_from_slice(self.solver.pressure());
+        self.th_cur.copy_from_slice(self.solver.theta());
         if self.n_last == 2 && PREDICT {
             let guess = 2.0 * self.last_offsets[1] - self.last_offsets[0];
             // never predict more than halving the film (the Newton step limits do the rest)
             self.solver.set_offset(guess.max(0.5 * off0));
+            if PREDICT_STATE {
+                // p and theta likewise (p_prev becomes the guess; set_state clamps to p >= 0, 0 <= theta <= 1)
+                for i in 0..self.p_cur.len() {
+                    self.p_prev[i] = 2.0 * self.p_cur[i] - self.p_prev[i];
+                    self.th_prev[i] = 2.0 * self.th_cur[i] - self.th_prev[i];
+                }
+                self.solver.set_state(&self.p_prev, &self.th_prev);
+            }
         }
         let first = self.solver.solve(&inp, params);
+        // the level just left becomes the previous one
+        std::mem::swap(&mut self.p_prev, &mut self.p_cur);
+        std::mem::swap(&mut self.th_prev, &mut self.th_cur);
         let (out, iters, subs) = match first {
             Ok(info) => (self.solver.outputs(&inp), info.iterations, 1),
             Err(err @ ReynoldsError::NotConverged { .. }) => {
                 self.solver.restore_start();
                 self.solver.set_offset(off0);
+                self.solver.set_state(&self.p_prev, &self.th_prev);
                 self.substeps(&inp, dt_full, params).map_err(|_| err)?
             }
             Err(e) => return Err(e),
@@ -494,6 +544,8 @@ impl RingFilm {
 
 /// Use the offset predictor in [`RingFilm::step`].
 const PREDICT: bool = true;
+/// Extrapolate p and theta too.
+const PREDICT_STATE: bool = true;
 
 /// Run one ring over engine cycles until periodic (or `max_cycles`), returning the last cycle.
 ///
