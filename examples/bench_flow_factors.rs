@@ -58,11 +58,25 @@ fn main() {
     let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(512);
     let levels: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(15);
     let map = gaussian(n, 8.0, 42);
+    // TOPO_BENCH_TOL: PCG tolerance (default: the config's); TOPO_BENCH_CELL=mirror|periodic: one cell only;
+    // TOPO_BENCH_H: first level (default 0.5)
+    let tol: Option<f64> = std::env::var("TOPO_BENCH_TOL").ok().and_then(|v| v.parse().ok());
+    let only = std::env::var("TOPO_BENCH_CELL").unwrap_or_default();
+    let h0: f64 = std::env::var("TOPO_BENCH_H").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
     for boundary in [CellBoundary::Mirror, CellBoundary::Periodic] {
-        let cfg = FlowFactorConfig {
+        if (only == "mirror" && boundary != CellBoundary::Mirror)
+            || (only == "periodic" && boundary != CellBoundary::Periodic)
+        {
+            continue;
+        }
+        let mut cfg = FlowFactorConfig {
             boundary,
-            ..FlowFactorConfig::linspace(0.5, 6.0, levels)
+            max_iterations: 5000,
+            ..FlowFactorConfig::linspace(h0, 6.0, levels)
         };
+        if let Some(t) = tol {
+            cfg.tolerance = t;
+        }
         let t = Instant::now();
         let r = compute_flow_factors(&map, &cfg).expect("flow factors");
         let dt = t.elapsed().as_secs_f64();
@@ -77,7 +91,7 @@ fn main() {
         );
         for l in &r.levels {
             println!(
-                "{:>6.3} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4} {:>8.4}  {:?}",
+                "{:>6.3} {:>8.6} {:>8.6} {:>8.6} {:>8.6} {:>8.6} {:>8.6} {:>8.4}  {:?}",
                 l.h_over_sigma,
                 l.phi_x,
                 l.phi_y,

@@ -13,6 +13,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 pub mod characterise;
+pub mod readers;
 pub mod surfaces;
 
 /// Writing or reading a table failed.

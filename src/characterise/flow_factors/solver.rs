@@ -207,6 +207,12 @@ struct Grid {
     b: Vec<f64>,
     x: Vec<f64>,
     r: Vec<f64>,
+    /// K-cycle workspace (coarse grids only): the level's right-hand side, the two preconditioned
+    /// directions and their images under A
+    kb: Vec<f64>,
+    c1: Vec<f64>,
+    v1: Vec<f64>,
+    v2: Vec<f64>,
 }
 
 impl Grid {
@@ -233,7 +239,19 @@ impl Grid {
             b: vec![0.0; n],
             x: vec![0.0; n],
             r: vec![0.0; n],
+            kb: Vec::new(),
+            c1: Vec::new(),
+            v1: Vec::new(),
+            v2: Vec::new(),
         }
+    }
+
+    fn alloc_krylov(&mut self) {
+        let n = self.nx * self.ny;
+        self.kb = vec![0.0; n];
+        self.c1 = vec![0.0; n];
+        self.v1 = vec![0.0; n];
+        self.v2 = vec![0.0; n];
     }
 
     /// y = A u.
@@ -308,7 +326,7 @@ impl Grid {
     }
 
     /// The coarse grid: 2×2 aggregates, ½ × Galerkin couplings.
-    fn coarsen(&self, periodic: bool) -> Grid {
+    fn coarsen(&self, scale: f64) -> Grid {
         let (nx, ny) = (self.nx, self.ny);
         let (ncx, ncy) = (nx.div_ceil(2), ny.div_ceil(2));
         let nc = ncx * ncy;
@@ -320,26 +338,25 @@ impl Grid {
                 let c = i * nx + j;
                 let (ci, cj) = (i / 2, j / 2);
                 let cc = ci * ncx + cj;
-                leak[cc] += 0.5 * self.leak[c];
+                leak[cc] += scale * self.leak[c];
                 if self.ax[c] > 0.0 {
                     let je = (j + 1) % nx;
                     let cje = je / 2;
                     if cje != cj {
                         // crossing face: east of aggregate cj (wrapping from the last aggregate)
                         debug_assert!(cje == (cj + 1) % ncx);
-                        ax[cc] += 0.5 * self.ax[c];
+                        ax[cc] += scale * self.ax[c];
                     }
                 }
                 if self.ay[c] > 0.0 {
                     let inn = (i + 1) % ny;
                     let cin = inn / 2;
                     if cin != ci {
-                        ay[cc] += 0.5 * self.ay[c];
+                        ay[cc] += scale * self.ay[c];
                     }
                 }
             }
         }
-        let _ = periodic;
         Grid::new(ncx, ncy, ax, ay, leak)
     }
 }
@@ -430,6 +447,18 @@ pub(crate) struct CellProblem {
 /// Coarsest grid size (unknowns) solved densely.
 const COARSE_MAX: usize = 256;
 
+fn kcycle() -> bool {
+    std::env::var("TOPO_FF_K").map(|v| v != "0").unwrap_or(true)
+}
+
+fn trace() -> bool {
+    std::env::var("TOPO_FF_TRACE").is_ok()
+}
+
+fn coarse_scale() -> f64 {
+    std::env::var("TOPO_FF_SCALE").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5)
+}
+
 impl CellProblem {
     /// Operator for problems driven along `dir`. Periodic: periodic in both directions, every component
     /// pinned at one cell (the corrector is defined up to a constant per component). Mirror: Dirichlet
@@ -494,8 +523,15 @@ impl CellProblem {
             if last.nx * last.ny <= COARSE_MAX || (last.nx == 1 && last.ny == 1) {
                 break;
             }
-            let c = last.coarsen(gap.periodic);
+            let c = last.coarsen(coarse_scale());
             grids.push(c);
+        }
+        let nl = grids.len();
+        if kcycle() {
+            // levels 1 … nl−2 are solved by two flexible-CG steps (the coarsest one exactly)
+            for g in grids.iter_mut().take(nl.saturating_sub(1)).skip(1) {
+                g.alloc_krylov();
+            }
         }
         let coarse = Dense::new(grids.last().expect("non-empty"));
         Self {
@@ -530,11 +566,30 @@ impl CellProblem {
         }
     }
 
-    /// z = M⁻¹ r: one symmetric V-cycle.
+    /// z = M⁻¹ r: one multigrid cycle (V, or K with `kcycle()`).
     fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
-        let nl = self.grids.len();
         self.grids[0].b.copy_from_slice(r);
-        for l in 0..nl - 1 {
+        self.cycle(0);
+        z.copy_from_slice(&self.grids[0].x);
+    }
+
+    /// One cycle on level `l`: grids[l].x ≈ A_l⁻¹ grids[l].b (overwrites grids[l].b only when l > 0 and the
+    /// K-cycle uses it for its second direction).
+    fn cycle(&mut self, l: usize) {
+        let nl = self.grids.len();
+        if l == nl - 1 {
+            let g = &mut self.grids[l];
+            for (c, v) in g.b.iter_mut().enumerate() {
+                if g.inv_diag[c] == 0.0 {
+                    *v = 0.0;
+                }
+            }
+            let mut x = std::mem::take(&mut g.x);
+            self.coarse.solve(&g.b, &mut x);
+            g.x = x;
+            return;
+        }
+        {
             let (fine, rest) = self.grids.split_at_mut(l + 1);
             let f = &mut fine[l];
             let c = &mut rest[0];
@@ -549,33 +604,94 @@ impl CellProblem {
                 }
             }
         }
+        if l + 1 < nl - 1 && !self.grids[l + 1].kb.is_empty() {
+            self.kstep(l + 1);
+        } else {
+            self.cycle(l + 1);
+        }
+        let (fine, rest) = self.grids.split_at_mut(l + 1);
+        let f = &mut fine[l];
+        let c = &rest[0];
+        let ncx = c.nx;
+        for i in 0..f.ny {
+            for j in 0..f.nx {
+                let idx = i * f.nx + j;
+                if f.inv_diag[idx] != 0.0 {
+                    f.x[idx] += c.x[(i / 2) * ncx + j / 2];
+                }
+            }
+        }
+        f.gs_backward();
+    }
+
+    /// K-cycle coarse solve on level `l` (Notay & Vassilevski 2008, Algorithm 2.1): two steps of flexible
+    /// CG on A_l x = b_l, each preconditioned by a cycle on level l, the second skipped when the first
+    /// already reduces the residual by 4. Result in grids[l].x.
+    fn kstep(&mut self, l: usize) {
         {
-            let g = &mut self.grids[nl - 1];
-            for (c, v) in g.b.iter_mut().enumerate() {
-                if g.inv_diag[c] == 0.0 {
-                    *v = 0.0;
+            let g = &mut self.grids[l];
+            let (kb, b) = (&mut g.kb, &g.b);
+            kb.copy_from_slice(b);
+        }
+        self.cycle(l);
+        let (alpha1, rho1, bnorm2, rt2) = {
+            let g = &mut self.grids[l];
+            let mut c1 = std::mem::take(&mut g.c1);
+            let mut v1 = std::mem::take(&mut g.v1);
+            c1.copy_from_slice(&g.x);
+            g.apply(&c1, &mut v1);
+            let rho1: f64 = c1.iter().zip(&v1).map(|(a, b)| a * b).sum();
+            let alpha1: f64 = c1.iter().zip(&g.kb).map(|(a, b)| a * b).sum();
+            let bnorm2: f64 = g.kb.iter().map(|v| v * v).sum();
+            let mut rt2 = 0.0;
+            if rho1 > 0.0 {
+                let s = alpha1 / rho1;
+                // second right-hand side: the residual after the first step, in b
+                for ((bv, kv), vv) in g.b.iter_mut().zip(&g.kb).zip(&v1) {
+                    *bv = kv - s * vv;
+                    rt2 += *bv * *bv;
                 }
             }
-            let mut x = std::mem::take(&mut g.x);
-            self.coarse.solve(&g.b, &mut x);
-            g.x = x;
+            g.c1 = c1;
+            g.v1 = v1;
+            (alpha1, rho1, bnorm2, rt2)
+        };
+        if !(rho1 > 0.0) {
+            self.grids[l].x.iter_mut().for_each(|v| *v = 0.0);
+            return;
         }
-        for l in (0..nl - 1).rev() {
-            let (fine, rest) = self.grids.split_at_mut(l + 1);
-            let f = &mut fine[l];
-            let c = &rest[0];
-            let ncx = c.nx;
-            for i in 0..f.ny {
-                for j in 0..f.nx {
-                    let idx = i * f.nx + j;
-                    if f.inv_diag[idx] != 0.0 {
-                        f.x[idx] += c.x[(i / 2) * ncx + j / 2];
-                    }
-                }
+        let s1 = alpha1 / rho1;
+        if rt2 <= 0.0625 * bnorm2 {
+            let g = &mut self.grids[l];
+            for (x, c) in g.x.iter_mut().zip(&g.c1) {
+                *x = s1 * c;
             }
-            f.gs_backward();
+            return;
         }
-        z.copy_from_slice(&self.grids[0].x);
+        self.cycle(l);
+        let g = &mut self.grids[l];
+        let mut v2 = std::mem::take(&mut g.v2);
+        g.apply(&g.x, &mut v2);
+        let (mut gamma, mut beta, mut alpha2) = (0.0, 0.0, 0.0);
+        for i in 0..v2.len() {
+            let c2 = g.x[i];
+            gamma += c2 * g.v1[i];
+            beta += c2 * v2[i];
+            alpha2 += c2 * g.b[i];
+        }
+        g.v2 = v2;
+        let rho2 = beta - gamma * gamma / rho1;
+        if !(rho2 > 0.0) {
+            for (x, c) in g.x.iter_mut().zip(&g.c1) {
+                *x = s1 * c;
+            }
+            return;
+        }
+        let a1 = s1 - gamma * alpha2 / (rho1 * rho2);
+        let a2 = alpha2 / rho2;
+        for (x, c) in g.x.iter_mut().zip(&g.c1) {
+            *x = a1 * c + a2 * *x;
+        }
     }
 
     /// Solve A x = b by PCG from the guess in x, to ‖r‖₂ ≤ tol ‖b‖₂. Returns the iteration count, or
@@ -591,6 +707,8 @@ impl CellProblem {
         let mut z = vec![0.0; n];
         let mut p = vec![0.0; n];
         let mut q = vec![0.0; n];
+        let flexible = kcycle();
+        let mut z_old = if flexible { vec![0.0; n] } else { Vec::new() };
         self.grids[0].apply(x, &mut r);
         for c in 0..n {
             r[c] = if self.active(c) { b[c] - r[c] } else { 0.0 };
@@ -614,12 +732,25 @@ impl CellProblem {
                 r[c] -= alpha * q[c];
             }
             rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if trace() && it % 10 == 0 {
+                eprintln!("  it {it}: {:.3e}", rnorm / bnorm);
+            }
             if rnorm <= tol * bnorm {
                 return Ok(it);
             }
+            if flexible {
+                z_old.copy_from_slice(&z);
+            }
             self.precondition(&r, &mut z);
             let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
-            let beta = rz_new / rz;
+            // flexible CG (Notay 2000): the K-cycle preconditioner varies between iterations, so β uses
+            // r·(z − z_old) (Polak–Ribière form), which equals r·z for a fixed SPD preconditioner
+            let beta = if flexible {
+                let rzo: f64 = r.iter().zip(&z_old).map(|(a, b)| a * b).sum();
+                (rz_new - rzo) / rz
+            } else {
+                rz_new / rz
+            };
             rz = rz_new;
             for c in 0..n {
                 p[c] = z[c] + beta * p[c];
