@@ -192,27 +192,20 @@ impl Gap {
     }
 }
 
-/// One grid of the multigrid hierarchy: a symmetric 5-point operator with couplings to the east and north
-/// neighbours (wrapping; zero couplings where there is no face) and a diagonal leak (Dirichlet faces and
-/// pinned neighbours). Row c: diag_c u_c − Σ a_cn u_n.
+/// The fine grid: a symmetric 5-point operator with couplings to the east and north neighbours (wrapping;
+/// zero couplings where there is no face) and a diagonal leak (Dirichlet faces and pinned neighbours).
+/// Row c: diag_c u_c − Σ a_cn u_n. Structured, so the smoother and the product need no index arrays.
 struct Grid {
     nx: usize,
     ny: usize,
     ax: Vec<f64>,
     ay: Vec<f64>,
-    leak: Vec<f64>,
     inv_diag: Vec<f64>,
     diag: Vec<f64>,
     // workspace
     b: Vec<f64>,
     x: Vec<f64>,
     r: Vec<f64>,
-    /// K-cycle workspace (coarse grids only): the level's right-hand side, the two preconditioned
-    /// directions and their images under A
-    kb: Vec<f64>,
-    c1: Vec<f64>,
-    v1: Vec<f64>,
-    v2: Vec<f64>,
 }
 
 impl Grid {
@@ -233,25 +226,12 @@ impl Grid {
             ny,
             ax,
             ay,
-            leak,
             inv_diag,
             diag,
             b: vec![0.0; n],
             x: vec![0.0; n],
             r: vec![0.0; n],
-            kb: Vec::new(),
-            c1: Vec::new(),
-            v1: Vec::new(),
-            v2: Vec::new(),
         }
-    }
-
-    fn alloc_krylov(&mut self) {
-        let n = self.nx * self.ny;
-        self.kb = vec![0.0; n];
-        self.c1 = vec![0.0; n];
-        self.v1 = vec![0.0; n];
-        self.v2 = vec![0.0; n];
     }
 
     /// y = A u.
@@ -325,69 +305,300 @@ impl Grid {
         self.r = r;
     }
 
-    /// The coarse grid: 2×2 aggregates, ½ × Galerkin couplings.
-    fn coarsen(&self, scale: f64) -> Grid {
+    /// The same operator as a sparse matrix (for the aggregation setup).
+    fn to_csr(&self) -> Csr {
         let (nx, ny) = (self.nx, self.ny);
-        let (ncx, ncy) = (nx.div_ceil(2), ny.div_ceil(2));
-        let nc = ncx * ncy;
-        let mut ax = vec![0.0; nc];
-        let mut ay = vec![0.0; nc];
-        let mut leak = vec![0.0; nc];
-        for i in 0..ny {
-            for j in 0..nx {
-                let c = i * nx + j;
-                let (ci, cj) = (i / 2, j / 2);
-                let cc = ci * ncx + cj;
-                leak[cc] += scale * self.leak[c];
-                if self.ax[c] > 0.0 {
-                    let je = (j + 1) % nx;
-                    let cje = je / 2;
-                    if cje != cj {
-                        // crossing face: east of aggregate cj (wrapping from the last aggregate)
-                        debug_assert!(cje == (cj + 1) % ncx);
-                        ax[cc] += scale * self.ax[c];
+        let n = nx * ny;
+        let mut ptr = Vec::with_capacity(n + 1);
+        let mut col = Vec::with_capacity(4 * n);
+        let mut val = Vec::with_capacity(4 * n);
+        let mut diag = self.diag.clone();
+        ptr.push(0);
+        for c in 0..n {
+            if self.inv_diag[c] != 0.0 {
+                let (w, e, so, no) = periodic_neighbours(c, nx, ny);
+                for (nb, a) in [(w, self.ax[w]), (e, self.ax[c]), (so, self.ay[so]), (no, self.ay[c])] {
+                    if a == 0.0 {
+                        continue;
                     }
-                }
-                if self.ay[c] > 0.0 {
-                    let inn = (i + 1) % ny;
-                    let cin = inn / 2;
-                    if cin != ci {
-                        ay[cc] += scale * self.ay[c];
+                    if nb == c {
+                        // a 1-wide periodic grid couples a cell to itself: fold into the diagonal
+                        diag[c] -= a;
+                    } else if let Some(k) = (ptr[c]..col.len()).find(|&k| col[k] == nb as u32) {
+                        // a 2-wide periodic grid reaches the same neighbour through both faces
+                        val[k] += a;
+                    } else {
+                        col.push(nb as u32);
+                        val.push(a);
                     }
                 }
             }
+            ptr.push(col.len());
         }
-        Grid::new(ncx, ncy, ax, ay, leak)
+        Csr::new(ptr, col, val, diag)
     }
 }
 
-/// Dense Cholesky factor of the coarsest grid (inactive rows replaced by identity).
+/// Marks "no aggregate" (inactive rows: contact or pinned cells).
+const NONE: u32 = u32::MAX;
+
+/// A coarse level: symmetric sparse operator, row i: diag_i x_i − Σ_j a_ij x_j (a_ij ≥ 0 off the
+/// diagonal), its aggregation into the next level, and workspace.
+struct Csr {
+    ptr: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+    diag: Vec<f64>,
+    inv_diag: Vec<f64>,
+    /// aggregate (row of the next level) of each row, NONE when inactive
+    agg: Vec<u32>,
+    b: Vec<f64>,
+    x: Vec<f64>,
+    r: Vec<f64>,
+    /// K-cycle workspace: the level's right-hand side, the first preconditioned direction and the images
+    /// of both directions under A
+    kb: Vec<f64>,
+    c1: Vec<f64>,
+    v1: Vec<f64>,
+    v2: Vec<f64>,
+}
+
+impl Csr {
+    fn new(ptr: Vec<usize>, col: Vec<u32>, val: Vec<f64>, diag: Vec<f64>) -> Self {
+        let n = diag.len();
+        let inv_diag = diag.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }).collect();
+        Self {
+            ptr,
+            col,
+            val,
+            diag,
+            inv_diag,
+            agg: Vec::new(),
+            b: vec![0.0; n],
+            x: vec![0.0; n],
+            r: vec![0.0; n],
+            kb: Vec::new(),
+            c1: Vec::new(),
+            v1: Vec::new(),
+            v2: Vec::new(),
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.diag.len()
+    }
+
+    fn alloc_krylov(&mut self) {
+        let n = self.n();
+        self.kb = vec![0.0; n];
+        self.c1 = vec![0.0; n];
+        self.v1 = vec![0.0; n];
+        self.v2 = vec![0.0; n];
+    }
+
+    fn apply(&self, u: &[f64], y: &mut [f64]) {
+        for i in 0..self.n() {
+            let mut s = self.diag[i] * u[i];
+            for k in self.ptr[i]..self.ptr[i + 1] {
+                s -= self.val[k] * u[self.col[k] as usize];
+            }
+            y[i] = if self.inv_diag[i] == 0.0 { 0.0 } else { s };
+        }
+    }
+
+    #[inline]
+    fn relax(&mut self, i: usize) {
+        let id = self.inv_diag[i];
+        if id == 0.0 {
+            return;
+        }
+        let mut s = self.b[i];
+        for k in self.ptr[i]..self.ptr[i + 1] {
+            s += self.val[k] * self.x[self.col[k] as usize];
+        }
+        self.x[i] = s * id;
+    }
+
+    fn gs_forward(&mut self) {
+        for i in 0..self.n() {
+            self.relax(i);
+        }
+    }
+
+    fn gs_backward(&mut self) {
+        for i in (0..self.n()).rev() {
+            self.relax(i);
+        }
+    }
+
+    fn residual(&mut self) {
+        let mut r = std::mem::take(&mut self.r);
+        self.apply(&self.x, &mut r);
+        for (rv, bv) in r.iter_mut().zip(&self.b) {
+            *rv = bv - *rv;
+        }
+        self.r = r;
+    }
+
+    /// Aggregate the rows (sets `self.agg`) and return the Galerkin coarse operator Pᵀ A P of the
+    /// piecewise-constant prolongation P, scaled by `scale`.
+    ///
+    /// Aggregation follows the strength of connection (Vaněk, Mandel & Brezina 1996, passes 1–3): j is a
+    /// strong neighbour of i when a_ij ≥ θ max_k a_ik and a_ij ≥ θ max_k a_jk (θ = ¼). A face between a
+    /// well-open cell and a nearly closed one is weak from the open side, so clusters that hang on such
+    /// bottlenecks — the slow modes near percolation — get aggregates of their own.
+    fn coarsen(&mut self, scale: f64) -> Csr {
+        const THETA: f64 = 0.25;
+        let n = self.n();
+        let rowmax: Vec<f64> = (0..n)
+            .map(|i| self.val[self.ptr[i]..self.ptr[i + 1]].iter().copied().fold(0.0, f64::max))
+            .collect();
+        let strong = |i: usize, k: usize| {
+            let a = self.val[k];
+            a >= THETA * rowmax[i] && a >= THETA * rowmax[self.col[k] as usize]
+        };
+        let mut agg = vec![NONE; n];
+        let mut nc = 0u32;
+        // pass 1: a root whose strong neighbours are all free takes them
+        for i in 0..n {
+            if self.inv_diag[i] == 0.0 || agg[i] != NONE {
+                continue;
+            }
+            let mut any = false;
+            let mut free = true;
+            for k in self.ptr[i]..self.ptr[i + 1] {
+                if strong(i, k) {
+                    any = true;
+                    if agg[self.col[k] as usize] != NONE {
+                        free = false;
+                        break;
+                    }
+                }
+            }
+            if any && free {
+                agg[i] = nc;
+                for k in self.ptr[i]..self.ptr[i + 1] {
+                    if strong(i, k) {
+                        agg[self.col[k] as usize] = nc;
+                    }
+                }
+                nc += 1;
+            }
+        }
+        // pass 2: join the aggregate of the strongest strong neighbour (aggregated in pass 1)
+        let first = agg.clone();
+        for i in 0..n {
+            if self.inv_diag[i] == 0.0 || agg[i] != NONE {
+                continue;
+            }
+            let mut best = (0.0, NONE);
+            for k in self.ptr[i]..self.ptr[i + 1] {
+                let j = self.col[k] as usize;
+                if strong(i, k) && first[j] != NONE && self.val[k] > best.0 {
+                    best = (self.val[k], first[j]);
+                }
+            }
+            agg[i] = best.1;
+        }
+        // pass 3: the rest join their strongest aggregated neighbour, or start an aggregate
+        for i in 0..n {
+            if self.inv_diag[i] == 0.0 || agg[i] != NONE {
+                continue;
+            }
+            let mut best = (0.0, NONE);
+            for k in self.ptr[i]..self.ptr[i + 1] {
+                let j = self.col[k] as usize;
+                if agg[j] != NONE && self.val[k] > best.0 {
+                    best = (self.val[k], agg[j]);
+                }
+            }
+            agg[i] = if best.1 != NONE {
+                best.1
+            } else {
+                nc += 1;
+                nc - 1
+            };
+        }
+        let nc = nc as usize;
+        // members of each aggregate
+        let mut mptr = vec![0usize; nc + 1];
+        for &a in &agg {
+            if a != NONE {
+                mptr[a as usize + 1] += 1;
+            }
+        }
+        for c in 0..nc {
+            mptr[c + 1] += mptr[c];
+        }
+        let mut fill = mptr.clone();
+        let mut members = vec![0u32; mptr[nc]];
+        for (i, &a) in agg.iter().enumerate() {
+            if a != NONE {
+                members[fill[a as usize]] = i as u32;
+                fill[a as usize] += 1;
+            }
+        }
+        // Galerkin product, row by row with a dense accumulator
+        let mut acc = vec![0.0; nc];
+        let mut mark = vec![usize::MAX; nc];
+        let mut ptr = Vec::with_capacity(nc + 1);
+        let mut col: Vec<u32> = Vec::new();
+        let mut val = Vec::new();
+        let mut diag = vec![0.0; nc];
+        ptr.push(0);
+        for c in 0..nc {
+            let start = col.len();
+            let mut d = 0.0;
+            for &i in &members[mptr[c]..mptr[c + 1]] {
+                let i = i as usize;
+                d += self.diag[i];
+                for k in self.ptr[i]..self.ptr[i + 1] {
+                    let a = agg[self.col[k] as usize];
+                    if a == NONE {
+                        continue;
+                    }
+                    if a as usize == c {
+                        d -= self.val[k];
+                    } else if mark[a as usize] != c {
+                        mark[a as usize] = c;
+                        acc[a as usize] = self.val[k];
+                        col.push(a);
+                    } else {
+                        acc[a as usize] += self.val[k];
+                    }
+                }
+            }
+            for &a in &col[start..] {
+                val.push(scale * acc[a as usize]);
+            }
+            // rounding can leave a tiny negative diagonal when all couplings are internal; the leak sum
+            // is what remains, so clamp at 0
+            diag[c] = scale * d.max(0.0);
+            ptr.push(col.len());
+        }
+        self.agg = agg;
+        Csr::new(ptr, col, val, diag)
+    }
+}
+
+/// Dense Cholesky factor of the coarsest level (inactive rows replaced by identity).
 struct Dense {
     n: usize,
     l: Vec<f64>,
 }
 
 impl Dense {
-    fn new(g: &Grid) -> Self {
-        let n = g.nx * g.ny;
+    fn new(g: &Csr) -> Self {
+        let n = g.n();
         let mut a = vec![0.0; n * n];
-        let (nx, ny) = (g.nx, g.ny);
-        for i in 0..ny {
-            for j in 0..nx {
-                let c = i * nx + j;
-                if g.inv_diag[c] == 0.0 {
-                    a[c * n + c] = 1.0;
-                    continue;
-                }
-                a[c * n + c] += g.diag[c];
-                let e = i * nx + (j + 1) % nx;
-                let no = ((i + 1) % ny) * nx + j;
-                for (nb, v) in [(e, g.ax[c]), (no, g.ay[c])] {
-                    if v != 0.0 {
-                        a[c * n + nb] -= v;
-                        a[nb * n + c] -= v;
-                    }
-                }
+        for c in 0..n {
+            if g.inv_diag[c] == 0.0 {
+                a[c * n + c] = 1.0;
+                continue;
+            }
+            a[c * n + c] += g.diag[c];
+            for k in g.ptr[c]..g.ptr[c + 1] {
+                a[c * n + g.col[k] as usize] -= g.val[k];
             }
         }
         // a relative diagonal shift keeps the coarse factor safely positive definite when an aggregated
@@ -436,16 +647,20 @@ impl Dense {
 
 /// An assembled cell problem with its multigrid preconditioner.
 pub(crate) struct CellProblem {
-    grids: Vec<Grid>,
-    coarse: Dense,
+    /// the fine operator (structured)
+    fine: Grid,
+    /// levels[0] is the fine operator as a sparse matrix (its `agg` maps the fine cells to levels[1]);
+    /// the last level is solved by `coarse`
+    levels: Vec<Csr>,
+    coarse: Option<Dense>,
     /// label of each cell's component (usize::MAX for contact)
     label: Vec<usize>,
     /// pinned cell per component (usize::MAX when the component touches a Dirichlet boundary)
     pin: Vec<usize>,
 }
 
-/// Coarsest grid size (unknowns) solved densely.
-const COARSE_MAX: usize = 256;
+/// Coarsest level size (unknowns) solved densely.
+const COARSE_MAX: usize = 400;
 
 fn kcycle() -> bool {
     std::env::var("TOPO_FF_K").map(|v| v != "0").unwrap_or(true)
@@ -456,7 +671,7 @@ fn trace() -> bool {
 }
 
 fn coarse_scale() -> f64 {
-    std::env::var("TOPO_FF_SCALE").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5)
+    std::env::var("TOPO_FF_SCALE").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0)
 }
 
 impl CellProblem {
@@ -517,25 +732,39 @@ impl CellProblem {
                 leak[c] = 0.0;
             }
         }
-        let mut grids = vec![Grid::new(nx, ny, ax, ay, leak)];
+        let fine = Grid::new(nx, ny, ax, ay, leak);
+        let mut levels = vec![fine.to_csr()];
         loop {
-            let last = grids.last().expect("at least the fine grid");
-            if last.nx * last.ny <= COARSE_MAX || (last.nx == 1 && last.ny == 1) {
+            let last = levels.last_mut().expect("at least the fine level");
+            let m = last.n();
+            if m <= COARSE_MAX {
                 break;
             }
             let c = last.coarsen(coarse_scale());
-            grids.push(c);
+            if c.n() * 10 > m * 9 {
+                // no real coarsening (almost all rows isolated): keep it as the coarsest level if it is
+                // small enough for the dense factor, else stop at the previous one
+                if c.n() <= 4 * COARSE_MAX {
+                    levels.push(c);
+                } else {
+                    levels.last_mut().expect("non-empty").agg.clear();
+                }
+                break;
+            }
+            levels.push(c);
         }
-        let nl = grids.len();
+        let nl = levels.len();
         if kcycle() {
             // levels 1 … nl−2 are solved by two flexible-CG steps (the coarsest one exactly)
-            for g in grids.iter_mut().take(nl.saturating_sub(1)).skip(1) {
+            for g in levels.iter_mut().take(nl.saturating_sub(1)).skip(1) {
                 g.alloc_krylov();
             }
         }
-        let coarse = Dense::new(grids.last().expect("non-empty"));
+        let last = levels.last().expect("non-empty");
+        let coarse = (last.n() <= 4 * COARSE_MAX).then(|| Dense::new(last));
         Self {
-            grids,
+            fine,
+            levels,
             coarse,
             label,
             pin,
@@ -544,7 +773,7 @@ impl CellProblem {
 
     /// Whether the cell is an unknown (wetted and not pinned).
     pub fn active(&self, c: usize) -> bool {
-        self.grids[0].inv_diag[c] != 0.0
+        self.fine.inv_diag[c] != 0.0
     }
 
     /// Shift a warm-start guess so that every pinned cell holds 0 (removing the per-component constant the
@@ -566,59 +795,109 @@ impl CellProblem {
         }
     }
 
-    /// z = M⁻¹ r: one multigrid cycle (V, or K with `kcycle()`).
+    /// z = M⁻¹ r: one multigrid cycle (K-cycle with `kcycle()`, else V).
     fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
-        self.grids[0].b.copy_from_slice(r);
-        self.cycle(0);
-        z.copy_from_slice(&self.grids[0].x);
+        if self.levels.len() == 1 {
+            let mut b = r.to_vec();
+            for (c, v) in b.iter_mut().enumerate() {
+                if !self.active(c) {
+                    *v = 0.0;
+                }
+            }
+            match &self.coarse {
+                Some(d) => d.solve(&b, z),
+                None => z.copy_from_slice(&b),
+            }
+            return;
+        }
+        self.fine.b.copy_from_slice(r);
+        // pre-smoothing and restriction on the structured fine grid
+        {
+            let f = &mut self.fine;
+            f.x.iter_mut().for_each(|v| *v = 0.0);
+            f.gs_forward();
+            f.residual();
+            let (l0, rest) = self.levels.split_at_mut(1);
+            let c = &mut rest[0];
+            c.b.iter_mut().for_each(|v| *v = 0.0);
+            for (&a, &rv) in l0[0].agg.iter().zip(&self.fine.r) {
+                if a != NONE {
+                    c.b[a as usize] += rv;
+                }
+            }
+        }
+        self.coarse_solve(1);
+        {
+            let c = &self.levels[1];
+            let f = &mut self.fine;
+            for (x, &a) in f.x.iter_mut().zip(&self.levels[0].agg) {
+                if a != NONE {
+                    *x += c.x[a as usize];
+                }
+            }
+            f.gs_backward();
+        }
+        z.copy_from_slice(&self.fine.x);
     }
 
-    /// One cycle on level `l`: grids[l].x ≈ A_l⁻¹ grids[l].b (overwrites grids[l].b only when l > 0 and the
-    /// K-cycle uses it for its second direction).
+    /// levels[l].x ≈ A_l⁻¹ levels[l].b: exact on the coarsest level, a K-step or a cycle otherwise.
+    fn coarse_solve(&mut self, l: usize) {
+        if l + 1 < self.levels.len() && !self.levels[l].kb.is_empty() {
+            self.kstep(l);
+        } else {
+            self.cycle(l);
+        }
+    }
+
+    /// One cycle on level l ≥ 1: levels[l].x ≈ A_l⁻¹ levels[l].b (levels[l].b is not modified, except
+    /// zeroed on inactive rows of the coarsest level).
     fn cycle(&mut self, l: usize) {
-        let nl = self.grids.len();
+        let nl = self.levels.len();
         if l == nl - 1 {
-            let g = &mut self.grids[l];
+            let g = &mut self.levels[l];
             for (c, v) in g.b.iter_mut().enumerate() {
                 if g.inv_diag[c] == 0.0 {
                     *v = 0.0;
                 }
             }
-            let mut x = std::mem::take(&mut g.x);
-            self.coarse.solve(&g.b, &mut x);
-            g.x = x;
+            match &self.coarse {
+                Some(d) => {
+                    let mut x = std::mem::take(&mut g.x);
+                    d.solve(&g.b, &mut x);
+                    g.x = x;
+                }
+                None => {
+                    // coarsening stalled on a level too large to factor: symmetric Gauss–Seidel sweeps
+                    g.x.iter_mut().for_each(|v| *v = 0.0);
+                    for _ in 0..10 {
+                        g.gs_forward();
+                        g.gs_backward();
+                    }
+                }
+            }
             return;
         }
         {
-            let (fine, rest) = self.grids.split_at_mut(l + 1);
+            let (fine, rest) = self.levels.split_at_mut(l + 1);
             let f = &mut fine[l];
             let c = &mut rest[0];
             f.x.iter_mut().for_each(|v| *v = 0.0);
             f.gs_forward();
             f.residual();
             c.b.iter_mut().for_each(|v| *v = 0.0);
-            let ncx = c.nx;
-            for i in 0..f.ny {
-                for j in 0..f.nx {
-                    c.b[(i / 2) * ncx + j / 2] += f.r[i * f.nx + j];
+            for (&a, &rv) in f.agg.iter().zip(&f.r) {
+                if a != NONE {
+                    c.b[a as usize] += rv;
                 }
             }
         }
-        if l + 1 < nl - 1 && !self.grids[l + 1].kb.is_empty() {
-            self.kstep(l + 1);
-        } else {
-            self.cycle(l + 1);
-        }
-        let (fine, rest) = self.grids.split_at_mut(l + 1);
+        self.coarse_solve(l + 1);
+        let (fine, rest) = self.levels.split_at_mut(l + 1);
         let f = &mut fine[l];
         let c = &rest[0];
-        let ncx = c.nx;
-        for i in 0..f.ny {
-            for j in 0..f.nx {
-                let idx = i * f.nx + j;
-                if f.inv_diag[idx] != 0.0 {
-                    f.x[idx] += c.x[(i / 2) * ncx + j / 2];
-                }
+        for (x, &a) in f.x.iter_mut().zip(&f.agg) {
+            if a != NONE {
+                *x += c.x[a as usize];
             }
         }
         f.gs_backward();
@@ -626,16 +905,16 @@ impl CellProblem {
 
     /// K-cycle coarse solve on level `l` (Notay & Vassilevski 2008, Algorithm 2.1): two steps of flexible
     /// CG on A_l x = b_l, each preconditioned by a cycle on level l, the second skipped when the first
-    /// already reduces the residual by 4. Result in grids[l].x.
+    /// already reduces the residual by 4. Result in levels[l].x.
     fn kstep(&mut self, l: usize) {
         {
-            let g = &mut self.grids[l];
+            let g = &mut self.levels[l];
             let (kb, b) = (&mut g.kb, &g.b);
             kb.copy_from_slice(b);
         }
         self.cycle(l);
         let (alpha1, rho1, bnorm2, rt2) = {
-            let g = &mut self.grids[l];
+            let g = &mut self.levels[l];
             let mut c1 = std::mem::take(&mut g.c1);
             let mut v1 = std::mem::take(&mut g.v1);
             c1.copy_from_slice(&g.x);
@@ -657,19 +936,19 @@ impl CellProblem {
             (alpha1, rho1, bnorm2, rt2)
         };
         if !(rho1 > 0.0) {
-            self.grids[l].x.iter_mut().for_each(|v| *v = 0.0);
+            self.levels[l].x.iter_mut().for_each(|v| *v = 0.0);
             return;
         }
         let s1 = alpha1 / rho1;
         if rt2 <= 0.0625 * bnorm2 {
-            let g = &mut self.grids[l];
+            let g = &mut self.levels[l];
             for (x, c) in g.x.iter_mut().zip(&g.c1) {
                 *x = s1 * c;
             }
             return;
         }
         self.cycle(l);
-        let g = &mut self.grids[l];
+        let g = &mut self.levels[l];
         let mut v2 = std::mem::take(&mut g.v2);
         g.apply(&g.x, &mut v2);
         let (mut gamma, mut beta, mut alpha2) = (0.0, 0.0, 0.0);
@@ -709,7 +988,7 @@ impl CellProblem {
         let mut q = vec![0.0; n];
         let flexible = kcycle();
         let mut z_old = if flexible { vec![0.0; n] } else { Vec::new() };
-        self.grids[0].apply(x, &mut r);
+        self.fine.apply(x, &mut r);
         for c in 0..n {
             r[c] = if self.active(c) { b[c] - r[c] } else { 0.0 };
         }
@@ -721,7 +1000,7 @@ impl CellProblem {
         p.copy_from_slice(&z);
         let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         for it in 1..=max_iter {
-            self.grids[0].apply(&p, &mut q);
+            self.fine.apply(&p, &mut q);
             let pq: f64 = p.iter().zip(&q).map(|(a, b)| a * b).sum();
             if !(pq > 0.0) {
                 return Err(rnorm / bnorm);
