@@ -62,7 +62,10 @@ fn main() {
     // TOPO_BENCH_H: first level (default 0.5)
     let tol: Option<f64> = std::env::var("TOPO_BENCH_TOL").ok().and_then(|v| v.parse().ok());
     let only = std::env::var("TOPO_BENCH_CELL").unwrap_or_default();
-    let h0: f64 = std::env::var("TOPO_BENCH_H").ok().and_then(|v| v.parse().ok()).unwrap_or(0.5);
+    let h0: f64 = std::env::var("TOPO_BENCH_H")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.5);
     for boundary in [CellBoundary::Mirror, CellBoundary::Periodic] {
         if (only == "mirror" && boundary != CellBoundary::Mirror)
             || (only == "periodic" && boundary != CellBoundary::Periodic)

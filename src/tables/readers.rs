@@ -45,7 +45,11 @@ fn select_rows(
         return Err(case(format!(
             "no rows for surface `{surface_id}` in {} (surfaces present: {}); run `topo characterise` for it",
             path.display(),
-            if present.is_empty() { "none".into() } else { present.join(", ") }
+            if present.is_empty() {
+                "none".into()
+            } else {
+                present.join(", ")
+            }
         )));
     }
     let rows: Vec<usize> = (0..ids.len())

@@ -127,7 +127,12 @@ fn readers_reproduce_the_table_rows_and_interpolate_continuously() {
         for r in &rs {
             let h = r[0] * 1e-6;
             // 1e-12: exp(ln p) and the Hermite node values round-trip to rounding
-            assert!(common::rel(c.pressure(h), r[1]) < 1e-12, "{model} p at {h}: {} vs {}", c.pressure(h), r[1]);
+            assert!(
+                common::rel(c.pressure(h), r[1]) < 1e-12,
+                "{model} p at {h}: {} vs {}",
+                c.pressure(h),
+                r[1]
+            );
             assert!((c.area_ratio(h) - r[2]).abs() < 1e-12, "{model} A at {h}");
         }
         for w in rs.windows(2) {
@@ -143,7 +148,10 @@ fn readers_reproduce_the_table_rows_and_interpolate_continuously() {
             let slope = ((w[1][1].ln() - w[0][1].ln()) / (h1 - h0)).abs();
             let eps = 1e-6 * (h1 - h0);
             let jump = (c.pressure(h0 + eps).ln() - c.pressure(h0 - eps).ln()).abs();
-            assert!(jump <= 2.0 * eps * 3.0 * slope + 1e-12, "{model}: ln p jumps by {jump} at {h0}");
+            assert!(
+                jump <= 2.0 * eps * 3.0 * slope + 1e-12,
+                "{model}: ln p jumps by {jump} at {h0}"
+            );
         }
     }
 }
@@ -152,9 +160,13 @@ fn readers_reproduce_the_table_rows_and_interpolate_continuously() {
 fn readers_name_the_file_and_what_is_missing() {
     let dir = tempfile::tempdir().unwrap();
     // No table yet: the error names the file.
-    let e = load_flow_factors(dir.path(), "gauss", "numerical").unwrap_err().to_string();
+    let e = load_flow_factors(dir.path(), "gauss", "numerical")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("flow_factors.parquet"), "{e}");
-    let e = load_contact_curve(dir.path(), "gauss", "bem_elastic").unwrap_err().to_string();
+    let e = load_contact_curve(dir.path(), "gauss", "bem_elastic")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("contact_curves.parquet"), "{e}");
 
     // A table with one surface, written with the pipeline's schema.
@@ -172,12 +184,16 @@ fn readers_name_the_file_and_what_is_missing() {
     };
     let ff = tables::characterise::flow_factors_batch(&[row("numerical", 1.0), row("numerical", 2.0)], "").unwrap();
     tables::write_parquet_atomic(&dir.path().join("flow_factors.parquet"), &ff).unwrap();
-    let e = load_flow_factors(dir.path(), "liner_b", "numerical").unwrap_err().to_string();
+    let e = load_flow_factors(dir.path(), "liner_b", "numerical")
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("liner_b") && e.contains("flow_factors.parquet") && e.contains("liner_a"),
         "{e}"
     );
-    let e = load_flow_factors(dir.path(), "liner_a", "patir_cheng_fit").unwrap_err().to_string();
+    let e = load_flow_factors(dir.path(), "liner_a", "patir_cheng_fit")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("patir_cheng_fit") && e.contains("numerical"), "{e}");
     assert!(load_flow_factors(dir.path(), "liner_a", "numerical").is_ok());
 
@@ -192,11 +208,15 @@ fn readers_name_the_file_and_what_is_missing() {
     };
     let cc = tables::characterise::contact_curves_batch(&[c(1e-6, 1e6), c(2e-6, 2e6)], "").unwrap();
     tables::write_parquet_atomic(&dir.path().join("contact_curves.parquet"), &cc).unwrap();
-    let e = load_contact_curve(dir.path(), "liner_a", "bem_elastic").unwrap_err().to_string();
+    let e = load_contact_curve(dir.path(), "liner_a", "bem_elastic")
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("contact_curves.parquet") && e.contains("not strictly decreasing"),
         "{e}"
     );
-    let e = load_contact_curve(dir.path(), "liner_a", "greenwood_tripp").unwrap_err().to_string();
+    let e = load_contact_curve(dir.path(), "liner_a", "greenwood_tripp")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("greenwood_tripp") && e.contains("bem_elastic"), "{e}");
 }

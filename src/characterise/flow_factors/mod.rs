@@ -44,13 +44,17 @@
 //!
 //! **Discretisation and solver:** finite volumes, one cell per sample, 5-point stencil, harmonic-mean
 //! face conductances (zero when either cell is in contact, so percolation is represented exactly on the
-//! grid: no spanning wetted cluster ⇒ φ = 0), conjugate gradients preconditioned by an aggregation
-//! multigrid V-cycle (see `solver.rs`). Convergence: ‖b − Aw‖₂ ≤ `tolerance` · ‖b‖₂ (default 1e-8;
-//! on 512² scans near H = 0.5 PCG stagnates just below 1e-8, so tighter tolerances may not be reachable);
-//! non-convergence within `max_iterations` is [`FlowFactorError::NotConverged`] naming the level. Levels are
-//! solved from the largest H down, each warm-started from the previous level's solution; the four problems
-//! (pressure/shear × x/y) are independent chains run in parallel with rayon (warm-starting needs the levels
-//! of one chain in sequence, so the parallelism is over problems, not levels).
+//! grid: no spanning wetted cluster ⇒ φ = 0), flexible conjugate gradients preconditioned by a K-cycle of
+//! strength-of-connection aggregation multigrid (see `solver.rs`; 15–30 iterations per level from H = 6
+//! down to H = 0.5 on a 512² Gaussian scan, where a plain 2×2 aggregation V-cycle needed 350–480 near
+//! percolation). Convergence: ‖b − Aw‖₂ ≤ `tolerance` · ‖b‖₂ (default 1e-6: on the 512² benchmark
+//! surface every factor at every level agrees to all six printed decimals, |Δφ| < 5·10⁻⁷, with the
+//! solution at 1e-10, while the grid's own discretisation error is ~10⁻²); non-convergence within
+//! `max_iterations` is [`FlowFactorError::NotConverged`] naming the level. Levels are solved from the
+//! largest H down, each warm-started from the previous level's solution; the four problems
+//! (pressure/shear × x/y) are independent chains run in parallel with rayon, alongside the percolation
+//! thresholds (warm-starting needs the levels of one chain in sequence, so the parallelism is over
+//! problems, not levels).
 //!
 //! Local gaps below 10⁻² h count as closed (conductance ≤ 10⁻⁶ of nominal; see `G_CLOSED`).
 //!
@@ -151,13 +155,14 @@ impl FlowFactorConfig {
 }
 
 impl Default for FlowFactorConfig {
-    /// 15 levels H = 0.5 … 6, mirror cell, σ from the scan, tolerance 1e-8, 500 iterations, 5 % missing.
+    /// 15 levels H = 0.5 … 6, mirror cell, σ from the scan, tolerance 1e-6 (see the module doc for why
+    /// that is enough), 500 iterations, 5 % missing.
     fn default() -> Self {
         Self {
             h_over_sigma: (0..15).map(|i| 0.5 + 5.5 * i as f64 / 14.0).collect(),
             boundary: CellBoundary::Mirror,
             sigma: None,
-            tolerance: 1e-8,
+            tolerance: 1e-6,
             max_iterations: 500,
             max_missing_fraction: 0.05,
         }
@@ -306,32 +311,38 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
         (Dir::Y, Kind::Pressure, "pressure y"),
         (Dir::Y, Kind::Shear, "shear y"),
     ];
-    // each chain: levels from the largest H down, warm-started
-    let chains: Vec<Result<Vec<([f64; 4], usize)>, FlowFactorError>> = tasks
-        .par_iter()
-        .map(|&(dir, kind, name)| {
-            let mut u = vec![0.0; n];
-            let mut b = vec![0.0; n];
-            let mut out = Vec::with_capacity(hs.len());
-            for &h in &hs {
-                let gap = gap_at(&zeta, h, map, periodic);
-                let mut prob = CellProblem::new(&gap, dir);
-                solver::rhs(&gap, dir, kind, &mut b);
-                prob.prepare_guess(&mut u);
-                let it = prob
-                    .solve(&b, &mut u, cfg.tolerance, cfg.max_iterations)
-                    .map_err(|residual| FlowFactorError::NotConverged {
-                        problem: name,
-                        h_over_sigma: h,
-                        iterations: cfg.max_iterations,
-                        residual,
-                        tolerance: cfg.tolerance,
-                    })?;
-                out.push((solver::face_means(&gap, dir, &u, 0.01 / h), it));
-            }
-            Ok(out)
-        })
-        .collect();
+    // each chain: levels from the largest H down, warm-started; the percolation thresholds alongside
+    let chain_of = |&(dir, kind, name): &(Dir, Kind, &'static str)| -> Result<Vec<([f64; 4], usize)>, FlowFactorError> {
+        let mut u = vec![0.0; n];
+        let mut b = vec![0.0; n];
+        let mut out = Vec::with_capacity(hs.len());
+        for &h in &hs {
+            let gap = gap_at(&zeta, h, map, periodic);
+            let mut prob = CellProblem::new(&gap, dir);
+            solver::rhs(&gap, dir, kind, &mut b);
+            prob.prepare_guess(&mut u);
+            let it = prob
+                .solve(&b, &mut u, cfg.tolerance, cfg.max_iterations)
+                .map_err(|residual| FlowFactorError::NotConverged {
+                    problem: name,
+                    h_over_sigma: h,
+                    iterations: cfg.max_iterations,
+                    residual,
+                    tolerance: cfg.tolerance,
+                })?;
+            out.push((solver::face_means(&gap, dir, &u, 0.01 / h), it));
+        }
+        Ok(out)
+    };
+    let (chains, (percolation_x, percolation_y)) = rayon::join(
+        || tasks.par_iter().map(chain_of).collect::<Vec<_>>(),
+        || {
+            rayon::join(
+                || percolation_threshold_of(&zeta, map, periodic, Dir::X),
+                || percolation_threshold_of(&zeta, map, periodic, Dir::Y),
+            )
+        },
+    );
     let mut res = Vec::with_capacity(4);
     for c in chains {
         res.push(c?);
@@ -373,8 +384,6 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
         });
     }
     levels.reverse();
-    let percolation_x = percolation_threshold_of(&zeta, map, periodic, Dir::X);
-    let percolation_y = percolation_threshold_of(&zeta, map, periodic, Dir::Y);
     Ok(NumericFlowFactors {
         sigma,
         boundary: cfg.boundary,

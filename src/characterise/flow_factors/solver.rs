@@ -1,14 +1,23 @@
 //! The local Reynolds cell problems on the rough gap and their solver.
 //!
 //! Finite volumes on the scan grid (one cell per height sample), 5-point stencil, face conductance the
-//! harmonic mean of the two cells' g³ (g = h_T/h, zero where either cell is in contact), solved by
-//! preconditioned conjugate gradients. The preconditioner is one symmetric V-cycle of an aggregation
-//! multigrid: 2×2 piecewise-constant aggregates, coarse couplings = ½ × the Galerkin sum of the fine
-//! couplings crossing between aggregates (the ½ makes the coarse operator equal to the rediscretised one on a
-//! uniform gap, the usual over-correction of unsmoothed aggregation), forward Gauss–Seidel before and
-//! backward Gauss–Seidel after the coarse correction (so the preconditioner is symmetric), dense Cholesky on
-//! the coarsest grid. Aggregating conductances keeps the zero-conductance (contact) structure on every grid,
-//! which is what keeps the iteration count bounded near percolation where geometric rediscretisation fails.
+//! harmonic mean of the two cells' g³ (g = h_T/h, zero where either cell is in contact), solved by flexible
+//! conjugate gradients (Notay 2000) preconditioned by one K-cycle of an aggregation algebraic multigrid
+//! (Notay & Vassilevski 2008; the AGMG scheme):
+//!
+//! * aggregates by strength of connection (Vaněk, Mandel & Brezina 1996, passes 1–3), piecewise-constant
+//!   prolongation, Galerkin coarse operators Pᵀ A P (sparse, any level), so contact cells (zero
+//!   conductance) stay out of every level and clusters hanging on nearly closed bottlenecks keep their own
+//!   aggregates: these are the slow modes near percolation that a plain 2×2 aggregation cannot represent
+//!   (it needed 350–480 iterations at H = 0.5 on a 512² Gaussian scan; this scheme needs 20–30);
+//! * forward Gauss–Seidel before and backward Gauss–Seidel after each coarse correction; on the levels
+//!   between the finest and the coarsest the coarse problem is solved by two flexible-CG steps each
+//!   preconditioned by the next cycle (the K-cycle, which makes unsmoothed aggregation converge
+//!   independently of the number of levels), the second step skipped when the first reduces the residual
+//!   by 4;
+//! * dense Cholesky on the coarsest level (≤ 400 unknowns).
+//!
+//! The fine level stays a structured 5-point operator (no index arrays in the most expensive sweeps).
 
 /// Driving direction of a cell problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -440,18 +449,22 @@ impl Csr {
         self.r = r;
     }
 
-    /// Aggregate the rows (sets `self.agg`) and return the Galerkin coarse operator Pᵀ A P of the
-    /// piecewise-constant prolongation P, scaled by `scale`.
-    ///
-    /// Aggregation follows the strength of connection (Vaněk, Mandel & Brezina 1996, passes 1–3): j is a
-    /// strong neighbour of i when a_ij ≥ θ max_k a_ik and a_ij ≥ θ max_k a_jk (θ = ¼). A face between a
-    /// well-open cell and a nearly closed one is weak from the open side, so clusters that hang on such
-    /// bottlenecks — the slow modes near percolation — get aggregates of their own.
-    fn coarsen(&mut self, scale: f64) -> Csr {
+    /// Strength-of-connection aggregation (Vaněk, Mandel & Brezina 1996): j is a strong neighbour of i
+    /// when a_ij ≥ θ max_k a_ik and a_ij ≥ θ max_k a_jk (θ = ¼; both sides, so a face between a well-open
+    /// cell and a nearly closed one is weak). Pass 1: a row whose strong neighbours are all free becomes a
+    /// root and takes them; pass 2: a free row joins the pass-1 aggregate of its strongest strong
+    /// neighbour; pass 3: a row still free joins the aggregate of its strongest neighbour, or starts one.
+    /// Returns the aggregate of each row (NONE for inactive rows) and the number of aggregates.
+    fn aggregate(&self) -> (Vec<u32>, usize) {
         const THETA: f64 = 0.25;
         let n = self.n();
         let rowmax: Vec<f64> = (0..n)
-            .map(|i| self.val[self.ptr[i]..self.ptr[i + 1]].iter().copied().fold(0.0, f64::max))
+            .map(|i| {
+                self.val[self.ptr[i]..self.ptr[i + 1]]
+                    .iter()
+                    .copied()
+                    .fold(0.0, f64::max)
+            })
             .collect();
         let strong = |i: usize, k: usize| {
             let a = self.val[k];
@@ -519,7 +532,13 @@ impl Csr {
                 nc - 1
             };
         }
-        let nc = nc as usize;
+        (agg, nc as usize)
+    }
+
+    /// Aggregate the rows (sets `self.agg`, see [`Csr::aggregate`]) and return the Galerkin coarse
+    /// operator Pᵀ A P of the piecewise-constant prolongation P.
+    fn coarsen(&mut self) -> Csr {
+        let (agg, nc) = self.aggregate();
         // members of each aggregate
         let mut mptr = vec![0usize; nc + 1];
         for &a in &agg {
@@ -569,11 +588,11 @@ impl Csr {
                 }
             }
             for &a in &col[start..] {
-                val.push(scale * acc[a as usize]);
+                val.push(acc[a as usize]);
             }
             // rounding can leave a tiny negative diagonal when all couplings are internal; the leak sum
             // is what remains, so clamp at 0
-            diag[c] = scale * d.max(0.0);
+            diag[c] = d.max(0.0);
             ptr.push(col.len());
         }
         self.agg = agg;
@@ -662,18 +681,6 @@ pub(crate) struct CellProblem {
 /// Coarsest level size (unknowns) solved densely.
 const COARSE_MAX: usize = 400;
 
-fn kcycle() -> bool {
-    std::env::var("TOPO_FF_K").map(|v| v != "0").unwrap_or(true)
-}
-
-fn trace() -> bool {
-    std::env::var("TOPO_FF_TRACE").is_ok()
-}
-
-fn coarse_scale() -> f64 {
-    std::env::var("TOPO_FF_SCALE").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0)
-}
-
 impl CellProblem {
     /// Operator for problems driven along `dir`. Periodic: periodic in both directions, every component
     /// pinned at one cell (the corrector is defined up to a constant per component). Mirror: Dirichlet
@@ -740,7 +747,7 @@ impl CellProblem {
             if m <= COARSE_MAX {
                 break;
             }
-            let c = last.coarsen(coarse_scale());
+            let c = last.coarsen();
             if c.n() * 10 > m * 9 {
                 // no real coarsening (almost all rows isolated): keep it as the coarsest level if it is
                 // small enough for the dense factor, else stop at the previous one
@@ -754,11 +761,9 @@ impl CellProblem {
             levels.push(c);
         }
         let nl = levels.len();
-        if kcycle() {
-            // levels 1 … nl−2 are solved by two flexible-CG steps (the coarsest one exactly)
-            for g in levels.iter_mut().take(nl.saturating_sub(1)).skip(1) {
-                g.alloc_krylov();
-            }
+        // levels 1 … nl−2 are solved by two flexible-CG steps (the coarsest one exactly)
+        for g in levels.iter_mut().take(nl.saturating_sub(1)).skip(1) {
+            g.alloc_krylov();
         }
         let last = levels.last().expect("non-empty");
         let coarse = (last.n() <= 4 * COARSE_MAX).then(|| Dense::new(last));
@@ -795,7 +800,7 @@ impl CellProblem {
         }
     }
 
-    /// z = M⁻¹ r: one multigrid cycle (K-cycle with `kcycle()`, else V).
+    /// z = M⁻¹ r: one K-cycle.
     fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
         if self.levels.len() == 1 {
             let mut b = r.to_vec();
@@ -986,8 +991,7 @@ impl CellProblem {
         let mut z = vec![0.0; n];
         let mut p = vec![0.0; n];
         let mut q = vec![0.0; n];
-        let flexible = kcycle();
-        let mut z_old = if flexible { vec![0.0; n] } else { Vec::new() };
+        let mut z_old = vec![0.0; n];
         self.fine.apply(x, &mut r);
         for c in 0..n {
             r[c] = if self.active(c) { b[c] - r[c] } else { 0.0 };
@@ -1011,25 +1015,16 @@ impl CellProblem {
                 r[c] -= alpha * q[c];
             }
             rnorm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if trace() && it % 10 == 0 {
-                eprintln!("  it {it}: {:.3e}", rnorm / bnorm);
-            }
             if rnorm <= tol * bnorm {
                 return Ok(it);
             }
-            if flexible {
-                z_old.copy_from_slice(&z);
-            }
+            z_old.copy_from_slice(&z);
             self.precondition(&r, &mut z);
             let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
             // flexible CG (Notay 2000): the K-cycle preconditioner varies between iterations, so β uses
             // r·(z − z_old) (Polak–Ribière form), which equals r·z for a fixed SPD preconditioner
-            let beta = if flexible {
-                let rzo: f64 = r.iter().zip(&z_old).map(|(a, b)| a * b).sum();
-                (rz_new - rzo) / rz
-            } else {
-                rz_new / rz
-            };
+            let rzo: f64 = r.iter().zip(&z_old).map(|(a, b)| a * b).sum();
+            let beta = (rz_new - rzo) / rz;
             rz = rz_new;
             for c in 0..n {
                 p[c] = z[c] + beta * p[c];
