@@ -1,5 +1,5 @@
 //! Benchmark: 15 levels (H = 0.5 … 6) of numerical flow factors on a 512² seeded isotropic Gaussian
-//! surface (mirror cell, tolerance 1e-9). Target: < 20 s on 2 cores.
+//! surface (mirror and periodic cells, the default tolerance 1e-6 or TOPO_BENCH_TOL). Target: < 20 s on 2 cores.
 //!
 //! `cargo run --release --example bench_flow_factors [-- N [levels]]`
 use ndarray::Array2;

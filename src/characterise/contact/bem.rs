@@ -12,7 +12,9 @@
 //! d is the separation between the mean plane of the undeformed rough surface and the mean plane of the
 //! deformed flat — which, in the elastic case, is also the mean gap (Persson's mean interfacial separation).
 //! Convolutions use one pre-planned complex FFT per direction, with two real rows packed into one complex
-//! row (a real-to-complex transform at half the cost), and reuse all workspace.
+//! row (a real-to-complex transform at half the cost), and reuse all workspace; the row and column
+//! transforms are split into contiguous blocks over rayon's threads (each element is computed the same way
+//! whatever the split, so results do not depend on the thread count).
 //!
 //! Solver. The constrained conjugate gradient of Polonsky & Keer 1999 minimises ½pᵀKp + pᵀ(d − z) over the
 //! admissible pressures; for a prescribed mean pressure d is the Lagrange multiplier (the gap is shifted to

@@ -45,16 +45,18 @@
 //! **Discretisation and solver:** finite volumes, one cell per sample, 5-point stencil, harmonic-mean
 //! face conductances (zero when either cell is in contact, so percolation is represented exactly on the
 //! grid: no spanning wetted cluster ⇒ φ = 0), flexible conjugate gradients preconditioned by a K-cycle of
-//! strength-of-connection aggregation multigrid (see `solver.rs`; 15–30 iterations per level from H = 6
+//! strength-of-connection aggregation multigrid (see `solver.rs`; 13–31 iterations per level from H = 6
 //! down to H = 0.5 on a 512² Gaussian scan, where a plain 2×2 aggregation V-cycle needed 350–480 near
 //! percolation). Convergence: ‖b − Aw‖₂ ≤ `tolerance` · ‖b‖₂ (default 1e-6: on the 512² benchmark
-//! surface every factor at every level agrees to all six printed decimals, |Δφ| < 5·10⁻⁷, with the
-//! solution at 1e-10, while the grid's own discretisation error is ~10⁻²); non-convergence within
+//! surface, mirror cell, every factor at every level agrees with the solution at 1e-10 to all six printed
+//! decimals, |Δφ| < 5·10⁻⁷, while grid refinement still moves them by up to 5·10⁻³ at 256², see
+//! `tests/it/flow_factors.rs`); non-convergence within
 //! `max_iterations` is [`FlowFactorError::NotConverged`] naming the level. Levels are solved from the
 //! largest H down, each warm-started from the previous level's solution; the four problems
-//! (pressure/shear × x/y) are independent chains run in parallel with rayon, alongside the percolation
-//! thresholds (warm-starting needs the levels of one chain in sequence, so the parallelism is over
-//! problems, not levels).
+//! (pressure/shear × x/y) run as two chains, one per drive direction (pressure and shear share the
+//! operator and its multigrid setup), in parallel with rayon alongside the percolation thresholds
+//! (warm-starting needs the levels of one chain in sequence, so the parallelism is over problems, not
+//! levels).
 //!
 //! Local gaps below 10⁻² h count as closed (conductance ≤ 10⁻⁶ of nominal; see `G_CLOSED`).
 //!
@@ -305,32 +307,34 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
     hs.sort_by(|a, b| b.total_cmp(a));
     hs.dedup();
     let n = map.nx() * map.ny();
-    let tasks = [
-        (Dir::X, Kind::Pressure, "pressure x"),
-        (Dir::X, Kind::Shear, "shear x"),
-        (Dir::Y, Kind::Pressure, "pressure y"),
-        (Dir::Y, Kind::Shear, "shear y"),
-    ];
-    // each chain: levels from the largest H down, warm-started; the percolation thresholds alongside
-    let chain_of = |&(dir, kind, name): &(Dir, Kind, &'static str)| -> Result<Vec<([f64; 4], usize)>, FlowFactorError> {
-        let mut u = vec![0.0; n];
+    let tasks = [(Dir::X, ["pressure x", "shear x"]), (Dir::Y, ["pressure y", "shear y"])];
+    // Each chain: one drive direction, levels from the largest H down; the pressure and the shear
+    // problem share the operator (one gap and one multigrid setup per level) and are each warm-started
+    // from their previous level. The percolation thresholds are computed alongside.
+    type Chain = Result<Vec<[([f64; 4], usize); 2]>, FlowFactorError>;
+    let chain_of = |&(dir, names): &(Dir, [&'static str; 2])| -> Chain {
+        let mut u = [vec![0.0; n], vec![0.0; n]];
         let mut b = vec![0.0; n];
         let mut out = Vec::with_capacity(hs.len());
         for &h in &hs {
             let gap = gap_at(&zeta, h, map, periodic);
             let mut prob = CellProblem::new(&gap, dir);
-            solver::rhs(&gap, dir, kind, &mut b);
-            prob.prepare_guess(&mut u);
-            let it = prob
-                .solve(&b, &mut u, cfg.tolerance, cfg.max_iterations)
-                .map_err(|residual| FlowFactorError::NotConverged {
-                    problem: name,
-                    h_over_sigma: h,
-                    iterations: cfg.max_iterations,
-                    residual,
-                    tolerance: cfg.tolerance,
-                })?;
-            out.push((solver::face_means(&gap, dir, &u, 0.01 / h), it));
+            let mut lev = [([0.0; 4], 0); 2];
+            for (k, kind) in [Kind::Pressure, Kind::Shear].into_iter().enumerate() {
+                solver::rhs(&gap, dir, kind, &mut b);
+                prob.prepare_guess(&mut u[k]);
+                let it = prob
+                    .solve(&b, &mut u[k], cfg.tolerance, cfg.max_iterations)
+                    .map_err(|residual| FlowFactorError::NotConverged {
+                        problem: names[k],
+                        h_over_sigma: h,
+                        iterations: cfg.max_iterations,
+                        residual,
+                        tolerance: cfg.tolerance,
+                    })?;
+                lev[k] = (solver::face_means(&gap, dir, &u[k], 0.01 / h), it);
+            }
+            out.push(lev);
         }
         Ok(out)
     };
@@ -343,16 +347,14 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
             )
         },
     );
-    let mut res = Vec::with_capacity(4);
+    let mut res = Vec::with_capacity(2);
     for c in chains {
         res.push(c?);
     }
     let mut levels = Vec::with_capacity(hs.len());
     for (l, &h) in hs.iter().enumerate() {
-        let (px, ix) = res[0][l];
-        let (sx, jx) = res[1][l];
-        let (py, iy) = res[2][l];
-        let (sy, jy) = res[3][l];
+        let [(px, ix), (sx, jx)] = res[0][l];
+        let [(py, iy), (sy, jy)] = res[1][l];
         // φ_f cut-off h_T ≥ 0.01σ (Patir & Cheng 1979, ε* = 1/300 of 3σ): g ≥ 0.01/H
         let cut = 0.01 / h;
         let (mut inv, mut contact, mut mean) = (0.0, 0usize, 0.0);

@@ -803,15 +803,14 @@ impl CellProblem {
     /// z = M⁻¹ r: one K-cycle.
     fn precondition(&mut self, r: &[f64], z: &mut [f64]) {
         if self.levels.len() == 1 {
-            let mut b = r.to_vec();
-            for (c, v) in b.iter_mut().enumerate() {
-                if !self.active(c) {
-                    *v = 0.0;
-                }
+            // the fine grid is the coarsest level
+            let f = &mut self.fine;
+            for (c, (bv, &rv)) in f.b.iter_mut().zip(r).enumerate() {
+                *bv = if f.inv_diag[c] == 0.0 { 0.0 } else { rv };
             }
             match &self.coarse {
-                Some(d) => d.solve(&b, z),
-                None => z.copy_from_slice(&b),
+                Some(d) => d.solve(&f.b, z),
+                None => z.copy_from_slice(&f.b),
             }
             return;
         }
@@ -1130,4 +1129,88 @@ fn periodic_neighbours(c: usize, nx: usize, ny: usize) -> (usize, usize, usize, 
         ((i + ny - 1) % ny) * nx + j,
         ((i + 1) % ny) * nx + j,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Seeded correlated Gaussian-like heights (white noise smoothed by three periodic 5 × 5 box
+    /// filters), zero mean, unit RMS, row-major n × n.
+    fn heights(n: usize, seed: u64) -> Vec<f64> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut z: Vec<f64> = (0..n * n).map(|_| rng.random::<f64>() - 0.5).collect();
+        let mut t = vec![0.0; n * n];
+        for _ in 0..3 {
+            for i in 0..n {
+                for j in 0..n {
+                    let mut s = 0.0;
+                    for di in 0..5 {
+                        for dj in 0..5 {
+                            s += z[((i + n + di - 2) % n) * n + (j + n + dj - 2) % n];
+                        }
+                    }
+                    t[i * n + j] = s;
+                }
+            }
+            std::mem::swap(&mut z, &mut t);
+        }
+        let m = z.iter().sum::<f64>() / (n * n) as f64;
+        let r = (z.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n * n) as f64).sqrt();
+        z.iter().map(|v| (v - m) / r).collect()
+    }
+
+    /// Near percolation (H = 0.5: about 30 % of the cells in contact, clusters hanging on nearly closed
+    /// bottlenecks) the four cell problems converge from a cold start within a small iteration cap, and
+    /// the answer satisfies the system: the residual recomputed from scratch (not PCG's recursive one) is
+    /// within the tolerance.
+    #[test]
+    fn near_percolation_the_multigrid_solve_converges_fast() {
+        let n = 128;
+        let z = heights(n, 7);
+        for periodic in [false, true] {
+            let g: Vec<f64> = z
+                .iter()
+                .map(|&v| (1.0 - v / 0.5).max(0.0))
+                .map(|g| if g < super::super::G_CLOSED { 0.0 } else { g })
+                .collect();
+            let contact = g.iter().filter(|&&v| v == 0.0).count() as f64 / (n * n) as f64;
+            assert!(contact > 0.25, "contact fraction {contact}");
+            let gap = Gap::new(g, n, n, 1e-6, 1e-6, periodic);
+            for dir in [Dir::X, Dir::Y] {
+                for kind in [Kind::Pressure, Kind::Shear] {
+                    let mut p = CellProblem::new(&gap, dir);
+                    let mut b = vec![0.0; n * n];
+                    rhs(&gap, dir, kind, &mut b);
+                    for (c, v) in b.iter_mut().enumerate() {
+                        if !p.active(c) {
+                            *v = 0.0;
+                        }
+                    }
+                    let mut u = vec![0.0; n * n];
+                    // 60: measured 19–32 here (tolerance 1e-8), margin for rounding differences; a coarse
+                    // space blind to the bottleneck clusters needs far more (350–480 on the 512² benchmark)
+                    let it = p.solve(&b, &mut u, 1e-8, 60);
+                    assert!(it.is_ok(), "{dir:?} {kind:?} periodic {periodic}: {it:?}");
+                    let mut au = vec![0.0; n * n];
+                    p.fine.apply(&u, &mut au);
+                    let (mut r2, mut b2) = (0.0, 0.0);
+                    for c in 0..n * n {
+                        if p.active(c) {
+                            r2 += (b[c] - au[c]).powi(2);
+                            b2 += b[c] * b[c];
+                        }
+                    }
+                    // 1e-7: PCG stops at 1e-8; the recursive residual may drift from the true one by
+                    // rounding, not by more than a factor 10 here
+                    assert!(
+                        (r2 / b2).sqrt() < 1e-7,
+                        "{dir:?} {kind:?}: true residual {}",
+                        (r2 / b2).sqrt()
+                    );
+                }
+            }
+        }
+    }
 }
