@@ -15,3 +15,4 @@ mod simulate_config;
 mod ring_dynamics;
 mod ring_pack;
 mod gas;
+mod readers;

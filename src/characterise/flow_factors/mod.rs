@@ -44,13 +44,19 @@
 //!
 //! **Discretisation and solver:** finite volumes, one cell per sample, 5-point stencil, harmonic-mean
 //! face conductances (zero when either cell is in contact, so percolation is represented exactly on the
-//! grid: no spanning wetted cluster ⇒ φ = 0), conjugate gradients preconditioned by an aggregation
-//! multigrid V-cycle (see `solver.rs`). Convergence: ‖b − Aw‖₂ ≤ `tolerance` · ‖b‖₂ (default 1e-8;
-//! on 512² scans near H = 0.5 PCG stagnates just below 1e-8, so tighter tolerances may not be reachable);
-//! non-convergence within `max_iterations` is [`FlowFactorError::NotConverged`] naming the level. Levels are
-//! solved from the largest H down, each warm-started from the previous level's solution; the four problems
-//! (pressure/shear × x/y) are independent chains run in parallel with rayon (warm-starting needs the levels
-//! of one chain in sequence, so the parallelism is over problems, not levels).
+//! grid: no spanning wetted cluster ⇒ φ = 0), flexible conjugate gradients preconditioned by a K-cycle of
+//! strength-of-connection aggregation multigrid (see `solver.rs`; 13–31 iterations per level from H = 6
+//! down to H = 0.5 on a 512² Gaussian scan, where a plain 2×2 aggregation V-cycle needed 350–480 near
+//! percolation). Convergence: ‖b − Aw‖₂ ≤ `tolerance` · ‖b‖₂ (default 1e-6: on the 512² benchmark
+//! surface, mirror cell, every factor at every level agrees with the solution at 1e-10 to all six printed
+//! decimals, |Δφ| < 5·10⁻⁷, while grid refinement still moves them by up to 5·10⁻³ at 256², see
+//! `tests/it/flow_factors.rs`); non-convergence within
+//! `max_iterations` is [`FlowFactorError::NotConverged`] naming the level. Levels are solved from the
+//! largest H down, each warm-started from the previous level's solution; the four problems
+//! (pressure/shear × x/y) run as two chains, one per drive direction (pressure and shear share the
+//! operator and its multigrid setup), in parallel with rayon alongside the percolation thresholds
+//! (warm-starting needs the levels of one chain in sequence, so the parallelism is over problems, not
+//! levels).
 //!
 //! Local gaps below 10⁻² h count as closed (conductance ≤ 10⁻⁶ of nominal; see `G_CLOSED`).
 //!
@@ -151,13 +157,14 @@ impl FlowFactorConfig {
 }
 
 impl Default for FlowFactorConfig {
-    /// 15 levels H = 0.5 … 6, mirror cell, σ from the scan, tolerance 1e-8, 500 iterations, 5 % missing.
+    /// 15 levels H = 0.5 … 6, mirror cell, σ from the scan, tolerance 1e-6 (see the module doc for why
+    /// that is enough), 500 iterations, 5 % missing.
     fn default() -> Self {
         Self {
             h_over_sigma: (0..15).map(|i| 0.5 + 5.5 * i as f64 / 14.0).collect(),
             boundary: CellBoundary::Mirror,
             sigma: None,
-            tolerance: 1e-8,
+            tolerance: 1e-6,
             max_iterations: 500,
             max_missing_fraction: 0.05,
         }
@@ -300,48 +307,54 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
     hs.sort_by(|a, b| b.total_cmp(a));
     hs.dedup();
     let n = map.nx() * map.ny();
-    let tasks = [
-        (Dir::X, Kind::Pressure, "pressure x"),
-        (Dir::X, Kind::Shear, "shear x"),
-        (Dir::Y, Kind::Pressure, "pressure y"),
-        (Dir::Y, Kind::Shear, "shear y"),
-    ];
-    // each chain: levels from the largest H down, warm-started
-    let chains: Vec<Result<Vec<([f64; 4], usize)>, FlowFactorError>> = tasks
-        .par_iter()
-        .map(|&(dir, kind, name)| {
-            let mut u = vec![0.0; n];
-            let mut b = vec![0.0; n];
-            let mut out = Vec::with_capacity(hs.len());
-            for &h in &hs {
-                let gap = gap_at(&zeta, h, map, periodic);
-                let mut prob = CellProblem::new(&gap, dir);
+    let tasks = [(Dir::X, ["pressure x", "shear x"]), (Dir::Y, ["pressure y", "shear y"])];
+    // Each chain: one drive direction, levels from the largest H down; the pressure and the shear
+    // problem share the operator (one gap and one multigrid setup per level) and are each warm-started
+    // from their previous level. The percolation thresholds are computed alongside.
+    type Chain = Result<Vec<[([f64; 4], usize); 2]>, FlowFactorError>;
+    let chain_of = |&(dir, names): &(Dir, [&'static str; 2])| -> Chain {
+        let mut u = [vec![0.0; n], vec![0.0; n]];
+        let mut b = vec![0.0; n];
+        let mut out = Vec::with_capacity(hs.len());
+        for &h in &hs {
+            let gap = gap_at(&zeta, h, map, periodic);
+            let mut prob = CellProblem::new(&gap, dir);
+            let mut lev = [([0.0; 4], 0); 2];
+            for (k, kind) in [Kind::Pressure, Kind::Shear].into_iter().enumerate() {
                 solver::rhs(&gap, dir, kind, &mut b);
-                prob.prepare_guess(&mut u);
+                prob.prepare_guess(&mut u[k]);
                 let it = prob
-                    .solve(&b, &mut u, cfg.tolerance, cfg.max_iterations)
+                    .solve(&b, &mut u[k], cfg.tolerance, cfg.max_iterations)
                     .map_err(|residual| FlowFactorError::NotConverged {
-                        problem: name,
+                        problem: names[k],
                         h_over_sigma: h,
                         iterations: cfg.max_iterations,
                         residual,
                         tolerance: cfg.tolerance,
                     })?;
-                out.push((solver::face_means(&gap, dir, &u, 0.01 / h), it));
+                lev[k] = (solver::face_means(&gap, dir, &u[k], 0.01 / h), it);
             }
-            Ok(out)
-        })
-        .collect();
-    let mut res = Vec::with_capacity(4);
+            out.push(lev);
+        }
+        Ok(out)
+    };
+    let (chains, (percolation_x, percolation_y)) = rayon::join(
+        || tasks.par_iter().map(chain_of).collect::<Vec<_>>(),
+        || {
+            rayon::join(
+                || percolation_threshold_of(&zeta, map, periodic, Dir::X),
+                || percolation_threshold_of(&zeta, map, periodic, Dir::Y),
+            )
+        },
+    );
+    let mut res = Vec::with_capacity(2);
     for c in chains {
         res.push(c?);
     }
     let mut levels = Vec::with_capacity(hs.len());
     for (l, &h) in hs.iter().enumerate() {
-        let (px, ix) = res[0][l];
-        let (sx, jx) = res[1][l];
-        let (py, iy) = res[2][l];
-        let (sy, jy) = res[3][l];
+        let [(px, ix), (sx, jx)] = res[0][l];
+        let [(py, iy), (sy, jy)] = res[1][l];
         // φ_f cut-off h_T ≥ 0.01σ (Patir & Cheng 1979, ε* = 1/300 of 3σ): g ≥ 0.01/H
         let cut = 0.01 / h;
         let (mut inv, mut contact, mut mean) = (0.0, 0usize, 0.0);
@@ -373,8 +386,6 @@ pub fn compute_flow_factors(map: &HeightMap, cfg: &FlowFactorConfig) -> Result<N
         });
     }
     levels.reverse();
-    let percolation_x = percolation_threshold_of(&zeta, map, periodic, Dir::X);
-    let percolation_y = percolation_threshold_of(&zeta, map, periodic, Dir::Y);
     Ok(NumericFlowFactors {
         sigma,
         boundary: cfg.boundary,
