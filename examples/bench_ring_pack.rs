@@ -7,6 +7,7 @@
 use std::path::Path;
 use std::time::Instant;
 use topo::characterise::contact::GreenwoodTripp;
+use topo::physics::contact::CachedContact;
 use topo::physics::flow_factors::Smooth;
 use topo::physics::ring_pack::run_ring_pack;
 use topo::pipeline::simulate::config::ModelConfig;
@@ -42,6 +43,7 @@ fn main() {
         82.6e9,
     )
     .expect("gt");
+    let contact = CachedContact::new(&contact, sigma);
     let (t0, c0) = (Instant::now(), cpu_time());
     let r = run_ring_pack(&model, cyl.as_ref(), &Smooth, &contact).expect("run");
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);

@@ -88,6 +88,12 @@ impl ThrowOff {
         self.accumulated
     }
 
+    /// Take all the accumulated oil away (it leaves the top land another way, e.g. back onto the liner),
+    /// returning its mass, kg.
+    pub fn take_all(&mut self) -> f64 {
+        std::mem::take(&mut self.accumulated)
+    }
+
     /// One step of `dt` (s): `added` kg of oil arrive on the top land (pushed up by the top ring), the
     /// piston acceleration is `accel` (m/s², positive toward the crank); returns the mass thrown off, kg.
     pub fn step(&mut self, added: f64, accel: f64, rho: f64, dt: f64) -> f64 {

@@ -345,7 +345,9 @@ impl RingFilm {
             p_left: c.p_above,
             p_right: c.p_below,
             p_cav,
-            cav_split: self.solver.crown_cell(),
+            // at least the first cell cavitates to the gas above, so a gas above below the gas below
+            // (reverse blow-by) stays a valid edge pressure whatever the crown
+            cav_split: self.solver.crown_cell().max(1),
             p_cav_left: c.p_above,
             supply_left: c.supply_top,
             supply_right: c.supply_bottom,

@@ -290,7 +290,8 @@ pub struct RingPackResult {
     pub cycles: usize,
     /// Whether the periodicity tolerance was met.
     pub periodic: bool,
-    /// Largest change of a ring's minimum film between the last two cycles, relative to its maximum.
+    /// Largest relative change between the last two cycles of a ring's friction work or smallest film, or
+    /// of the blow-by.
     pub periodic_change: f64,
     /// Ring-pack FMEP, Pa.
     pub fmep: f64,
@@ -367,11 +368,7 @@ pub fn run_ring_pack(
     let steps = (4.0 * PI / model.step).round() as usize;
     let phi0 = -1.5 * PI; // mid intake stroke: moving, low gas load
     let stroke = model.crank.stroke();
-    let pack_depth = model
-        .rings
-        .iter()
-        .map(|r| r.position + r.height)
-        .fold(0.0, f64::max);
+    let pack_depth = model.rings.iter().map(|r| r.position + r.height).fold(0.0, f64::max);
     let mut liner = LinerFilm::new(stroke + pack_depth + 1e-3, model.liner_cells, model.initial_liner_film);
     let s_top_tdc = model.rings[0].position;
     let liner_t = |s: f64| model.liner_temperature.at(s - s_top_tdc);
@@ -438,7 +435,11 @@ pub fn run_ring_pack(
     let mut films: Vec<RingFilm> = lands
         .iter()
         .map(|(i, l)| {
-            RingFilm::new(l.profile.clone(), l.load_share * model.rings[*i].elastic, 4.0 * model.sigma.max(0.5e-6))
+            RingFilm::new(
+                l.profile.clone(),
+                l.load_share * model.rings[*i].elastic,
+                4.0 * model.sigma.max(0.5e-6),
+            )
         })
         .collect();
     let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
@@ -502,7 +503,7 @@ pub fn run_ring_pack(
         }
     }
 
-    let mut prev_hmin: Vec<Vec<f64>> = Vec::new();
+    let mut prev_hmin: Vec<f64> = Vec::new();
     let mut trace: Vec<PackTrace> = Vec::with_capacity(steps);
     let mut periodic = false;
     let mut periodic_change = f64::INFINITY;
@@ -527,7 +528,11 @@ pub fn run_ring_pack(
         ring_wear = lands
             .iter()
             .map(|(i, l)| {
-                RingWear::new(model.rings[*i].wear, l.profile.cells(), l.profile.length() / l.profile.cells() as f64)
+                RingWear::new(
+                    model.rings[*i].wear,
+                    l.profile.cells(),
+                    l.profile.length() / l.profile.cells() as f64,
+                )
             })
             .collect::<Result<_, _>>()
             .map_err(|e| RingPackError::Model(e.to_string()))?;
@@ -595,7 +600,15 @@ pub fn run_ring_pack(
                     extra_load: 0.0,
                 };
                 let (o, it) = films[f]
-                    .step(&c, Some(dt), model.sigma, model.boundary_friction, flow, contact, &model.params)
+                    .step(
+                        &c,
+                        Some(dt),
+                        model.sigma,
+                        model.boundary_friction,
+                        flow,
+                        contact,
+                        &model.params,
+                    )
                     .map_err(|e| RingPackError::Film {
                         ring: model.rings[i].name.clone(),
                         crank_angle_deg: phi.to_degrees(),
@@ -617,15 +630,6 @@ pub fn run_ring_pack(
                 // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the
                 // piston on that side; what an inner edge scrapes goes to the relief and drains.
                 let scraped = o.scraped * circ * dt;
-                if std::env::var("TOPO_DEBUG_OIL").is_ok() {
-                    let (sup, inflow) = if down { (supply_bottom, -o.flux_right) } else { (supply_top, o.flux_left) };
-                    if let Supply::Film(h) = sup {
-                        let miss = v.abs() * h - inflow - o.scraped;
-                        if miss.abs() * dt * circ > 1e-12 {
-                            eprintln!("phi {:.2} land {f} supply {:.3e} inflow {:.3e} scraped {:.3e} miss {:.3e}", phi.to_degrees(), v.abs()*h, inflow, o.scraped, miss*dt*circ);
-                        }
-                    }
-                }
                 if f + 1 == n_lands && down {
                     books.inflow += (-o.flux_right).max(0.0) * circ * dt;
                 }
@@ -680,7 +684,11 @@ pub fn run_ring_pack(
                 let (mut w, mut m) = (0.0, 0.0);
                 for (f, _) in lands.iter().enumerate().filter(|(_, (r, _))| *r == i) {
                     if let Some((load, centre, offset)) = outs[f] {
-                        let c = if centre.is_finite() { centre } else { 0.5 * lands[f].1.profile.length() };
+                        let c = if centre.is_finite() {
+                            centre
+                        } else {
+                            0.5 * lands[f].1.profile.length()
+                        };
                         w += load;
                         m += load * (offset + c);
                     }
@@ -729,7 +737,8 @@ pub fn run_ring_pack(
             let thrown = throw_off.step(books.top_land * rho_top - throw_off.accumulated(), accel, rho_top, dt);
             books.top_land = throw_off.accumulated() / rho_top;
             books.thrown += thrown / rho_top;
-            // Blow-up through the top-ring gap while the 2nd land is above the cylinder (2.24).
+            // Blow-up through the top-ring gap while the 2nd land is above the cylinder (2.24), of the oil
+            // standing on the 2nd land.
             let blow = BlowUp {
                 factor: model.blow_up_factor,
                 gap_area: gaps_at(z)[0] * model.gas_geometry.end_gap_height[0],
@@ -739,6 +748,19 @@ pub fn run_ring_pack(
             let up = (blow.rate(rho_top, mu_top, p[LAND_2], p[0]) * dt / rho_top).min(books.land2);
             books.land2 -= up;
             books.blown_up += up;
+            // What stays on a piston land rides with the piston and is laid back on the liner by the
+            // top ring's trailing edge: the top land's oil on the downstroke, the 2nd land's on the upstroke
+            // (the return path that lets the pack reach a periodic oil state).
+            let (t_old, b_old) = edges(0, z_old);
+            let (t_new, b_new) = edges(0, z);
+            if down {
+                let m = throw_off.take_all() / rho_top;
+                liner.add(t_old, t_new, m / circ);
+                books.top_land = 0.0;
+            } else {
+                liner.add(b_new, b_old, books.land2 / circ);
+                books.land2 = 0.0;
+            }
             trace.push(PackTrace {
                 crank_angle_deg: phi.to_degrees(),
                 piston_speed: v,
@@ -750,17 +772,22 @@ pub fn run_ring_pack(
             });
             z_old = z;
         }
-        let hm: Vec<Vec<f64>> = (0..3)
-            .map(|i| trace.iter().map(|t| t.rings[i].h_min).collect())
+        // Periodicity on the cycle figures the tables report: each ring's friction work and smallest
+        // film, and the blow-by (a step-by-step film comparison never settles where rings flutter).
+        let hm: Vec<f64> = (0..3)
+            .flat_map(|i| {
+                [
+                    summary_work[i][0],
+                    trace.iter().map(|t| t.rings[i].h_min).fold(f64::INFINITY, f64::min),
+                ]
+            })
+            .chain(std::iter::once(trace.iter().map(|t| t.blow_by).sum::<f64>()))
             .collect();
-        if prev_hmin.len() == 3 {
+        if prev_hmin.len() == hm.len() {
             periodic_change = hm
                 .iter()
                 .zip(&prev_hmin)
-                .map(|(a, b)| {
-                    let scale = a.iter().cloned().fold(0.0, f64::max);
-                    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
-                })
+                .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(1e-300))
                 .fold(0.0, f64::max);
             if periodic_change <= model.periodic_tolerance {
                 periodic = true;
@@ -775,7 +802,10 @@ pub fn run_ring_pack(
     let rings: Vec<RingSummary> = (0..3)
         .map(|i| {
             // depth after 1 s of running = rate, m/s; over the ring's lands
-            let mine: Vec<&RingWear> = (0..n_lands).filter(|&f| lands[f].0 == i).map(|f| &ring_wear[f]).collect();
+            let mine: Vec<&RingWear> = (0..n_lands)
+                .filter(|&f| lands[f].0 == i)
+                .map(|f| &ring_wear[f])
+                .collect();
             let wear_rate = mine.iter().flat_map(|w| w.depth(1.0)).fold(0.0, f64::max);
             let wear_volume_rate: f64 = mine.iter().map(|w| w.volume(1.0, model.bore)).sum();
             RingSummary {
@@ -804,12 +834,8 @@ pub fn run_ring_pack(
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
     let inventory_end = inventory(&liner, &films, &books, circ);
     let out_total = books.drained + books.evaporated + books.thrown + books.blown_up;
-    if std::env::var("TOPO_DEBUG_OIL").is_ok() {
-        eprintln!("books {books:?} inv start {inventory_start:e} end {inventory_end:e}");
-    }
-    let oil_balance =
-        ((inventory_end - inventory_start) - (books.inflow + books.drawn - out_total)).abs()
-            / (books.inflow + books.drawn + out_total).max(1e-300);
+    let oil_balance = ((inventory_end - inventory_start) - (books.inflow + books.drawn - out_total)).abs()
+        / (books.inflow + books.drawn + out_total).max(1e-300);
     let liner_depth = liner_wear.profile(1.0);
     Ok(RingPackResult {
         rings,

@@ -2,6 +2,7 @@
 //! refinement and plausibility of the default engine against physics.md's bands.
 use std::path::PathBuf;
 use topo::characterise::contact::GreenwoodTripp;
+use topo::physics::contact::CachedContact;
 use topo::physics::flow_factors::Smooth;
 use topo::physics::ring_pack::{run_ring_pack, AxialModel, RingPackModel, RingPackResult};
 use topo::pipeline::simulate::config::ModelConfig;
@@ -26,7 +27,8 @@ fn contact() -> GreenwoodTripp {
 
 fn run(cfg: &ModelConfig, m: &RingPackModel, lp: usize) -> RingPackResult {
     let cyl = cylinder_model(cfg, &cfg.load_map[lp - 1]).unwrap();
-    run_ring_pack(m, cyl.as_ref(), &Smooth, &contact()).unwrap()
+    let gt = contact();
+    run_ring_pack(m, cyl.as_ref(), &Smooth, &CachedContact::new(&gt, 0.4e-6)).unwrap()
 }
 
 #[test]

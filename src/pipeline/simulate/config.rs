@@ -230,7 +230,7 @@ pub struct SimulateSettings {
     pub liner_cells: usize,
     /// Maximum cycles.
     pub max_cycles: usize,
-    /// Periodicity tolerance (relative change of the minimum films between cycles).
+    /// Periodicity tolerance (relative change of the cycle figures between cycles).
     pub periodic_tolerance: f64,
     /// Optional effects.
     pub effects: Effects,

@@ -7,6 +7,7 @@
 pub mod config;
 pub mod batch;
 
+use crate::physics::contact::CachedContact;
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
 use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTemperatureLaw};
 use crate::physics::kinematics::SliderCrank;
@@ -57,7 +58,10 @@ pub fn face_lands(face: &Face, height: f64, cells: usize) -> Result<Vec<(f64, Ga
         Face::TwoLand { land_width, drop, .. } => {
             let w = *land_width;
             if 2.0 * w >= height {
-                return Err(case_err(case, format!("two lands of {w} m do not fit a face of {height} m")));
+                return Err(case_err(
+                    case,
+                    format!("two lands of {w} m do not fit a face of {height} m"),
+                ));
             }
             let k = drop / (0.5 * w).powi(2);
             let land = GapProfile::from_fn((cells / 2).max(20), w, |x| k * (x - 0.5 * w).powi(2))
@@ -373,7 +377,9 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
     let case = format!("surface {} load point {}", surface.id, lp.index);
     let model = build_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))?;
     let cyl = cylinder_model(cfg, lp).map_err(|e| case_err(&case, e))?;
-    run_ring_pack(&model, cyl.as_ref(), surface.flow.as_ref(), surface.contact.as_ref()).map_err(|e| case_err(&case, e))
+    // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
+    let contact = CachedContact::new(surface.contact.as_ref(), surface.sigma);
+    run_ring_pack(&model, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
 }
 
 /// Crank-angle traces of one case (one row per crank step of the last cycle).
