@@ -631,7 +631,10 @@ pub fn run_ring_pack(
                 // piston on that side; what an inner edge scrapes goes to the relief and drains.
                 let scraped = o.scraped * circ * dt;
                 if f + 1 == n_lands && down {
-                    books.inflow += (-o.flux_right).max(0.0) * circ * dt;
+                    // from the crankcase splash; a negative flux is oil pushed back down to the sump
+                    let q = -o.flux_right * circ * dt;
+                    books.inflow += q.max(0.0);
+                    books.drained += (-q).max(0.0);
                 }
                 match (i, down, is_first(f), is_last(f)) {
                     (0, false, true, _) => books.top_land += scraped,
