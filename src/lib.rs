@@ -33,5 +33,6 @@ pub mod physics;
 pub mod tables;
 pub mod plot;
 pub mod pipeline;
+pub mod analyse;
 
 pub use error::{Error, Result};

@@ -60,3 +60,245 @@ pub fn erfc(x: f64) -> f64 {
         x * (-z).exp() * h / sqrt_pi
     }
 }
+
+/// ln Γ(x) for x > 0, relative error ≲ 2e-15: Lanczos approximation with g = 7, n = 9 (Lanczos 1964,
+/// SIAM J. Numer. Anal. B 1, 86; coefficients as tabulated by Godfrey 2001). NaN for x ≤ 0.
+pub fn ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if !(x > 0.0) {
+        return f64::NAN;
+    }
+    if x < 0.5 {
+        // Reflection Γ(x)Γ(1−x) = π / sin(πx) keeps the series in its accurate range.
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = C[0];
+    let t = x + G + 0.5;
+    for (i, &c) in C.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// Regularised incomplete beta function I_x(a, b) for a, b > 0 and 0 ≤ x ≤ 1 (NaN outside).
+///
+/// Continued fraction DLMF 8.17.22 evaluated by the modified Lentz method (Press et al., Numerical Recipes
+/// 3rd ed., §6.4), using the symmetry I_x(a,b) = 1 − I_{1−x}(b,a) for x > (a+1)/(a+b+2) where the
+/// fraction converges fast; relative error ≲ 1e-14 for the t and F distributions' arguments.
+pub fn reg_inc_beta(a: f64, b: f64, x: f64) -> f64 {
+    if !(a > 0.0 && b > 0.0) || !(0.0..=1.0).contains(&x) {
+        return f64::NAN;
+    }
+    if x == 0.0 || x == 1.0 {
+        return x;
+    }
+    // Prefactor x^a (1−x)^b / (a B(a,b)), in logs to avoid overflow for large a, b.
+    let ln_front = a * x.ln() + b * (1.0 - x).ln() + ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b);
+    if x > (a + 1.0) / (a + b + 2.0) {
+        return 1.0 - ln_front.exp() * beta_cf(b, a, 1.0 - x) / b;
+    }
+    ln_front.exp() * beta_cf(a, b, x) / a
+}
+
+/// The continued fraction of DLMF 8.17.22 (1/(1+ d1/(1+ d2/(1+ …)))), modified Lentz.
+fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
+    let tiny = 1e-300;
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < tiny {
+        d = tiny;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..1000 {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        // Even step d_{2m} = m(b−m)x / ((a+2m−1)(a+2m)).
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < tiny {
+            d = tiny;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < tiny {
+            c = tiny;
+        }
+        d = 1.0 / d;
+        h *= d * c;
+        // Odd step d_{2m+1} = −(a+m)(a+b+m)x / ((a+2m)(a+2m+1)).
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < tiny {
+            d = tiny;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < tiny {
+            c = tiny;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-16 {
+            break;
+        }
+    }
+    h
+}
+
+/// Student t cumulative distribution P(T ≤ t) with `nu` > 0 degrees of freedom:
+/// P(T > |t|) = I_{ν/(ν+t²)}(ν/2, 1/2)/2 (Abramowitz & Stegun 26.7.1 with 26.5.27).
+pub fn student_t_cdf(t: f64, nu: f64) -> f64 {
+    if t.is_nan() || !(nu > 0.0) {
+        return f64::NAN;
+    }
+    if t.is_infinite() {
+        return if t > 0.0 { 1.0 } else { 0.0 };
+    }
+    let tail = 0.5 * reg_inc_beta(0.5 * nu, 0.5, nu / (nu + t * t));
+    if t > 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
+/// Two-sided p-value P(|T| ≥ |t|) of a t statistic with `nu` degrees of freedom, I_{ν/(ν+t²)}(ν/2, 1/2)
+/// (A&S 26.7.1). Computed directly (not as 1 − cdf) so that small p-values keep their relative accuracy.
+pub fn student_t_two_sided_p(t: f64, nu: f64) -> f64 {
+    if t.is_nan() || !(nu > 0.0) {
+        return f64::NAN;
+    }
+    if t.is_infinite() {
+        return 0.0;
+    }
+    reg_inc_beta(0.5 * nu, 0.5, nu / (nu + t * t))
+}
+
+/// Quantile t_p of the Student t distribution with `nu` > 0 degrees of freedom (P(T ≤ t_p) = p, 0 < p < 1):
+/// bracketing bisection on [`student_t_cdf`] refined by Newton steps on the density
+/// f(t) = Γ((ν+1)/2)/(√(νπ) Γ(ν/2)) (1 + t²/ν)^{−(ν+1)/2}; absolute error ≲ 1e-12 · max(1, |t_p|).
+pub fn student_t_quantile(p: f64, nu: f64) -> f64 {
+    if !(p > 0.0 && p < 1.0) || !(nu > 0.0) {
+        return f64::NAN;
+    }
+    if p == 0.5 {
+        return 0.0;
+    }
+    if p < 0.5 {
+        return -student_t_quantile(1.0 - p, nu);
+    }
+    // Bracket: the cdf is increasing; grow the upper end until it passes p.
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    while student_t_cdf(hi, nu) < p {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e300 {
+            return f64::INFINITY;
+        }
+    }
+    let ln_norm = ln_gamma(0.5 * (nu + 1.0)) - ln_gamma(0.5 * nu) - 0.5 * (nu * std::f64::consts::PI).ln();
+    let mut t = 0.5 * (lo + hi);
+    for _ in 0..200 {
+        // Work with the upper tail so that p near 1 keeps precision.
+        let q = 0.5 * reg_inc_beta(0.5 * nu, 0.5, nu / (nu + t * t));
+        let f = q - (1.0 - p); // > 0 when t is too small
+        if f > 0.0 {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let dens = (ln_norm - 0.5 * (nu + 1.0) * (1.0 + t * t / nu).ln()).exp();
+        let newton = t + f / dens;
+        // Accept the Newton step only inside the bracket, else bisect.
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - t).abs() <= 1e-14 * t.abs().max(1.0) {
+            return next;
+        }
+        t = next;
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ln_gamma_matches_factorials_and_half_integers() {
+        // Γ(n) = (n−1)!, Γ(1/2) = √π: exact values, so 1e-13 relative covers only the approximation error.
+        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-13);
+        assert!((ln_gamma(11.0) - 3_628_800f64.ln()).abs() < 1e-13);
+        assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-13);
+        assert!((ln_gamma(0.1) - 2.252_712_651_734_206).abs() < 1e-13); // ln Γ(0.1), DLMF/A&S table value
+    }
+
+    #[test]
+    fn incomplete_beta_closed_forms() {
+        // I_x(1, b) = 1 − (1−x)^b and I_x(a, 1) = x^a (DLMF 8.17.1 special cases).
+        for &x in &[0.01, 0.3, 0.5, 0.77, 0.999] {
+            assert!((reg_inc_beta(1.0, 3.5, x) - (1.0 - (1.0 - x).powf(3.5))).abs() < 1e-14, "x={x}");
+            assert!((reg_inc_beta(2.5, 1.0, x) - x.powf(2.5)).abs() < 1e-14, "x={x}");
+        }
+        // Symmetry I_x(a,b) = 1 − I_{1−x}(b,a).
+        let (a, b, x) = (4.2, 7.9, 0.35);
+        assert!((reg_inc_beta(a, b, x) + reg_inc_beta(b, a, 1.0 - x) - 1.0).abs() < 1e-14);
+        assert!(reg_inc_beta(-1.0, 1.0, 0.5).is_nan() && reg_inc_beta(1.0, 1.0, 1.5).is_nan());
+    }
+
+    #[test]
+    fn t_quantiles_match_published_tables() {
+        // Student t table (e.g. NIST/SEMATECH e-Handbook 1.3.6.7.2), 6 decimals as printed: 5e-7 is the rounding.
+        for &(p, nu, t) in &[
+            (0.975, 10.0, 2.228_139),
+            (0.975, 3.0, 3.182_446),
+            (0.975, 1.0, 12.706_205),
+            (0.95, 5.0, 2.015_048),
+            (0.995, 20.0, 2.845_340),
+            (0.975, 100.0, 1.983_972),
+            (0.999, 13.0, 3.851_982),
+        ] {
+            let q = student_t_quantile(p, nu);
+            assert!((q - t).abs() < 5e-7, "t_{{{p},{nu}}} = {q}, table {t}");
+            assert!((student_t_quantile(1.0 - p, nu) + t).abs() < 5e-7);
+        }
+        // ν = 1 is Cauchy: t_p = tan(π(p − 1/2)) exactly.
+        let p = 0.9;
+        assert!((student_t_quantile(p, 1.0) - (std::f64::consts::PI * (p - 0.5)).tan()).abs() < 1e-11);
+        // ν = 2 closed form: t_p = (2p−1) √(2 / (4p(1−p))).
+        let p = 0.975_f64;
+        let exact = (2.0 * p - 1.0) * (2.0 / (4.0 * p * (1.0 - p))).sqrt();
+        assert!((student_t_quantile(p, 2.0) - exact).abs() < 1e-11);
+    }
+
+    #[test]
+    fn t_p_values_match_closed_forms() {
+        // ν = 1: P(|T| ≥ t) = 1 − 2 atan(t)/π; ν = 2: P(|T| ≥ t) = 1 − t/√(2 + t²).
+        for &t in &[0.1, 1.0, 2.5, 10.0] {
+            let p1 = 1.0 - 2.0 * f64::atan(t) / std::f64::consts::PI;
+            assert!((student_t_two_sided_p(t, 1.0) - p1).abs() < 1e-14 * p1.max(1e-3) * 1e3);
+            let p2 = 1.0 - t / (2.0 + t * t).sqrt();
+            assert!((student_t_two_sided_p(-t, 2.0) - p2).abs() < 1e-13);
+        }
+        // Small tails keep relative accuracy: ν = 2, t = 1e4 -> p = 1 − t/√(2+t²) ≈ 1/t² = 1e-8.
+        let t = 1e4_f64;
+        let exact = 1.0 / (t * t); // leading term; next term relative 1.5/t² = 1.5e-8
+        assert!((student_t_two_sided_p(t, 2.0) / exact - 1.0).abs() < 1e-7);
+        // Table: two-sided p at t = 2.228139 with ν = 10 is 0.05.
+        assert!((student_t_two_sided_p(2.228_139, 10.0) - 0.05).abs() < 1e-7);
+        assert!((student_t_cdf(0.0, 7.0) - 0.5).abs() < 1e-15);
+    }
+}

@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod analyse;
 mod bench;
 mod characterise;
 mod ingest;
@@ -31,6 +32,8 @@ enum Command {
     Characterise(characterise::Args),
     /// The main job on the bundled defaults: synth (if needed) -> ingest -> characterise.
     Run(run::Args),
+    /// Roughness trends (OLS vs Sa, Sk, Spk, Svk) of out/summary.parquet -> out/trends.parquet, plots, out/report.md.
+    Analyse(analyse::Args),
     /// Time topo's kernels (and the Python peers, when a venv is given) on this machine.
     Bench(bench::Args),
 }
@@ -42,6 +45,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Ingest(a) => ingest::run(a),
         Command::Characterise(a) => characterise::run(a),
         Command::Run(a) => run::run(a),
+        Command::Analyse(a) => analyse::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

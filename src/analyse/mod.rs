@@ -1,0 +1,179 @@
+//! `topo analyse`: roughness trends of the simulated ring-pack outputs (thesis chapter 4: friction, wear and
+//! oil consumption against Sa, Sk, Spk, Svk).
+//!
+//! Reads `out/summary.parquet` with polars (one row per surface × load point × dynamics model; roughness
+//! columns from the table or joined from `out/surfaces.parquet`), fits every output against each parameter
+//! alone and against the four standardised together ([`ols`], [`trends`]) per dynamics model and load point
+//! and pooled over load points, and writes `out/trends.parquet` ([`table`]), one SVG figure per dynamics ×
+//! output × parameter under `out/plots/trends/` ([`plots`]) and `out/report.md` ([`report`]).
+use crate::tables::{write_bytes_atomic, write_parquet_atomic, TableError};
+use std::path::{Path, PathBuf};
+
+pub mod data;
+pub mod ols;
+pub mod plots;
+pub mod report;
+pub mod table;
+pub mod trends;
+
+pub use data::{read_summary, NamedColumn, Summary, PREDICTORS};
+pub use ols::{ols, ols_with_intercept, vif, OlsError, OlsFit};
+pub use report::write_report;
+pub use trends::{compute_trends, TrendRow, Trends};
+
+/// What went wrong in the analysis stage; messages name the file and the fix.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnalyseError {
+    /// A table could not be read (missing file, not Parquet).
+    #[error("{path}: {detail}")]
+    Read {
+        /// the table
+        path: PathBuf,
+        /// cause and fix
+        detail: String,
+    },
+    /// A column is missing or of the wrong type.
+    #[error("{path}: column `{column}`: {detail}")]
+    Column {
+        /// the table
+        path: PathBuf,
+        /// column name
+        column: String,
+        /// what is wrong
+        detail: String,
+    },
+    /// The summary has no Float64 output column besides keys and roughness.
+    #[error("{path}: no output column (Float64, not a key or roughness column) to analyse")]
+    NoOutputs {
+        /// the summary table
+        path: PathBuf,
+    },
+    /// Writing an output failed.
+    #[error(transparent)]
+    Table(#[from] TableError),
+    /// A plot could not be drawn.
+    #[error("{0}")]
+    Plot(String),
+}
+
+/// One trend figure written to disk.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotFile {
+    /// Dynamics model.
+    pub dynamics: String,
+    /// Output column.
+    pub output: String,
+    /// Roughness parameter column.
+    pub predictor: String,
+    /// Path relative to the output directory (`plots/trends/2d/fmep_bar_total__Spk_um.svg`).
+    pub path: PathBuf,
+}
+
+/// What [`analyse`] produced.
+#[derive(Debug, Clone)]
+pub struct AnalyseReport {
+    /// The summary as read.
+    pub summary: Summary,
+    /// The fits.
+    pub trends: Trends,
+    /// `trends.parquet`.
+    pub trends_path: PathBuf,
+    /// Figures written.
+    pub plots: Vec<PlotFile>,
+    /// `report.md`.
+    pub report_path: PathBuf,
+}
+
+/// The whole stage on `out_dir`: read `summary.parquet` (and `surfaces.parquet` if the summary lacks the
+/// roughness columns), fit, write `trends.parquet`, the figures and `report.md`.
+///
+/// # Errors
+/// [`AnalyseError`] when an input cannot be read or an output cannot be written. Fits that cannot be made
+/// are rows with `status = "error"`, not errors.
+pub fn analyse(out_dir: &Path) -> Result<AnalyseReport, AnalyseError> {
+    let summary_path = out_dir.join("summary.parquet");
+    let summary = read_summary(&summary_path, &out_dir.join("surfaces.parquet"))?;
+    let trends = compute_trends(&summary);
+    let trends_path = out_dir.join("trends.parquet");
+    let batch = table::trends_batch(&trends.rows, &summary_path.display().to_string())?;
+    write_parquet_atomic(&trends_path, &batch)?;
+    let plots = write_plots(out_dir, &summary, &trends)?;
+    let report_path = write_report(out_dir, &summary, &trends, &plots)?;
+    Ok(AnalyseReport {
+        summary,
+        trends,
+        trends_path,
+        plots,
+        report_path,
+    })
+}
+
+/// File-name-safe version of a column or model name.
+fn safe(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .collect()
+}
+
+/// Axis label "name [unit]".
+pub(crate) fn label(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+/// One SVG per dynamics × output × predictor under `out_dir/plots/trends/<dynamics>/`, panels = load points
+/// then pooled. Figures without a successful fit are skipped (the table says why).
+///
+/// # Errors
+/// [`AnalyseError::Plot`] or [`AnalyseError::Table`] when drawing or writing fails.
+pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result<Vec<PlotFile>, AnalyseError> {
+    let mut dyns: Vec<&str> = Vec::new();
+    for g in &summary.groups {
+        if !dyns.contains(&g.dynamics.as_str()) {
+            dyns.push(&g.dynamics);
+        }
+    }
+    let mut files = Vec::new();
+    for d in dyns {
+        for out in &summary.outputs {
+            for p in &summary.predictors {
+                let panels: Vec<&trends::SingleFit> = summary
+                    .groups
+                    .iter()
+                    .filter(|g| g.dynamics == d)
+                    .filter_map(|g| {
+                        trends.single.iter().find(|s| {
+                            s.dynamics == d && s.output == out.name && s.predictor == p.name && s.load_point == g.load_point
+                        })
+                    })
+                    .collect();
+                if panels.is_empty() {
+                    continue;
+                }
+                let fig = plots::TrendFigure {
+                    title: format!("{} vs {} ({d} ring dynamics), OLS fit and 95 % band", out.name, p.name),
+                    x_label: label(&p.name, &p.unit),
+                    y_label: label(&out.name, &out.unit),
+                    panels,
+                };
+                let svg = plots::trend_svg(&fig).map_err(AnalyseError::Plot)?;
+                let rel = PathBuf::from("plots")
+                    .join("trends")
+                    .join(safe(d))
+                    .join(format!("{}__{}.svg", safe(&out.name), safe(&p.name)));
+                write_bytes_atomic(&out_dir.join(&rel), svg.as_bytes())?;
+                files.push(PlotFile {
+                    dynamics: d.to_string(),
+                    output: out.name.clone(),
+                    predictor: p.name.clone(),
+                    path: rel,
+                });
+            }
+        }
+    }
+    Ok(files)
+}

@@ -1,0 +1,139 @@
+//! Trend figures (plotters, SVG): one file per dynamics × output × roughness parameter, one panel per load
+//! point plus the pooled fit; each panel shows the surfaces as markers, the OLS line and its 95 %
+//! confidence band of the mean response ŷ ± t_{0.975,n−2} s √(x0ᵀ(XᵀX)⁻¹x0).
+use super::trends::SingleFit;
+use plotters::prelude::*;
+
+/// Panel grid: up to 9 panels (8 load points + pooled) in 3 columns.
+const COLS: usize = 3;
+/// Points along the fit line and band.
+const LINE_POINTS: usize = 60;
+
+/// One figure: the fits of one dynamics × output × predictor, in panel order.
+#[derive(Debug, Clone)]
+pub struct TrendFigure<'a> {
+    /// Figure title.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// One panel per fit (load points ascending, pooled last).
+    pub panels: Vec<&'a SingleFit>,
+}
+
+/// Render to an SVG document (about 330 px per panel).
+///
+/// # Errors
+/// A message when there is no panel or plotters fails.
+pub fn trend_svg(fig: &TrendFigure<'_>) -> Result<String, String> {
+    if fig.panels.is_empty() {
+        return Err(format!("plot {:?}: no fits to draw", fig.title));
+    }
+    let rows = fig.panels.len().div_ceil(COLS);
+    let cols = fig.panels.len().min(COLS);
+    let (w, h) = (330 * cols as u32, 60 + 270 * rows as u32);
+    let e = |x: &dyn std::fmt::Display| format!("plot {:?}: {x}", fig.title);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = root.titled(&fig.title, ("sans-serif", 18)).map_err(|x| e(&x))?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, sf) in areas.iter().zip(&fig.panels) {
+            draw_panel(area, sf, &fig.x_label, &fig.y_label).map_err(|x| e(&x))?;
+        }
+        root.present().map_err(|x| e(&x))?;
+    }
+    Ok(svg)
+}
+
+/// The fit line and band over [x0, x1]: (x, ŷ, half-width) at [`LINE_POINTS`] abscissae.
+pub fn band(sf: &SingleFit, x0: f64, x1: f64) -> Vec<(f64, f64, f64)> {
+    (0..LINE_POINTS)
+        .map(|i| {
+            let x = x0 + (x1 - x0) * i as f64 / (LINE_POINTS - 1) as f64;
+            let (y, hw) = sf.fit.mean_response(&[1.0, x]);
+            (x, y, hw)
+        })
+        .collect()
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    sf: &SingleFit,
+    x_label: &str,
+    y_label: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (mut x0, mut x1) = sf
+        .points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    if !(x1 > x0) {
+        x1 = x0 + 1.0;
+    }
+    let pad = 0.05 * (x1 - x0);
+    x0 -= pad;
+    x1 += pad;
+    let line = band(sf, x0, x1);
+    let (mut y0, mut y1) = sf
+        .points
+        .iter()
+        .map(|p| (p.1, p.1))
+        .chain(line.iter().map(|&(_, y, hw)| (y - hw, y + hw)))
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| (a.min(lo), b.max(hi)));
+    if !(y1 > y0) {
+        y0 -= 1.0;
+        y1 += 1.0;
+    }
+    let ypad = 0.05 * (y1 - y0);
+    let p = sf.fit.p.get(1).copied().unwrap_or(f64::NAN);
+    let caption = format!(
+        "{}  n={}  R²={:.2}  p={}",
+        sf.load_point.map_or_else(|| "pooled".to_string(), |l| format!("load point {l}")),
+        sf.fit.n,
+        sf.fit.r2,
+        fmt_p(p)
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 13))
+        .margin(8)
+        .x_label_area_size(34)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, (y0 - ypad)..(y1 + ypad))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(5)
+        .y_labels(5)
+        .label_style(("sans-serif", 11))
+        .axis_desc_style(("sans-serif", 12))
+        .draw()?;
+    let blue = RGBColor(31, 119, 180);
+    let band_poly: Vec<(f64, f64)> = line
+        .iter()
+        .map(|&(x, y, hw)| (x, y + hw))
+        .chain(line.iter().rev().map(|&(x, y, hw)| (x, y - hw)))
+        .filter(|p| p.1.is_finite())
+        .collect();
+    chart.draw_series(std::iter::once(Polygon::new(band_poly, blue.mix(0.18).filled())))?;
+    chart.draw_series(LineSeries::new(line.iter().map(|&(x, y, _)| (x, y)), blue.stroke_width(2)))?;
+    let red = RGBColor(214, 39, 40);
+    chart.draw_series(sf.points.iter().map(|&pt| Circle::new(pt, 3, red.filled())))?;
+    Ok(())
+}
+
+/// p-value for a caption: three significant digits, `<1e-12` below that.
+pub fn fmt_p(p: f64) -> String {
+    if p.is_nan() {
+        "n/a".into()
+    } else if p < 1e-12 {
+        "<1e-12".into()
+    } else if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}

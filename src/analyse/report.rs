@@ -1,0 +1,392 @@
+//! `out/report.md`: what a reader of the thesis' chapter 4 wants for the simulated surfaces — per-surface
+//! outputs with their roughness, the spread across surfaces (variance of the output over its mean, the
+//! thesis' dimensionless measure), 2D against 3D ring dynamics, the single-parameter trends (Figures
+//! 4.11–4.14: friction vs Sa, Sk, Spk, Svk) with slope, 95 % interval, R² and p, the standardised multiple fit
+//! with VIFs, and links to the figures.
+use super::data::{Group, NamedColumn, Summary};
+use super::plots::fmt_p;
+use super::trends::{TrendRow, Trends, MULTIPLE};
+use super::{label, AnalyseError, PlotFile};
+use crate::tables::write_bytes_atomic;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Outputs the report leads with, when the summary has them (thesis chapter 4: friction 4.3, wear 4.4,
+/// oil consumption 4.5, plus film and gas quantities); other outputs are in `trends.parquet` and the figures.
+pub const MAIN_OUTPUTS: [&str; 8] = [
+    "friction_power_W_total",
+    "fmep_bar_total",
+    "h_min_um_top",
+    "wear_rate_um_h_liner",
+    "oil_consumption_g_h_total",
+    "blowby_l_min",
+    "p2_peak_bar",
+    "p2_rms_bar",
+];
+
+/// Format with 4 significant digits (scientific outside 1e-3..1e5), `—` for NaN.
+pub fn sig(x: f64) -> String {
+    if x.is_nan() {
+        return "—".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "∞".into() } else { "−∞".into() };
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return format!("{x:.3e}");
+    }
+    let digits = if a == 0.0 { 3 } else { (3 - a.log10().floor() as i32).max(0) as usize };
+    format!("{x:.digits$}")
+}
+
+fn main_outputs(summary: &Summary) -> Vec<&NamedColumn> {
+    let mut v: Vec<&NamedColumn> = MAIN_OUTPUTS.iter().filter_map(|n| summary.output(n)).collect();
+    if v.is_empty() {
+        v = summary.outputs.iter().take(6).collect();
+    }
+    v
+}
+
+fn dynamics_list(summary: &Summary) -> Vec<String> {
+    let mut d: Vec<String> = Vec::new();
+    for g in &summary.groups {
+        if !d.contains(&g.dynamics) {
+            d.push(g.dynamics.clone());
+        }
+    }
+    d
+}
+
+/// The reference load point of the tables: the lowest load point of the first dynamics model.
+fn reference_group<'a>(summary: &'a Summary, dynamics: &str) -> Option<&'a Group> {
+    summary
+        .groups
+        .iter()
+        .filter(|g| g.dynamics == dynamics && g.load_point.is_some())
+        .min_by_key(|g| g.load_point)
+}
+
+fn find<'a>(
+    trends: &'a Trends,
+    output: &str,
+    dynamics: &str,
+    lp: Option<i64>,
+    set: &str,
+    term: &str,
+) -> Option<&'a TrendRow> {
+    trends.rows.iter().find(|r| {
+        r.output == output
+            && r.dynamics == dynamics
+            && r.load_point == lp
+            && r.predictor_set == set
+            && (r.term == term || r.status == "error")
+    })
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// Write `out_dir/report.md` from the summary, the fits and the figures written (paths relative to
+/// `out_dir`, so the report's links work wherever the folder is moved). Returns the report's path.
+///
+/// # Errors
+/// [`AnalyseError::Table`] when the file cannot be written.
+pub fn write_report(
+    out_dir: &Path,
+    summary: &Summary,
+    trends: &Trends,
+    plots: &[PlotFile],
+) -> Result<PathBuf, AnalyseError> {
+    let text = render_report(summary, trends, plots);
+    let path = out_dir.join("report.md");
+    write_bytes_atomic(&path, text.as_bytes())?;
+    Ok(path)
+}
+
+/// The report as Markdown text (see [`write_report`]).
+pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> String {
+    let mut s = String::new();
+    let dyns = dynamics_list(summary);
+    let mut surfaces: Vec<&str> = Vec::new();
+    for id in &summary.surface_id {
+        if !surfaces.contains(&id.as_str()) {
+            surfaces.push(id);
+        }
+    }
+    let mut lps: Vec<i64> = summary.load_point.clone();
+    lps.sort_unstable();
+    lps.dedup();
+    let mains = main_outputs(summary);
+    let plot_link = |d: &str, o: &str, p: &str| {
+        plots
+            .iter()
+            .find(|f| f.dynamics == d && f.output == o && f.predictor == p)
+            .map(|f| f.path.to_string_lossy().replace('\\', "/"))
+    };
+
+    let _ = writeln!(s, "# Ring-pack outputs and roughness trends\n");
+    let _ = writeln!(
+        s,
+        "{} rows of `summary.parquet`: {} surfaces × {} load points ({}) × ring dynamics {}. {} output columns; \
+         roughness parameters Sa, Sk, Spk, Svk (µm, ISO 25178-2 / ISO 13565-2). Written by topo {}.\n",
+        summary.surface_id.len(),
+        surfaces.len(),
+        lps.len(),
+        lps.iter().map(|l| l.to_string()).collect::<Vec<_>>().join(", "),
+        dyns.iter().map(|d| format!("`{d}`")).collect::<Vec<_>>().join(", "),
+        summary.outputs.len(),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let _ = writeln!(
+        s,
+        "Method: ordinary least squares by QR; standard errors s²(XᵀX)⁻¹; 95 % intervals and two-sided p-values \
+         from the Student t distribution with n − k degrees of freedom. Single-parameter fits y = a + b·x \
+         (slope b in output unit per µm) and the multiple fit on the four parameters as z-scores (slope per \
+         standard deviation, so slopes compare across parameters; VIF = 1/(1 − R²ⱼ) shows how much the \
+         correlated parameters inflate each other's variance). Every fit, load point and output is in \
+         `trends.parquet`; fits that could not be made have `status = \"error\"` and the reason.\n"
+    );
+    let failed = trends.rows.iter().filter(|r| r.status == "error").count();
+    if failed > 0 {
+        let _ = writeln!(s, "**{failed} fits could not be made** (see `status`/`message` in `trends.parquet`).\n");
+    }
+
+    for d in &dyns {
+        let Some(reference) = reference_group(summary, d) else { continue };
+        let lp = reference.load_point;
+        let lp_text = lp.map_or_else(|| "pooled".into(), |l| l.to_string());
+        let _ = writeln!(s, "## Ring dynamics `{d}`\n");
+
+        // 1. Per-surface table at the reference load point.
+        let _ = writeln!(
+            s,
+            "### Surfaces and outputs at load point {lp_text}\n\nRelative friction = value over the mean of the \
+             surfaces (the thesis' dimensionless friction, Figures 4.9–4.10).\n"
+        );
+        let mut header = "| # | surface | Sa [µm] | Sk [µm] | Spk [µm] | Svk [µm] |".to_string();
+        let mut rule = "|---|---|---|---|---|---|".to_string();
+        for o in &mains {
+            let _ = write!(header, " {} |", md_escape(&label(&o.name, &o.unit)));
+            rule.push_str("---|");
+        }
+        let rel_col = mains.first().map(|o| o.name.clone());
+        if let Some(n) = &rel_col {
+            let _ = write!(header, " {n} / mean |");
+            rule.push_str("---|");
+        }
+        let _ = writeln!(s, "{header}\n{rule}");
+        let mean_of = |o: &NamedColumn| {
+            let v: Vec<f64> = reference.rows.iter().map(|&r| o.values[r]).filter(|v| v.is_finite()).collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        for (k, &r) in reference.rows.iter().enumerate() {
+            let _ = write!(s, "| {} | {} |", k + 1, md_escape(&summary.surface_id[r]));
+            for p in &summary.predictors {
+                let _ = write!(s, " {} |", sig(p.values[r]));
+            }
+            for o in &mains {
+                let _ = write!(s, " {} |", sig(o.values[r]));
+            }
+            if let Some(o) = mains.first() {
+                let _ = write!(s, " {} |", sig(o.values[r] / mean_of(o)));
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(s);
+
+        // 2. Spread across surfaces per load point (thesis: variance of the dimensionless friction, 4.3; of LOC, 4.5).
+        let _ = writeln!(
+            s,
+            "### Spread across surfaces\n\nVariance of value/mean over the surfaces (dimensionless; the thesis \
+             reports 0.0066 (2D) and 0.0173 (3D) for friction, 0.0025 and 0.0016 for oil consumption).\n"
+        );
+        let _ = write!(s, "| output |");
+        let lp_groups: Vec<&Group> = summary
+            .groups
+            .iter()
+            .filter(|g| g.dynamics == *d && g.load_point.is_some())
+            .collect();
+        for g in &lp_groups {
+            let _ = write!(s, " LP {} |", g.label());
+        }
+        let _ = writeln!(s, "\n|---|{}", "---|".repeat(lp_groups.len()));
+        for o in &mains {
+            let _ = write!(s, "| {} |", md_escape(&o.name));
+            for g in &lp_groups {
+                let _ = write!(s, " {} |", sig(rel_variance(o, &g.rows)));
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(s);
+
+        // 3. Single-parameter trends at the reference load point and pooled.
+        for group_lp in [lp, None] {
+            let title = group_lp.map_or_else(
+                || "pooled over all load points (load level varies within the fit: read the per-load-point fits first)".to_string(),
+                |l| format!("at load point {l}"),
+            );
+            let _ = writeln!(s, "### Trends {title}\n");
+            let _ = writeln!(s, "| output | parameter | slope | 95 % interval | unit | R² | p | n | figure |");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+            for o in &mains {
+                for p in &summary.predictors {
+                    let link = plot_link(d, &o.name, &p.name)
+                        .map(|l| format!("[svg]({l})"))
+                        .unwrap_or_default();
+                    match find(trends, &o.name, d, group_lp, &p.name, &p.name) {
+                        Some(r) if r.status == "ok" => {
+                            let _ = writeln!(
+                                s,
+                                "| {} | {} | {} | [{}, {}] | {} | {:.3} | {}{} | {} | {} |",
+                                md_escape(&o.name),
+                                p.name,
+                                sig(r.estimate),
+                                sig(r.ci_low),
+                                sig(r.ci_high),
+                                md_escape(&r.estimate_unit),
+                                r.r_squared,
+                                fmt_p(r.p_value),
+                                if r.p_value < 0.05 { " *" } else { "" },
+                                r.n,
+                                link
+                            );
+                        }
+                        Some(r) => {
+                            let _ = writeln!(
+                                s,
+                                "| {} | {} | fit failed: {} | | | | | {} | |",
+                                md_escape(&o.name),
+                                p.name,
+                                md_escape(&r.message),
+                                r.n
+                            );
+                        }
+                        None => {}
+                    }
+                }
+            }
+            let _ = writeln!(s, "\n`*`: slope differs from zero at the 5 % level.\n");
+        }
+
+        // 4. Multiple regression at the reference load point.
+        let _ = writeln!(
+            s,
+            "### Multiple regression on standardised Sa, Sk, Spk, Svk at load point {lp_text}\n\nSlope per standard \
+             deviation of each parameter with the others held fixed; VIF > 10 means that parameter's slope is \
+             poorly determined because it moves with the others.\n"
+        );
+        let _ = writeln!(s, "| output | term | slope per SD | 95 % interval | p | VIF | R² | adj. R² |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        for o in &mains {
+            let rows: Vec<&TrendRow> = trends
+                .rows
+                .iter()
+                .filter(|r| r.output == o.name && r.dynamics == *d && r.load_point == lp && r.predictor_set == MULTIPLE)
+                .collect();
+            for r in rows {
+                if r.status != "ok" {
+                    let _ = writeln!(s, "| {} | fit failed: {} | | | | | | |", md_escape(&o.name), md_escape(&r.message));
+                    continue;
+                }
+                if r.term == "intercept" {
+                    continue;
+                }
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | [{}, {}] | {} | {} | {:.3} | {:.3} |",
+                    md_escape(&o.name),
+                    r.term,
+                    sig(r.estimate),
+                    sig(r.ci_low),
+                    sig(r.ci_high),
+                    fmt_p(r.p_value),
+                    sig(r.vif),
+                    r.r_squared,
+                    r.adj_r_squared
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
+
+    // 5. 2D vs 3D.
+    if dyns.len() > 1 {
+        let (a, b) = (&dyns[0], &dyns[1]);
+        if let (Some(ga), Some(gb), Some(o)) = (reference_group(summary, a), reference_group(summary, b), mains.first()) {
+            let _ = writeln!(
+                s,
+                "## `{a}` against `{b}` ring dynamics ({}, load point {})\n\n| surface | {a} | {b} | {b}/{a} |\n|---|---|---|---|",
+                o.name,
+                ga.label()
+            );
+            for &ra in &ga.rows {
+                let id = &summary.surface_id[ra];
+                let vb = gb
+                    .rows
+                    .iter()
+                    .find(|&&rb| &summary.surface_id[rb] == id)
+                    .map_or(f64::NAN, |&rb| o.values[rb]);
+                let va = o.values[ra];
+                let _ = writeln!(s, "| {} | {} | {} | {} |", md_escape(id), sig(va), sig(vb), sig(vb / va));
+            }
+            let _ = writeln!(s);
+        }
+    }
+
+    // 6. Figures.
+    let _ = writeln!(s, "## Figures\n\nOne figure per output and parameter; panels per load point and pooled, each with the OLS line and its 95 % confidence band.\n");
+    for d in &dyns {
+        let _ = writeln!(s, "### `{d}`\n");
+        for o in &mains {
+            for p in &summary.predictors {
+                if let Some(l) = plot_link(d, &o.name, &p.name) {
+                    let _ = writeln!(s, "![{} vs {} ({d})]({l})\n", o.name, p.name);
+                }
+            }
+        }
+        let others: Vec<&PlotFile> = plots
+            .iter()
+            .filter(|f| f.dynamics == *d && !mains.iter().any(|o| o.name == f.output))
+            .collect();
+        if !others.is_empty() {
+            let _ = writeln!(s, "Other outputs:");
+            for f in others {
+                let _ = writeln!(s, "- [{} vs {}]({})", f.output, f.predictor, f.path.to_string_lossy().replace('\\', "/"));
+            }
+            let _ = writeln!(s);
+        }
+    }
+    let _ = writeln!(
+        s,
+        "## Reading the tables\n\n```python\nimport polars as pl\nt = pl.read_parquet(\"out/trends.parquet\")\nt.filter((pl.col(\"status\") == \"ok\") & (pl.col(\"term\") != \"intercept\"))\n```\n"
+    );
+    s
+}
+
+/// Sample variance of value/mean over the finite values at `rows` (the thesis' spread measure, 4.3 and 4.5).
+pub fn rel_variance(o: &NamedColumn, rows: &[usize]) -> f64 {
+    let v: Vec<f64> = rows.iter().map(|&r| o.values[r]).filter(|v| v.is_finite()).collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let rel: Vec<f64> = v.iter().map(|x| x / m).collect();
+    let rm = rel.iter().sum::<f64>() / rel.len() as f64;
+    rel.iter().map(|x| (x - rm) * (x - rm)).sum::<f64>() / (rel.len() - 1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(1234.567), "1235");
+        assert_eq!(sig(0.012345), "0.01235");
+        assert_eq!(sig(2.5), "2.500");
+        assert_eq!(sig(1.5e-6), "1.500e-6");
+        assert_eq!(sig(f64::NAN), "—");
+    }
+}
