@@ -199,8 +199,10 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         // 2. Spread across surfaces per load point (thesis: variance of the dimensionless friction, 4.3; of LOC, 4.5).
         let _ = writeln!(
             s,
-            "### Spread across surfaces\n\nVariance of value/mean over the surfaces (dimensionless; the thesis \
-             reports 0.0066 (2D) and 0.0173 (3D) for friction, 0.0025 and 0.0016 for oil consumption).\n"
+            "### Spread across surfaces\n\nSample variance over the surfaces of value/mean, per load point \
+             (dimensionless). The thesis reports the variance of friction normalised by the rig measurement, \
+             0.0066 (2D) and 0.0173 (3D), and of oil consumption, 0.0025 (2D) and 0.0016 (3D); normalising \
+             by the mean instead makes the numbers comparable in kind, not equal.\n"
         );
         let _ = write!(s, "| output |");
         let lp_groups: Vec<&Group> = summary

@@ -11,3 +11,4 @@ mod characterise;
 mod reynolds;
 mod pipeline;
 mod cli;
+mod analyse;

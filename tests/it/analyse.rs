@@ -1,0 +1,385 @@
+//! `topo analyse`: OLS against closed forms and statsmodels, VIF against 1/(1 − r²), the table and report
+//! on a synthetic summary, and the table read back by Python as an analyst would.
+use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::{DataType, Field, Schema};
+use nalgebra::DMatrix;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+use topo::analyse::ols::{ols_with_intercept, standardise, vif};
+use topo::analyse::{analyse, TrendRow};
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    rand_distr::Distribution::sample(&rand_distr::StandardNormal, rng)
+}
+
+#[test]
+fn ols_recovers_known_coefficients_from_noise_free_data() {
+    // y = 2 + 3 x1 − 0.5 x2 + 0.25 x3 exactly: QR least squares must return the coefficients to rounding.
+    let n = 12;
+    let x1: Vec<f64> = (0..n).map(|i| 0.1 + 0.05 * i as f64).collect();
+    let x2: Vec<f64> = (0..n).map(|i| ((i * 7) % 5) as f64 * 0.3 + 0.01 * i as f64).collect();
+    let x3: Vec<f64> = (0..n).map(|i| (i as f64 * 0.9).sin()).collect();
+    let y: Vec<f64> = (0..n).map(|i| 2.0 + 3.0 * x1[i] - 0.5 * x2[i] + 0.25 * x3[i]).collect();
+    let fit = ols_with_intercept(&[("x1", &x1), ("x2", &x2), ("x3", &x3)], &y).unwrap();
+    // Condition number of this design is O(10): 1e-12 is ~1e4 ulps of headroom.
+    for (got, want) in fit.coef.iter().zip([2.0, 3.0, -0.5, 0.25]) {
+        assert!((got - want).abs() < 1e-12, "coef {got} vs {want}");
+    }
+    assert!((fit.r2 - 1.0).abs() < 1e-14, "R² = {}", fit.r2);
+    assert!(fit.sigma < 1e-13, "residual sd {}", fit.sigma);
+    assert_eq!(fit.dof, n - 4);
+}
+
+#[test]
+fn ols_standard_errors_match_closed_forms_and_sampling_spread() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let n = 20;
+    let x: Vec<f64> = (0..n).map(|_| rng.random_range(0.1..0.6)).collect();
+    let sigma = 0.05;
+    let y: Vec<f64> = x.iter().map(|&xi| 0.9 + 1.7 * xi + sigma * normal(&mut rng)).collect();
+    let fit = ols_with_intercept(&[("x", &x)], &y).unwrap();
+    // Closed form of simple regression (Montgomery et al. §2.2-2.3): b = Sxy/Sxx, SE(b) = s/√Sxx,
+    // SE(a) = s √(1/n + x̄²/Sxx), computed here by sums, independent of the QR path.
+    let nf = n as f64;
+    let xm = x.iter().sum::<f64>() / nf;
+    let ym = y.iter().sum::<f64>() / nf;
+    let sxx: f64 = x.iter().map(|v| (v - xm) * (v - xm)).sum();
+    let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - xm) * (b - ym)).sum();
+    let b = sxy / sxx;
+    let a = ym - b * xm;
+    let sse: f64 = x.iter().zip(&y).map(|(xi, yi)| (yi - a - b * xi).powi(2)).sum();
+    let s = (sse / (nf - 2.0)).sqrt();
+    // Sums and QR agree to rounding of O(n) terms: 1e-10 relative.
+    assert!(((fit.coef[1] - b) / b).abs() < 1e-10);
+    assert!(((fit.coef[0] - a) / a).abs() < 1e-10);
+    assert!(((fit.se[1] - s / sxx.sqrt()) / fit.se[1]).abs() < 1e-10);
+    assert!(((fit.se[0] - s * (1.0 / nf + xm * xm / sxx).sqrt()) / fit.se[0]).abs() < 1e-10);
+    let r2 = 1.0 - sse / y.iter().map(|v| (v - ym) * (v - ym)).sum::<f64>();
+    assert!((fit.r2 - r2).abs() < 1e-12);
+
+    // Multiple fit: SE_j = √(s² [(XᵀX)⁻¹]_jj) with (XᵀX)⁻¹ from an explicit inverse of the normal matrix.
+    let x2: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let y2: Vec<f64> = (0..n).map(|i| 0.5 - 0.8 * x[i] + 0.3 * x2[i] + sigma * normal(&mut rng)).collect();
+    let fit2 = ols_with_intercept(&[("x", &x), ("x2", &x2)], &y2).unwrap();
+    let xm = DMatrix::from_fn(n, 3, |i, j| [1.0, x[i], x2[i]][j]);
+    let inv = (xm.transpose() * &xm).try_inverse().unwrap();
+    let s2 = fit2.sigma * fit2.sigma;
+    for j in 0..3 {
+        let se = (s2 * inv[(j, j)]).sqrt();
+        assert!(((fit2.se[j] - se) / se).abs() < 1e-9, "SE_{j}: {} vs {se}", fit2.se[j]);
+    }
+
+    // Sampling check of what SE means: over 4000 seeded replicates with known σ, the spread of the slope
+    // estimates equals σ√[(XᵀX)⁻¹]_11 = σ/√Sxx. The SD of a 4000-sample SD is ~1.1 %: 4 % is > 3.5 sigma.
+    let exact = sigma / sxx.sqrt();
+    let reps = 4000;
+    let mut slopes = Vec::with_capacity(reps);
+    let mut covered = 0;
+    for _ in 0..reps {
+        let yr: Vec<f64> = x.iter().map(|&xi| 0.9 + 1.7 * xi + sigma * normal(&mut rng)).collect();
+        let f = ols_with_intercept(&[("x", &x)], &yr).unwrap();
+        if f.ci_low[1] <= 1.7 && 1.7 <= f.ci_high[1] {
+            covered += 1;
+        }
+        slopes.push(f.coef[1]);
+    }
+    let m = slopes.iter().sum::<f64>() / reps as f64;
+    let sd = (slopes.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (reps - 1) as f64).sqrt();
+    assert!((sd / exact - 1.0).abs() < 0.04, "slope spread {sd} vs σ/√Sxx {exact}");
+    // 95 % intervals cover the true slope 95 % of the time; binomial SD of the rate is 0.34 %: ±1.5 %.
+    let rate = covered as f64 / reps as f64;
+    assert!((rate - 0.95).abs() < 0.015, "coverage {rate}");
+}
+
+#[test]
+fn vif_of_two_correlated_predictors_is_one_over_one_minus_r_squared() {
+    // x2 = r·x1 + √(1−r²)·e with e exactly orthogonal to x1 (both centred, equal norm): sample correlation
+    // is r by construction, and for two predictors VIF = 1/(1 − r²) (Montgomery et al. §9.4.1).
+    let n = 15;
+    let x1: Vec<f64> = (0..n).map(|i| i as f64 - 7.0).collect();
+    let raw: Vec<f64> = (0..n).map(|i| ((i * i) % 7) as f64).collect();
+    let c = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        v.iter().map(|x| x - m).collect::<Vec<_>>()
+    };
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let e0 = c(&raw);
+    let proj = dot(&e0, &x1) / dot(&x1, &x1);
+    let e: Vec<f64> = e0.iter().zip(&x1).map(|(a, b)| a - proj * b).collect();
+    let scale = (dot(&x1, &x1) / dot(&e, &e)).sqrt();
+    for r in [0.0, 0.5, 0.9, 0.99] {
+        let x2: Vec<f64> = (0..n).map(|i| r * x1[i] + (1.0 - r * r).sqrt() * scale * e[i] + 3.0).collect();
+        let v = vif(&[("x1", &x1), ("x2", &x2)]).unwrap();
+        let want = 1.0 / (1.0 - r * r);
+        // Exact construction: only rounding differs; 1e-10 relative even at VIF = 50.
+        for got in v {
+            assert!(((got - want) / want).abs() < 1e-10, "r = {r}: VIF {got} vs {want}");
+        }
+    }
+}
+
+fn close(got: f64, want: f64, what: &str) {
+    // statsmodels (LAPACK pinv/QR) and topo (nalgebra QR) agree to rounding amplified by the design's
+    // condition (VIF ~40): 1e-8 relative, absolute below 1e-8 for values that are zero in exact arithmetic.
+    let tol = 1e-8 * want.abs().max(1e-8);
+    assert!((got - want).abs() <= tol, "{what}: topo {got:e}, statsmodels {want:e}, diff {:e}", got - want);
+}
+
+fn close_vec(got: &[f64], want: &serde_json::Value, what: &str) {
+    let want: Vec<f64> = want.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(got.len(), want.len(), "{what}");
+    for (j, (g, w)) in got.iter().zip(&want).enumerate() {
+        close(*g, *w, &format!("{what}[{j}]"));
+    }
+}
+
+#[test]
+fn ols_and_vif_match_statsmodels() {
+    // tests/fixtures/trends_statsmodels.json: made once by trends_statsmodels.py (statsmodels 0.15.0).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trends_statsmodels.json");
+    let fx: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let v = |x: &serde_json::Value| x.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let y = v(&fx["y"]);
+    let names = ["Sa_um", "Sk_um", "Spk_um", "Svk_um"];
+    let xs: Vec<Vec<f64>> = names.iter().map(|n| v(&fx["x"][n])).collect();
+    let check = |fit: &topo::analyse::OlsFit, r: &serde_json::Value, what: &str| {
+        close_vec(&fit.coef, &r["coef"], &format!("{what} coef"));
+        close_vec(&fit.se, &r["se"], &format!("{what} se"));
+        close_vec(&fit.t, &r["t"], &format!("{what} t"));
+        close_vec(&fit.p, &r["p"], &format!("{what} p"));
+        close_vec(&fit.ci_low, &r["ci_low"], &format!("{what} ci_low"));
+        close_vec(&fit.ci_high, &r["ci_high"], &format!("{what} ci_high"));
+        close(fit.r2, r["r2"].as_f64().unwrap(), &format!("{what} R²"));
+        close(fit.adj_r2, r["adj_r2"].as_f64().unwrap(), &format!("{what} adj R²"));
+        close(fit.f_p, r["f_p"].as_f64().unwrap(), &format!("{what} F p"));
+        close(fit.sigma, r["sigma"].as_f64().unwrap(), &format!("{what} sigma"));
+    };
+    for (name, x) in names.iter().zip(&xs) {
+        let fit = ols_with_intercept(&[(name, x)], &y).unwrap();
+        check(&fit, &fx["single"][name], name);
+    }
+    let z: Vec<Vec<f64>> = xs.iter().map(|x| standardise(x).0).collect();
+    let preds: Vec<(&str, &[f64])> = names.iter().zip(&z).map(|(n, z)| (*n, z.as_slice())).collect();
+    let fit = ols_with_intercept(&preds, &y).unwrap();
+    check(&fit, &fx["multiple"], "multiple");
+    close_vec(&vif(&preds).unwrap(), &fx["multiple"]["vif"], "VIF");
+}
+
+// ---- end to end on a synthetic summary ----
+
+const SURFACES: usize = 15;
+
+/// Synthetic roughness of surface k (µm), correlated like honed liners.
+fn rough(k: usize) -> [f64; 4] {
+    let sa = 0.12 + 0.03 * k as f64;
+    let sk = 2.5 * sa + 0.05 * ((k * 5 % 7) as f64 - 3.0);
+    let spk = 0.05 + 0.4 * sa + 0.03 * ((k * 3 % 5) as f64 - 2.0);
+    let svk = 0.4 + 2.0 * sa + 0.1 * ((k * 4 % 9) as f64 - 4.0);
+    [sa, sk, spk, svk]
+}
+
+fn f64_field(name: &str, unit: &str) -> Field {
+    Field::new(name, DataType::Float64, true).with_metadata(HashMap::from([("topo:unit".to_string(), unit.to_string())]))
+}
+
+/// surfaces.parquet with the four parameters; summary.parquet without them (so the join is exercised):
+/// 15 surfaces × load points 1..=3 × {2d, 3d}, plus load point 4 with only two surfaces (a degenerate fit).
+/// fmep_bar_total = 0.3 + 0.1·lp + 1.5·Spk exactly; friction_power_W_total = 100 + 40·lp + 200·Spk + seeded
+/// noise; h_min_um_top has one NaN.
+fn write_synthetic(dir: &Path) {
+    let ids: Vec<String> = (0..SURFACES).map(|k| format!("liner_{:02}", k + 1)).collect();
+    let sfields = vec![
+        Field::new("surface_id", DataType::Utf8, false),
+        f64_field("Sa_um", "um"),
+        f64_field("Sk_um", "um"),
+        f64_field("Spk_um", "um"),
+        f64_field("Svk_um", "um"),
+        f64_field("Sq_um", "um"),
+    ];
+    let mut scols: Vec<ArrayRef> = vec![Arc::new(StringArray::from_iter_values(ids.iter().map(|s| s.as_str())))];
+    for j in 0..4 {
+        scols.push(Arc::new(Float64Array::from_iter_values((0..SURFACES).map(|k| rough(k)[j]))));
+    }
+    scols.push(Arc::new(Float64Array::from_iter_values((0..SURFACES).map(|k| 1.25 * rough(k)[0]))));
+    let sb = RecordBatch::try_new(Arc::new(Schema::new(sfields)), scols).unwrap();
+    topo::tables::write_parquet_atomic(&dir.join("surfaces.parquet"), &sb).unwrap();
+
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let (mut sid, mut lp, mut dy, mut fmep, mut fp, mut hmin, mut sq) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for d in ["2d", "3d"] {
+        for l in 1..=4_i64 {
+            let n = if l == 4 { 2 } else { SURFACES };
+            for (k, id) in ids.iter().enumerate().take(n) {
+                let r = rough(k);
+                sid.push(id.clone());
+                lp.push(l);
+                dy.push(d);
+                let g = if d == "3d" { 1.1 } else { 1.0 };
+                fmep.push(g * (0.3 + 0.1 * l as f64 + 1.5 * r[2]));
+                fp.push(100.0 + 40.0 * l as f64 + 200.0 * r[2] + 2.0 * normal(&mut rng));
+                hmin.push(if k == 3 && l == 1 { f64::NAN } else { 1.0 - 0.8 * r[2] + 0.01 * normal(&mut rng) });
+                sq.push(1.25 * r[0]);
+            }
+        }
+    }
+    let fields = vec![
+        Field::new("surface_id", DataType::Utf8, false),
+        Field::new("load_point", DataType::Int64, false),
+        Field::new("dynamics", DataType::Utf8, false),
+        f64_field("friction_power_W_total", "W"),
+        f64_field("fmep_bar_total", "bar"),
+        f64_field("h_min_um_top", "um"),
+        f64_field("Sq_um", "um"), // a roughness column joined in: must not become an output
+    ];
+    let cols: Vec<ArrayRef> = vec![
+        Arc::new(StringArray::from_iter_values(sid.iter().map(|s| s.as_str()))),
+        Arc::new(Int64Array::from(lp)),
+        Arc::new(StringArray::from_iter_values(dy)),
+        Arc::new(Float64Array::from(fp)),
+        Arc::new(Float64Array::from(fmep)),
+        Arc::new(Float64Array::from(hmin)),
+        Arc::new(Float64Array::from(sq)),
+    ];
+    let b = RecordBatch::try_new(Arc::new(Schema::new(fields)), cols).unwrap();
+    topo::tables::write_parquet_atomic(&dir.join("summary.parquet"), &b).unwrap();
+}
+
+fn row<'a>(rows: &'a [TrendRow], out: &str, d: &str, lp: Option<i64>, set: &str, term: &str) -> &'a TrendRow {
+    rows.iter()
+        .find(|r| r.output == out && r.dynamics == d && r.load_point == lp && r.predictor_set == set && r.term == term)
+        .unwrap_or_else(|| panic!("no row {out} {d} {lp:?} {set} {term}"))
+}
+
+#[test]
+fn analyse_writes_trends_plots_and_report_for_a_synthetic_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    write_synthetic(dir.path());
+    let r = analyse(dir.path()).unwrap();
+    let names: Vec<&str> = r.summary.outputs.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["friction_power_W_total", "fmep_bar_total", "h_min_um_top"], "Sq_um is not an output");
+    assert_eq!(r.summary.outputs[1].unit, "bar", "unit from topo:unit metadata");
+    // Groups: per dynamics 4 load points + pooled.
+    assert_eq!(r.summary.groups.len(), 10);
+    let rows = &r.trends.rows;
+    // fmep = 0.3 + 0.1 lp + 1.5 Spk exactly, so at a load point the Spk slope is 1.5 (bar/µm) and R² = 1.
+    let s = row(rows, "fmep_bar_total", "2d", Some(2), "Spk_um", "Spk_um");
+    assert!((s.estimate - 1.5).abs() < 1e-12 && (s.r_squared - 1.0).abs() < 1e-12, "{s:?}");
+    assert_eq!(s.estimate_unit, "bar/um");
+    let s = row(rows, "fmep_bar_total", "3d", Some(1), "Spk_um", "intercept");
+    assert!((s.estimate - 1.1 * 0.4).abs() < 1e-12, "3d intercept 1.1·(0.3 + 0.1): {}", s.estimate);
+    // Multiple fit on z-scores: the Spk coefficient is 1.5·sd(Spk) and the others vanish.
+    let m = row(rows, "fmep_bar_total", "2d", Some(3), "multiple_standardised", "Spk_um");
+    assert!((m.estimate - 1.5 * m.predictor_sd).abs() < 1e-11, "{m:?}");
+    assert!(m.vif > 1.0 && m.vif.is_finite());
+    let m = row(rows, "fmep_bar_total", "2d", Some(3), "multiple_standardised", "Sa_um");
+    assert!(m.estimate.abs() < 1e-11);
+    // The noisy output: slope 200 W/µm inside its 95 % interval (a seeded draw; the interval is ±~25).
+    let s = row(rows, "friction_power_W_total", "2d", Some(1), "Spk_um", "Spk_um");
+    assert!(s.ci_low < 200.0 && 200.0 < s.ci_high, "{s:?}");
+    assert!(s.p_value < 1e-6);
+    // Pooled over load points 1..4 (47 rows): n counts every row of the dynamics model.
+    let s = row(rows, "friction_power_W_total", "2d", None, "Sa_um", "Sa_um");
+    assert_eq!(s.n, 3 * SURFACES + 2);
+    // The NaN row of h_min is left out and counted.
+    let s = row(rows, "h_min_um_top", "2d", Some(1), "Sk_um", "Sk_um");
+    assert_eq!((s.n, s.n_dropped, s.status.as_str()), (SURFACES - 1, 1, "ok"));
+    // Load point 4 has two surfaces: every fit there is an error row naming the cause.
+    let bad: Vec<&TrendRow> = rows.iter().filter(|r| r.load_point == Some(4)).collect();
+    assert_eq!(bad.len(), 3 * 2 * 5, "one error row per output × dynamics × predictor set");
+    assert!(bad.iter().all(|r| r.status == "error" && r.message.contains("need at least")), "{:?}", bad[0]);
+
+    // The table on disk: row count and units in the metadata.
+    let t = topo::tables::read_parquet(&r.trends_path).unwrap();
+    assert_eq!(t.num_rows(), rows.len());
+    let f = t.schema().field_with_name("residual_sd").unwrap().clone();
+    assert!(f.metadata().contains_key("topo:unit"));
+    assert_eq!(t.schema().metadata().get("topo:table").map(|s| s.as_str()), Some("trends"));
+
+    // Plots: 2 dynamics × 3 outputs × 4 parameters, each with 4 panels (load point 4 failed) of fit + band.
+    assert_eq!(r.plots.len(), 24);
+    let svg = std::fs::read_to_string(dir.path().join(&r.plots[0].path)).unwrap();
+    assert!(svg.contains("<polygon") && svg.contains("<polyline") && svg.contains("pooled"), "band, line, pooled panel");
+
+    // Report: every relative link resolves.
+    let md = std::fs::read_to_string(&r.report_path).unwrap();
+    assert!(md.contains("| 15 | liner_15 |"), "per-surface table");
+    assert!(md.contains("Spk_um") && md.contains("VIF"));
+    let mut links = 0;
+    for part in md.split("](").skip(1) {
+        let link = &part[..part.find(')').unwrap()];
+        assert!(dir.path().join(link).exists(), "report link {link} resolves");
+        links += 1;
+    }
+    assert!(links >= 24, "{links} links");
+}
+
+#[test]
+fn analyse_cli_exit_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_topo"))
+        .args(["analyse", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "no summary: fatal");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("summary.parquet"));
+    write_synthetic(dir.path());
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_topo"))
+        .args(["analyse", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    // Load point 4's fits fail: partial success is exit code 1, the causes on stderr.
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("load point 4"));
+    assert!(dir.path().join("trends.parquet").exists() && dir.path().join("report.md").exists());
+}
+
+#[test]
+fn trends_table_reads_back_in_python_as_an_analyst_would() {
+    let python = Path::new("/work/venv-peers/bin/python");
+    if !python.exists() {
+        println!("skipped: {} not found (needs polars and pyarrow)", python.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    write_synthetic(dir.path());
+    analyse(dir.path()).unwrap();
+    let script = r#"
+import sys
+try:
+    import polars as pl, pyarrow.parquet as pq
+except ImportError as e:
+    print("SKIP", e); sys.exit(0)
+path = sys.argv[1]
+t = pl.read_parquet(path)
+ok = t.filter((pl.col("status") == "ok") & (pl.col("term") != "intercept"))
+r = ok.filter((pl.col("output") == "fmep_bar_total") & (pl.col("dynamics") == "2d")
+              & (pl.col("load_point") == 2) & (pl.col("predictor_set") == "Spk_um"))
+assert r.height == 1, r
+assert abs(r["estimate"][0] - 1.5) < 1e-12 and r["estimate_unit"][0] == "bar/um"
+pooled = t.filter(pl.col("group") == "pooled")
+assert pooled["load_point"].null_count() == pooled.height and pooled["pooled"].all()
+assert t.schema["load_point"] == pl.Int64 and t.schema["n"] == pl.UInt32
+schema = pq.read_schema(path)
+assert schema.field("predictor_sd").metadata[b"topo:unit"] == b"um"
+assert schema.metadata[b"topo:table"] == b"trends"
+print("OK", t.height, ok.height)
+"#;
+    let o = std::process::Command::new(python)
+        .arg("-c")
+        .arg(script)
+        .arg(dir.path().join("trends.parquet"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "python failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    if stdout.starts_with("SKIP") {
+        println!("skipped: {stdout}");
+        return;
+    }
+    assert!(stdout.starts_with("OK"), "{stdout}");
+}
