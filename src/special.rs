@@ -224,7 +224,11 @@ pub fn student_t_quantile(p: f64, nu: f64) -> f64 {
         let dens = (ln_norm - 0.5 * (nu + 1.0) * (1.0 + t * t / nu).ln()).exp();
         let newton = t + f / dens;
         // Accept the Newton step only inside the bracket, else bisect.
-        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
         if (next - t).abs() <= 1e-14 * t.abs().max(1.0) {
             return next;
         }
@@ -250,7 +254,10 @@ mod tests {
     fn incomplete_beta_closed_forms() {
         // I_x(1, b) = 1 − (1−x)^b and I_x(a, 1) = x^a (DLMF 8.17.1 special cases).
         for &x in &[0.01, 0.3, 0.5, 0.77, 0.999] {
-            assert!((reg_inc_beta(1.0, 3.5, x) - (1.0 - (1.0 - x).powf(3.5))).abs() < 1e-14, "x={x}");
+            assert!(
+                (reg_inc_beta(1.0, 3.5, x) - (1.0 - (1.0 - x).powf(3.5))).abs() < 1e-14,
+                "x={x}"
+            );
             assert!((reg_inc_beta(2.5, 1.0, x) - x.powf(2.5)).abs() < 1e-14, "x={x}");
         }
         // Symmetry I_x(a,b) = 1 − I_{1−x}(b,a).

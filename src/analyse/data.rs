@@ -111,7 +111,8 @@ pub struct Group {
 impl Group {
     /// `"1"`, `"2"`, … or `"pooled"`.
     pub fn label(&self) -> String {
-        self.load_point.map_or_else(|| "pooled".to_string(), |lp| lp.to_string())
+        self.load_point
+            .map_or_else(|| "pooled".to_string(), |lp| lp.to_string())
     }
 }
 
@@ -136,7 +137,11 @@ fn units_of(b: &RecordBatch) -> HashMap<String, String> {
     b.schema()
         .fields()
         .iter()
-        .filter_map(|f| f.metadata().get(crate::tables::META_UNIT).map(|u| (f.name().clone(), u.clone())))
+        .filter_map(|f| {
+            f.metadata()
+                .get(crate::tables::META_UNIT)
+                .map(|u| (f.name().clone(), u.clone()))
+        })
         .collect()
 }
 
@@ -178,11 +183,14 @@ fn f64_values(df: &RecordBatch, name: &str, path: &Path) -> Result<Vec<f64>, Ana
         column: name.into(),
         detail: "missing".into(),
     })?;
-    let a = col.as_any().downcast_ref::<Float64Array>().ok_or_else(|| AnalyseError::Column {
-        path: path.to_path_buf(),
-        column: name.into(),
-        detail: format!("expected Float64, found {}", col.data_type()),
-    })?;
+    let a = col
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .ok_or_else(|| AnalyseError::Column {
+            path: path.to_path_buf(),
+            column: name.into(),
+            detail: format!("expected Float64, found {}", col.data_type()),
+        })?;
     Ok(a.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
@@ -365,7 +373,11 @@ mod tests {
         let map = crate::surface::HeightMap::new(z, 1e-6, 1e-6).unwrap();
         let r = crate::characterise::Roughness::compute(&map).unwrap();
         for c in r.columns() {
-            assert!(ROUGHNESS_COLUMNS.contains(&c.name), "{} missing from ROUGHNESS_COLUMNS", c.name);
+            assert!(
+                ROUGHNESS_COLUMNS.contains(&c.name),
+                "{} missing from ROUGHNESS_COLUMNS",
+                c.name
+            );
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The polars reader of `summary.parquet` (cargo feature `polars`): the same [`Summary`] as the default
 //! arrow-rs reader, with the row groups formed by polars `group_by_stable`.
-use super::{unit_from_name, Group, NamedColumn, Summary, DYNAMICS, LOAD_POINT, PREDICTORS, ROUGHNESS_COLUMNS, SURFACE_ID};
+use super::{
+    unit_from_name, Group, NamedColumn, Summary, DYNAMICS, LOAD_POINT, PREDICTORS, ROUGHNESS_COLUMNS, SURFACE_ID,
+};
 use crate::analyse::AnalyseError;
 use polars::prelude::*;
 use std::collections::HashMap;
@@ -84,13 +86,11 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
         column: LOAD_POINT.into(),
         detail: "missing".into(),
     })?;
-    let lp_cast = lp_col
-        .cast(&DataType::Int64)
-        .map_err(|e| AnalyseError::Column {
-            path: summary.to_path_buf(),
-            column: LOAD_POINT.into(),
-            detail: format!("expected an integer column, found {}: {e}", lp_col.dtype()),
-        })?;
+    let lp_cast = lp_col.cast(&DataType::Int64).map_err(|e| AnalyseError::Column {
+        path: summary.to_path_buf(),
+        column: LOAD_POINT.into(),
+        detail: format!("expected an integer column, found {}: {e}", lp_col.dtype()),
+    })?;
     let load_point: Vec<i64> = lp_cast
         .i64()
         .map_err(polars_err(summary))?
@@ -179,7 +179,12 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
 
 /// Row groups by (dynamics, load point) and by dynamics alone (pooled), with polars `group_by_stable`
 /// (groups in order of first appearance; load points then sorted ascending).
-fn group_rows(df: &DataFrame, path: &Path, dynamics: &[String], load_point: &[i64]) -> Result<Vec<Group>, AnalyseError> {
+fn group_rows(
+    df: &DataFrame,
+    path: &Path,
+    dynamics: &[String],
+    load_point: &[i64],
+) -> Result<Vec<Group>, AnalyseError> {
     let e = polars_err(path);
     let index_groups = |keys: &[&str]| -> Result<Vec<Vec<usize>>, AnalyseError> {
         let gb = df.group_by_stable(keys.iter().copied()).map_err(&e)?;
@@ -216,4 +221,3 @@ fn group_rows(df: &DataFrame, path: &Path, dynamics: &[String], load_point: &[i6
     }
     Ok(groups)
 }
-

@@ -112,7 +112,13 @@ pub fn analyse(out_dir: &Path) -> Result<AnalyseReport, AnalyseError> {
 /// File-name-safe version of a column or model name.
 fn safe(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -147,7 +153,10 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result
                     .filter(|g| g.dynamics == d)
                     .filter_map(|g| {
                         trends.single.iter().find(|s| {
-                            s.dynamics == d && s.output == out.name && s.predictor == p.name && s.load_point == g.load_point
+                            s.dynamics == d
+                                && s.output == out.name
+                                && s.predictor == p.name
+                                && s.load_point == g.load_point
                         })
                     })
                     .collect();
@@ -161,10 +170,11 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result
                     panels,
                 };
                 let svg = plots::trend_svg(&fig).map_err(AnalyseError::Plot)?;
-                let rel = PathBuf::from("plots")
-                    .join("trends")
-                    .join(safe(d))
-                    .join(format!("{}__{}.svg", safe(&out.name), safe(&p.name)));
+                let rel = PathBuf::from("plots").join("trends").join(safe(d)).join(format!(
+                    "{}__{}.svg",
+                    safe(&out.name),
+                    safe(&p.name)
+                ));
                 write_bytes_atomic(&out_dir.join(&rel), svg.as_bytes())?;
                 files.push(PlotFile {
                     dynamics: d.to_string(),

@@ -136,12 +136,10 @@ pub fn ols(x: &DMatrix<f64>, y: &[f64], names: &[&str]) -> Result<OlsFit, OlsErr
         }
     }
     let qty = qr.q().transpose() * &yv;
-    let beta = r
-        .solve_upper_triangular(&qty)
-        .ok_or_else(|| OlsError::Collinear {
-            name: "?".into(),
-            ratio: 0.0,
-        })?;
+    let beta = r.solve_upper_triangular(&qty).ok_or_else(|| OlsError::Collinear {
+        name: "?".into(),
+        ratio: 0.0,
+    })?;
     let rinv = r
         .solve_upper_triangular(&DMatrix::identity(k, k))
         .ok_or_else(|| OlsError::Collinear {
@@ -166,7 +164,11 @@ pub fn ols(x: &DMatrix<f64>, y: &[f64], names: &[&str]) -> Result<OlsFit, OlsErr
         se.push(sej);
         t.push(tj);
         // A perfect fit (s = 0) gives t = ±inf and p = 0, which is what the data say.
-        p.push(if tj.is_nan() { f64::NAN } else { student_t_two_sided_p(tj, dof as f64) });
+        p.push(if tj.is_nan() {
+            f64::NAN
+        } else {
+            student_t_two_sided_p(tj, dof as f64)
+        });
         lo.push(beta[j] - t_crit * sej);
         hi.push(beta[j] + t_crit * sej);
     }
@@ -301,7 +303,10 @@ mod tests {
         let e = ols_with_intercept(&[("a", &x), ("b", &[3.0, 1.0, 2.0])], &y).unwrap_err();
         assert!(matches!(e, OlsError::TooFewRows { n: 3, k: 3 }), "{e}");
         let e = ols_with_intercept(&[("Sa_um", &[0.2, 0.2, 0.2, 0.2])], &[1.0, 2.0, 3.0, 4.0]).unwrap_err();
-        assert!(e.to_string().contains("Sa_um") && e.to_string().contains("constant"), "{e}");
+        assert!(
+            e.to_string().contains("Sa_um") && e.to_string().contains("constant"),
+            "{e}"
+        );
         let a = [1.0, 2.0, 3.0, 4.0, 5.0];
         let b: Vec<f64> = a.iter().map(|v| 2.0 * v + 1.0).collect();
         let e = ols_with_intercept(&[("a", &a), ("b", &b)], &[1.0, 3.0, 2.0, 5.0, 4.0]).unwrap_err();
@@ -309,6 +314,9 @@ mod tests {
         assert_eq!(vif(&[("a", &a), ("b", &b)]).unwrap()[0], f64::INFINITY);
         let e = ols_with_intercept(&[("a", &a[..4])], &y).unwrap_err();
         assert!(matches!(e, OlsError::Length { .. }));
-        assert_eq!(finite_rows(&[&[1.0, f64::NAN, 3.0], &[1.0, 2.0, f64::INFINITY]]), vec![0]);
+        assert_eq!(
+            finite_rows(&[&[1.0, f64::NAN, 3.0], &[1.0, 2.0, f64::INFINITY]]),
+            vec![0]
+        );
     }
 }

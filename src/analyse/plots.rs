@@ -82,7 +82,9 @@ fn draw_panel<DB: DrawingBackend>(
         .map(|p| (p.1, p.1))
         .chain(line.iter().map(|&(_, y, hw)| (y - hw, y + hw)))
         .filter(|(a, b)| a.is_finite() && b.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| (a.min(lo), b.max(hi)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| {
+            (a.min(lo), b.max(hi))
+        });
     if !(y1 > y0) {
         y0 -= 1.0;
         y1 += 1.0;
@@ -91,7 +93,8 @@ fn draw_panel<DB: DrawingBackend>(
     let p = sf.fit.p.get(1).copied().unwrap_or(f64::NAN);
     let caption = format!(
         "{}  n={}  R²={:.2}  p={}",
-        sf.load_point.map_or_else(|| "pooled".to_string(), |l| format!("load point {l}")),
+        sf.load_point
+            .map_or_else(|| "pooled".to_string(), |l| format!("load point {l}")),
         sf.fit.n,
         sf.fit.r2,
         fmt_p(p)
@@ -119,7 +122,10 @@ fn draw_panel<DB: DrawingBackend>(
         .filter(|p| p.1.is_finite())
         .collect();
     chart.draw_series(std::iter::once(Polygon::new(band_poly, blue.mix(0.18).filled())))?;
-    chart.draw_series(LineSeries::new(line.iter().map(|&(x, y, _)| (x, y)), blue.stroke_width(2)))?;
+    chart.draw_series(LineSeries::new(
+        line.iter().map(|&(x, y, _)| (x, y)),
+        blue.stroke_width(2),
+    ))?;
     let red = RGBColor(214, 39, 40);
     chart.draw_series(sf.points.iter().map(|&pt| Circle::new(pt, 3, red.filled())))?;
     Ok(())

@@ -36,7 +36,11 @@ pub fn sig(x: f64) -> String {
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
         return format!("{x:.3e}");
     }
-    let digits = if a == 0.0 { 3 } else { (3 - a.log10().floor() as i32).max(0) as usize };
+    let digits = if a == 0.0 {
+        3
+    } else {
+        (3 - a.log10().floor() as i32).max(0) as usize
+    };
     format!("{x:.digits$}")
 }
 
@@ -150,11 +154,16 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
     );
     let failed = trends.rows.iter().filter(|r| r.status == "error").count();
     if failed > 0 {
-        let _ = writeln!(s, "**{failed} fits could not be made** (see `status`/`message` in `trends.parquet`).\n");
+        let _ = writeln!(
+            s,
+            "**{failed} fits could not be made** (see `status`/`message` in `trends.parquet`).\n"
+        );
     }
 
     for d in &dyns {
-        let Some(reference) = reference_group(summary, d) else { continue };
+        let Some(reference) = reference_group(summary, d) else {
+            continue;
+        };
         let lp = reference.load_point;
         let lp_text = lp.map_or_else(|| "pooled".into(), |l| l.to_string());
         let _ = writeln!(s, "## Ring dynamics `{d}`\n");
@@ -178,7 +187,12 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         }
         let _ = writeln!(s, "{header}\n{rule}");
         let mean_of = |o: &NamedColumn| {
-            let v: Vec<f64> = reference.rows.iter().map(|&r| o.values[r]).filter(|v| v.is_finite()).collect();
+            let v: Vec<f64> = reference
+                .rows
+                .iter()
+                .map(|&r| o.values[r])
+                .filter(|v| v.is_finite())
+                .collect();
             v.iter().sum::<f64>() / v.len() as f64
         };
         for (k, &r) in reference.rows.iter().enumerate() {
@@ -226,11 +240,17 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         // 3. Single-parameter trends at the reference load point and pooled.
         for group_lp in [lp, None] {
             let title = group_lp.map_or_else(
-                || "pooled over all load points (load level varies within the fit: read the per-load-point fits first)".to_string(),
+                || {
+                    "pooled over all load points (load level varies within the fit: read the per-load-point fits first)"
+                        .to_string()
+                },
                 |l| format!("at load point {l}"),
             );
             let _ = writeln!(s, "### Trends {title}\n");
-            let _ = writeln!(s, "| output | parameter | slope | 95 % interval | unit | R² | p | n | figure |");
+            let _ = writeln!(
+                s,
+                "| output | parameter | slope | 95 % interval | unit | R² | p | n | figure |"
+            );
             let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
             for o in &mains {
                 for p in &summary.predictors {
@@ -279,7 +299,10 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
              deviation of each parameter with the others held fixed; VIF > 10 means that parameter's slope is \
              poorly determined because it moves with the others.\n"
         );
-        let _ = writeln!(s, "| output | term | slope per SD | 95 % interval | p | VIF | R² | adj. R² |");
+        let _ = writeln!(
+            s,
+            "| output | term | slope per SD | 95 % interval | p | VIF | R² | adj. R² |"
+        );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
         for o in &mains {
             let rows: Vec<&TrendRow> = trends
@@ -289,7 +312,12 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
                 .collect();
             for r in rows {
                 if r.status != "ok" {
-                    let _ = writeln!(s, "| {} | fit failed: {} | | | | | | |", md_escape(&o.name), md_escape(&r.message));
+                    let _ = writeln!(
+                        s,
+                        "| {} | fit failed: {} | | | | | | |",
+                        md_escape(&o.name),
+                        md_escape(&r.message)
+                    );
                     continue;
                 }
                 if r.term == "intercept" {
@@ -316,7 +344,8 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
     // 5. 2D vs 3D.
     if dyns.len() > 1 {
         let (a, b) = (&dyns[0], &dyns[1]);
-        if let (Some(ga), Some(gb), Some(o)) = (reference_group(summary, a), reference_group(summary, b), mains.first()) {
+        if let (Some(ga), Some(gb), Some(o)) = (reference_group(summary, a), reference_group(summary, b), mains.first())
+        {
             let _ = writeln!(
                 s,
                 "## `{a}` against `{b}` ring dynamics ({}, load point {})\n\n| surface | {a} | {b} | {b}/{a} |\n|---|---|---|---|",
@@ -331,7 +360,14 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
                     .find(|&&rb| &summary.surface_id[rb] == id)
                     .map_or(f64::NAN, |&rb| o.values[rb]);
                 let va = o.values[ra];
-                let _ = writeln!(s, "| {} | {} | {} | {} |", md_escape(id), sig(va), sig(vb), sig(vb / va));
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} |",
+                    md_escape(id),
+                    sig(va),
+                    sig(vb),
+                    sig(vb / va)
+                );
             }
             let _ = writeln!(s);
         }
@@ -355,7 +391,13 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         if !others.is_empty() {
             let _ = writeln!(s, "Other outputs:");
             for f in others {
-                let _ = writeln!(s, "- [{} vs {}]({})", f.output, f.predictor, f.path.to_string_lossy().replace('\\', "/"));
+                let _ = writeln!(
+                    s,
+                    "- [{} vs {}]({})",
+                    f.output,
+                    f.predictor,
+                    f.path.to_string_lossy().replace('\\', "/")
+                );
             }
             let _ = writeln!(s);
         }

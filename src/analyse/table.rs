@@ -48,11 +48,13 @@ pub fn trends_batch(rows: &[TrendRow], source: &str) -> Result<RecordBatch, Tabl
         s(&|r| &r.output),
         s(&|r| &r.output_unit),
         s(&|r| &r.dynamics),
-        Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|r| r.load_point.map_or_else(|| "pooled".to_string(), |l| l.to_string())),
-        )),
+        Arc::new(StringArray::from_iter_values(rows.iter().map(|r| {
+            r.load_point.map_or_else(|| "pooled".to_string(), |l| l.to_string())
+        }))),
         Arc::new(Int64Array::from(rows.iter().map(|r| r.load_point).collect::<Vec<_>>())),
-        Arc::new(BooleanArray::from(rows.iter().map(|r| r.load_point.is_none()).collect::<Vec<_>>())),
+        Arc::new(BooleanArray::from(
+            rows.iter().map(|r| r.load_point.is_none()).collect::<Vec<_>>(),
+        )),
         s(&|r| &r.predictor_set),
         s(&|r| &r.term),
         s(&|r| &r.estimate_unit),

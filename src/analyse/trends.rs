@@ -134,7 +134,13 @@ impl Ctx<'_> {
         }
     }
 
-    fn rows_of_fit(&self, set: &str, fit: &OlsFit, terms: &[(String, String, f64, f64, f64)], n_dropped: usize) -> Vec<TrendRow> {
+    fn rows_of_fit(
+        &self,
+        set: &str,
+        fit: &OlsFit,
+        terms: &[(String, String, f64, f64, f64)],
+        n_dropped: usize,
+    ) -> Vec<TrendRow> {
         terms
             .iter()
             .enumerate()
@@ -191,7 +197,13 @@ pub fn compute_trends(summary: &Summary) -> Trends {
                     Ok(fit) => {
                         let (_, mean, sd) = standardise(&xv);
                         let terms = [
-                            ("intercept".to_string(), output.unit.clone(), f64::NAN, f64::NAN, f64::NAN),
+                            (
+                                "intercept".to_string(),
+                                output.unit.clone(),
+                                f64::NAN,
+                                f64::NAN,
+                                f64::NAN,
+                            ),
                             (p.name.clone(), per(&output.unit, &p.unit), f64::NAN, mean, sd),
                         ];
                         out.rows.extend(ctx.rows_of_fit(&p.name, &fit, &terms, dropped));
@@ -226,9 +238,21 @@ pub fn compute_trends(summary: &Summary) -> Trends {
             let fitted = ols_with_intercept(&preds, &y).and_then(|fit| vif(&preds).map(|v| (fit, v)));
             match fitted {
                 Ok((fit, vifs)) => {
-                    let mut terms = vec![("intercept".to_string(), output.unit.clone(), f64::NAN, f64::NAN, f64::NAN)];
+                    let mut terms = vec![(
+                        "intercept".to_string(),
+                        output.unit.clone(),
+                        f64::NAN,
+                        f64::NAN,
+                        f64::NAN,
+                    )];
                     for ((p, (_, mean, sd)), v) in summary.predictors.iter().zip(&z).zip(&vifs) {
-                        terms.push((p.name.clone(), format!("{} per SD", output.unit).trim().to_string(), *v, *mean, *sd));
+                        terms.push((
+                            p.name.clone(),
+                            format!("{} per SD", output.unit).trim().to_string(),
+                            *v,
+                            *mean,
+                            *sd,
+                        ));
                     }
                     out.rows.extend(ctx.rows_of_fit(MULTIPLE, &fit, &terms, dropped));
                 }

@@ -45,5 +45,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         a.out.join("plots").join("trends").display(),
         r.report_path.display()
     );
-    Ok(if failed.is_empty() { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

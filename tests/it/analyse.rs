@@ -62,7 +62,9 @@ fn ols_standard_errors_match_closed_forms_and_sampling_spread() {
 
     // Multiple fit: SE_j = √(s² [(XᵀX)⁻¹]_jj) with (XᵀX)⁻¹ from an explicit inverse of the normal matrix.
     let x2: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let y2: Vec<f64> = (0..n).map(|i| 0.5 - 0.8 * x[i] + 0.3 * x2[i] + sigma * normal(&mut rng)).collect();
+    let y2: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.8 * x[i] + 0.3 * x2[i] + sigma * normal(&mut rng))
+        .collect();
     let fit2 = ols_with_intercept(&[("x", &x), ("x2", &x2)], &y2).unwrap();
     let xm = DMatrix::from_fn(n, 3, |i, j| [1.0, x[i], x2[i]][j]);
     let inv = (xm.transpose() * &xm).try_inverse().unwrap();
@@ -111,7 +113,9 @@ fn vif_of_two_correlated_predictors_is_one_over_one_minus_r_squared() {
     let e: Vec<f64> = e0.iter().zip(&x1).map(|(a, b)| a - proj * b).collect();
     let scale = (dot(&x1, &x1) / dot(&e, &e)).sqrt();
     for r in [0.0, 0.5, 0.9, 0.99] {
-        let x2: Vec<f64> = (0..n).map(|i| r * x1[i] + (1.0 - r * r).sqrt() * scale * e[i] + 3.0).collect();
+        let x2: Vec<f64> = (0..n)
+            .map(|i| r * x1[i] + (1.0 - r * r).sqrt() * scale * e[i] + 3.0)
+            .collect();
         let v = vif(&[("x1", &x1), ("x2", &x2)]).unwrap();
         let want = 1.0 / (1.0 - r * r);
         // Exact construction: only rounding differs; 1e-10 relative even at VIF = 50.
@@ -125,7 +129,11 @@ fn close(got: f64, want: f64, what: &str) {
     // statsmodels (LAPACK pinv/QR) and topo (nalgebra QR) agree to rounding amplified by the design's
     // condition (VIF ~40): 1e-8 relative, absolute below 1e-8 for values that are zero in exact arithmetic.
     let tol = 1e-8 * want.abs().max(1e-8);
-    assert!((got - want).abs() <= tol, "{what}: topo {got:e}, statsmodels {want:e}, diff {:e}", got - want);
+    assert!(
+        (got - want).abs() <= tol,
+        "{what}: topo {got:e}, statsmodels {want:e}, diff {:e}",
+        got - want
+    );
 }
 
 fn close_vec(got: &[f64], want: &serde_json::Value, what: &str) {
@@ -141,7 +149,13 @@ fn ols_and_vif_match_statsmodels() {
     // tests/fixtures/trends_statsmodels.json: made once by trends_statsmodels.py (statsmodels 0.15.0).
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trends_statsmodels.json");
     let fx: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    let v = |x: &serde_json::Value| x.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let v = |x: &serde_json::Value| {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect::<Vec<_>>()
+    };
     let y = v(&fx["y"]);
     let names = ["Sa_um", "Sk_um", "Spk_um", "Svk_um"];
     let xs: Vec<Vec<f64>> = names.iter().map(|n| v(&fx["x"][n])).collect();
@@ -182,7 +196,8 @@ fn rough(k: usize) -> [f64; 4] {
 }
 
 fn f64_field(name: &str, unit: &str) -> Field {
-    Field::new(name, DataType::Float64, true).with_metadata(HashMap::from([("topo:unit".to_string(), unit.to_string())]))
+    Field::new(name, DataType::Float64, true)
+        .with_metadata(HashMap::from([("topo:unit".to_string(), unit.to_string())]))
 }
 
 /// surfaces.parquet with the four parameters; summary.parquet without them (so the join is exercised):
@@ -201,14 +216,19 @@ fn write_synthetic(dir: &Path) {
     ];
     let mut scols: Vec<ArrayRef> = vec![Arc::new(StringArray::from_iter_values(ids.iter().map(|s| s.as_str())))];
     for j in 0..4 {
-        scols.push(Arc::new(Float64Array::from_iter_values((0..SURFACES).map(|k| rough(k)[j]))));
+        scols.push(Arc::new(Float64Array::from_iter_values(
+            (0..SURFACES).map(|k| rough(k)[j]),
+        )));
     }
-    scols.push(Arc::new(Float64Array::from_iter_values((0..SURFACES).map(|k| 1.25 * rough(k)[0]))));
+    scols.push(Arc::new(Float64Array::from_iter_values(
+        (0..SURFACES).map(|k| 1.25 * rough(k)[0]),
+    )));
     let sb = RecordBatch::try_new(Arc::new(Schema::new(sfields)), scols).unwrap();
     topo::tables::write_parquet_atomic(&dir.join("surfaces.parquet"), &sb).unwrap();
 
     let mut rng = ChaCha8Rng::seed_from_u64(42);
-    let (mut sid, mut lp, mut dy, mut fmep, mut fp, mut hmin, mut sq) = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let (mut sid, mut lp, mut dy, mut fmep, mut fp, mut hmin, mut sq) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
     for d in ["2d", "3d"] {
         for l in 1..=4_i64 {
             let n = if l == 4 { 2 } else { SURFACES };
@@ -220,7 +240,11 @@ fn write_synthetic(dir: &Path) {
                 let g = if d == "3d" { 1.1 } else { 1.0 };
                 fmep.push(g * (0.3 + 0.1 * l as f64 + 1.5 * r[2]));
                 fp.push(100.0 + 40.0 * l as f64 + 200.0 * r[2] + 2.0 * normal(&mut rng));
-                hmin.push(if k == 3 && l == 1 { f64::NAN } else { 1.0 - 0.8 * r[2] + 0.01 * normal(&mut rng) });
+                hmin.push(if k == 3 && l == 1 {
+                    f64::NAN
+                } else {
+                    1.0 - 0.8 * r[2] + 0.01 * normal(&mut rng)
+                });
                 sq.push(1.25 * r[0]);
             }
         }
@@ -259,17 +283,28 @@ fn analyse_writes_trends_plots_and_report_for_a_synthetic_summary() {
     write_synthetic(dir.path());
     let r = analyse(dir.path()).unwrap();
     let names: Vec<&str> = r.summary.outputs.iter().map(|o| o.name.as_str()).collect();
-    assert_eq!(names, ["friction_power_W_total", "fmep_bar_total", "h_min_um_top"], "Sq_um is not an output");
+    assert_eq!(
+        names,
+        ["friction_power_W_total", "fmep_bar_total", "h_min_um_top"],
+        "Sq_um is not an output"
+    );
     assert_eq!(r.summary.outputs[1].unit, "bar", "unit from topo:unit metadata");
     // Groups: per dynamics 4 load points + pooled.
     assert_eq!(r.summary.groups.len(), 10);
     let rows = &r.trends.rows;
     // fmep = 0.3 + 0.1 lp + 1.5 Spk exactly, so at a load point the Spk slope is 1.5 (bar/µm) and R² = 1.
     let s = row(rows, "fmep_bar_total", "2d", Some(2), "Spk_um", "Spk_um");
-    assert!((s.estimate - 1.5).abs() < 1e-12 && (s.r_squared - 1.0).abs() < 1e-12, "{s:?}");
+    assert!(
+        (s.estimate - 1.5).abs() < 1e-12 && (s.r_squared - 1.0).abs() < 1e-12,
+        "{s:?}"
+    );
     assert_eq!(s.estimate_unit, "bar/um");
     let s = row(rows, "fmep_bar_total", "3d", Some(1), "Spk_um", "intercept");
-    assert!((s.estimate - 1.1 * 0.4).abs() < 1e-12, "3d intercept 1.1·(0.3 + 0.1): {}", s.estimate);
+    assert!(
+        (s.estimate - 1.1 * 0.4).abs() < 1e-12,
+        "3d intercept 1.1·(0.3 + 0.1): {}",
+        s.estimate
+    );
     // Multiple fit on z-scores: the Spk coefficient is 1.5·sd(Spk) and the others vanish.
     let m = row(rows, "fmep_bar_total", "2d", Some(3), "multiple_standardised", "Spk_um");
     assert!((m.estimate - 1.5 * m.predictor_sd).abs() < 1e-11, "{m:?}");
@@ -288,20 +323,35 @@ fn analyse_writes_trends_plots_and_report_for_a_synthetic_summary() {
     assert_eq!((s.n, s.n_dropped, s.status.as_str()), (SURFACES - 1, 1, "ok"));
     // Load point 4 has two surfaces: every fit there is an error row naming the cause.
     let bad: Vec<&TrendRow> = rows.iter().filter(|r| r.load_point == Some(4)).collect();
-    assert_eq!(bad.len(), 3 * 2 * 5, "one error row per output × dynamics × predictor set");
-    assert!(bad.iter().all(|r| r.status == "error" && r.message.contains("need at least")), "{:?}", bad[0]);
+    assert_eq!(
+        bad.len(),
+        3 * 2 * 5,
+        "one error row per output × dynamics × predictor set"
+    );
+    assert!(
+        bad.iter()
+            .all(|r| r.status == "error" && r.message.contains("need at least")),
+        "{:?}",
+        bad[0]
+    );
 
     // The table on disk: row count and units in the metadata.
     let t = topo::tables::read_parquet(&r.trends_path).unwrap();
     assert_eq!(t.num_rows(), rows.len());
     let f = t.schema().field_with_name("residual_sd").unwrap().clone();
     assert!(f.metadata().contains_key("topo:unit"));
-    assert_eq!(t.schema().metadata().get("topo:table").map(|s| s.as_str()), Some("trends"));
+    assert_eq!(
+        t.schema().metadata().get("topo:table").map(|s| s.as_str()),
+        Some("trends")
+    );
 
     // Plots: 2 dynamics × 3 outputs × 4 parameters, each with 4 panels (load point 4 failed) of fit + band.
     assert_eq!(r.plots.len(), 24);
     let svg = std::fs::read_to_string(dir.path().join(&r.plots[0].path)).unwrap();
-    assert!(svg.contains("<polygon") && svg.contains("<polyline") && svg.contains("pooled"), "band, line, pooled panel");
+    assert!(
+        svg.contains("<polygon") && svg.contains("<polyline") && svg.contains("pooled"),
+        "band, line, pooled panel"
+    );
 
     // Report: every relative link resolves.
     let md = std::fs::read_to_string(&r.report_path).unwrap();
@@ -376,7 +426,11 @@ print("OK", t.height, ok.height)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "python failed:\n{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "python failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     if stdout.starts_with("SKIP") {
         println!("skipped: {stdout}");
         return;
