@@ -53,7 +53,7 @@ fn f64_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>, Analy
         column: name.into(),
         detail: format!("expected Float64, found {}", col.dtype()),
     })?;
-    Ok(ca.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+    Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 fn str_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, AnalyseError> {
@@ -67,7 +67,7 @@ fn str_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, An
         column: name.into(),
         detail: format!("expected Utf8, found {}", col.dtype()),
     })?;
-    Ok(ca.into_iter().map(|v| v.unwrap_or_default().to_string()).collect())
+    Ok(ca.iter().map(|v| v.unwrap_or_default().to_string()).collect())
 }
 
 /// Read `summary` (one row per surface × load point × dynamics) with polars. Roughness predictors are
@@ -94,7 +94,7 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
     let load_point: Vec<i64> = lp_cast
         .i64()
         .map_err(polars_err(summary))?
-        .into_iter()
+        .iter()
         .map(|v| v.unwrap_or(-1))
         .collect();
     let mut units = units_of(summary);
