@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod analyse;
 mod bench;
 mod characterise;
 mod ingest;
@@ -36,6 +37,8 @@ enum Command {
     Merge(simulate::MergeArgs),
     /// The main job on the bundled defaults: synth (if needed) -> ingest -> characterise -> simulate.
     Run(run::Args),
+    /// Roughness trends (OLS vs Sa, Sk, Spk, Svk) of out/summary.parquet -> out/trends.parquet, plots, out/report.md.
+    Analyse(analyse::Args),
     /// Time topo's kernels (and the Python peers, when a venv is given) on this machine.
     Bench(bench::Args),
 }
@@ -49,6 +52,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Simulate(a) => simulate::run(a),
         Command::Merge(a) => simulate::merge(a),
         Command::Run(a) => run::run(a),
+        Command::Analyse(a) => analyse::run(a),
         Command::Bench(a) => bench::run(a),
     }
 }

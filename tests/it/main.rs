@@ -16,3 +16,4 @@ mod ring_dynamics;
 mod ring_pack;
 mod gas;
 mod readers;
+mod analyse;
