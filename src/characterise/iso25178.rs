@@ -38,14 +38,29 @@ pub struct HeightParams {
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] with no valid point.
 pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> {
+    // Two passes over memory (sum, then central moments), each split into chunks run in parallel and
+    // vectorised over LANES independent accumulators; chunked (pairwise-like) summation is also more accurate
+    // than one running sum. Order does not matter, so the memory order of the array is used as it is.
     let z = map.heights();
-    let (mut n, mut sum) = (0usize, 0.0f64);
-    for &v in z.iter() {
-        if v.is_finite() {
-            n += 1;
-            sum += v;
+    let owned;
+    let zs: &[f64] = match z.as_slice_memory_order() {
+        Some(s) => s,
+        None => {
+            owned = z.iter().copied().collect::<Vec<f64>>();
+            &owned
         }
-    }
+    };
+    let complete = map.is_complete();
+    let (sum, n) = zs
+        .par_chunks(CHUNK)
+        .map(|c| {
+            if complete {
+                (c.iter().sum::<f64>(), c.len())
+            } else {
+                sum_count(c)
+            }
+        })
+        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     if n == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "height parameters",
@@ -54,20 +69,29 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
         });
     }
     let mean = sum / n as f64;
-    let (mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in z.iter() {
-        if v.is_finite() {
-            let d = v - mean;
-            let d2 = d * d;
-            s1 += d.abs();
-            s2 += d2;
-            s3 += d2 * d;
-            s4 += d2 * d2;
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
+    let m = zs
+        .par_chunks(CHUNK)
+        .map(|c| {
+            if complete {
+                with_avx2(|| central_moments::<false>(c, mean))
+            } else {
+                with_avx2(|| central_moments::<true>(c, mean))
+            }
+        })
+        .reduce(
+            || [0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY],
+            |a, b| {
+                [
+                    a[0] + b[0],
+                    a[1] + b[1],
+                    a[2] + b[2],
+                    a[3] + b[3],
+                    a[4].min(b[4]),
+                    a[5].max(b[5]),
+                ]
+            },
+        );
+    let [s1, s2, s3, s4, lo, hi] = m;
     let nf = n as f64;
     let sq = (s2 / nf).sqrt();
     Ok(HeightParams {
@@ -80,6 +104,79 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
         sv: mean - lo,
         sz: hi - lo,
     })
+}
+
+/// Points per parallel work item of the streaming kernels (fits L2 together with its accumulators).
+const CHUNK: usize = 1 << 16;
+/// Independent accumulators per kernel: lets the compiler keep a SIMD register of partial sums.
+const LANES: usize = 4;
+
+/// Sum and count of the finite values of `c`.
+fn sum_count(c: &[f64]) -> (f64, usize) {
+    let mut s = [0.0f64; LANES];
+    let mut k = [0usize; LANES];
+    let mut it = c.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            let ok = b[l].is_finite();
+            s[l] += if ok { b[l] } else { 0.0 };
+            k[l] += ok as usize;
+        }
+    }
+    let (mut st, mut kt) = (s.iter().sum::<f64>(), k.iter().sum::<usize>());
+    for &v in it.remainder() {
+        if v.is_finite() {
+            st += v;
+            kt += 1;
+        }
+    }
+    (st, kt)
+}
+
+/// Σ|d|, Σd², Σd³, Σd⁴ (d = z - mean) and min, max of the finite values of `c` (of all values when not
+/// `MASKED`: the caller knows they are all finite, and the loop has no selects).
+#[inline(always)]
+fn central_moments<const MASKED: bool>(c: &[f64], mean: f64) -> [f64; 6] {
+    let (mut s1, mut s2, mut s3, mut s4) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let (mut lo, mut hi) = ([f64::INFINITY; LANES], [f64::NEG_INFINITY; LANES]);
+    let mut it = c.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            let v = b[l];
+            let ok = !MASKED || v.is_finite();
+            let d = if ok { v - mean } else { 0.0 };
+            let d2 = d * d;
+            s1[l] += d.abs();
+            s2[l] += d2;
+            s3[l] += d2 * d;
+            s4[l] += d2 * d2;
+            // Plain comparisons (not f64::min/max, whose NaN rules cost extra instructions per lane).
+            let (vl, vh) = if ok { (v, v) } else { (f64::INFINITY, f64::NEG_INFINITY) };
+            lo[l] = if vl < lo[l] { vl } else { lo[l] };
+            hi[l] = if vh > hi[l] { vh } else { hi[l] };
+        }
+    }
+    let mut r = [
+        s1.iter().sum::<f64>(),
+        s2.iter().sum::<f64>(),
+        s3.iter().sum::<f64>(),
+        s4.iter().sum::<f64>(),
+        lo.iter().copied().fold(f64::INFINITY, f64::min),
+        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    for &v in it.remainder() {
+        if v.is_finite() {
+            let d = v - mean;
+            let d2 = d * d;
+            r[0] += d.abs();
+            r[1] += d2;
+            r[2] += d2 * d;
+            r[3] += d2 * d2;
+            r[4] = r[4].min(v);
+            r[5] = r[5].max(v);
+        }
+    }
+    r
 }
 
 /// Hybrid parameters (ISO 25178-2:2012 §4.3): root mean square gradient and developed area ratio.
@@ -103,66 +200,199 @@ pub struct HybridParams {
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] when no valid difference exists in either direction.
 pub fn hybrid_parameters(map: &HeightMap) -> Result<HybridParams, SurfaceError> {
-    let z = map.heights();
-    let (ny, nx) = z.dim();
+    let zstd = map.heights().as_standard_layout();
+    let z = zstd.as_slice().expect("standard layout after as_standard_layout");
+    let (ny, nx) = map.heights().dim();
     let (dx, dy) = (map.dx(), map.dy());
-    let (mut gx2, mut nxp, mut gy2, mut nyp) = (0.0f64, 0usize, 0.0f64, 0usize);
-    let (mut area, mut ncell) = (0.0f64, 0usize);
-    let cz = (dx * dy) * (dx * dy);
-    for i in 0..ny {
-        for j in 0..nx {
-            let a = z[[i, j]];
-            if !a.is_finite() {
-                continue;
-            }
-            if j + 1 < nx {
-                let b = z[[i, j + 1]];
-                if b.is_finite() {
-                    let g = (b - a) / dx;
-                    gx2 += g * g;
-                    nxp += 1;
+    let complete = map.is_complete();
+    // One fused pass: row i contributes its x differences and the y differences and cells to row i + 1.
+    let acc = (0..ny)
+        .into_par_iter()
+        .with_min_len(16)
+        .map_init(
+            || vec![0.0f64; nx],
+            |buf, i| {
+                let a = &z[i * nx..(i + 1) * nx];
+                let c = (i + 1 < ny).then(|| &z[(i + 1) * nx..(i + 2) * nx]);
+                if complete {
+                    hybrid_row_complete(a, c, dx, dy, buf)
+                } else {
+                    hybrid_row_masked(a, c, dx, dy)
                 }
-            }
-            if i + 1 < ny {
-                let c = z[[i + 1, j]];
-                if c.is_finite() {
-                    let g = (c - a) / dy;
-                    gy2 += g * g;
-                    nyp += 1;
-                }
-                if j + 1 < nx {
-                    let (b, d) = (z[[i, j + 1]], z[[i + 1, j + 1]]);
-                    if b.is_finite() && c.is_finite() && d.is_finite() {
-                        // Corner triangles: normal of (dx, 0, dzx) × (0, dy, dzy) = (-dy dzx, -dx dzy, dx dy).
-                        let xb = (dy * (b - a)).powi(2);
-                        let xt = (dy * (d - c)).powi(2);
-                        let yl = (dx * (c - a)).powi(2);
-                        let yr = (dx * (d - b)).powi(2);
-                        // Excess over the flat cell, sqrt(1+u) - 1 = u / (sqrt(1+u) + 1): no cancellation on
-                        // nearly flat surfaces, where Sdr ~ 1e-6 would otherwise lose 10 digits.
-                        let ex = |u: f64| u / ((1.0 + u).sqrt() + 1.0);
-                        area +=
-                            0.25 * (ex((xb + yl) / cz) + ex((xb + yr) / cz) + ex((xt + yr) / cz) + ex((xt + yl) / cz));
-                        ncell += 1;
-                    }
-                }
-            }
-        }
-    }
-    if nxp + nyp == 0 {
+            },
+        )
+        .reduce(HybridAcc::default, HybridAcc::add);
+    if acc.nxp + acc.nyp == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "Sdq",
             needed: 2,
             have: map.n_valid(),
         });
     }
-    let mx = if nxp > 0 { gx2 / nxp as f64 } else { 0.0 };
-    let my = if nyp > 0 { gy2 / nyp as f64 } else { 0.0 };
-    let sdr = if ncell > 0 { area / ncell as f64 } else { f64::NAN };
+    let mx = if acc.nxp > 0 { acc.gx2 / acc.nxp as f64 } else { 0.0 };
+    let my = if acc.nyp > 0 { acc.gy2 / acc.nyp as f64 } else { 0.0 };
+    let sdr = if acc.ncell > 0 {
+        acc.area / acc.ncell as f64
+    } else {
+        f64::NAN
+    };
     Ok(HybridParams {
         sdq: (mx + my).sqrt(),
         sdr,
     })
+}
+
+/// Partial sums of [`hybrid_parameters`]: Σ(Δz/dx)², pairs, Σ(Δz/dy)², pairs, Σ cell area excess, cells.
+#[derive(Default, Clone, Copy)]
+struct HybridAcc {
+    gx2: f64,
+    nxp: usize,
+    gy2: f64,
+    nyp: usize,
+    area: f64,
+    ncell: usize,
+}
+
+impl HybridAcc {
+    fn add(self, o: Self) -> Self {
+        Self {
+            gx2: self.gx2 + o.gx2,
+            nxp: self.nxp + o.nxp,
+            gy2: self.gy2 + o.gy2,
+            nyp: self.nyp + o.nyp,
+            area: self.area + o.area,
+            ncell: self.ncell + o.ncell,
+        }
+    }
+}
+
+/// Area excess of one cell over the flat cell (corners a b / c d = (i,j) (i,j+1) / (i+1,j) (i+1,j+1)), in units
+/// of the flat cell: half the sum of the four corner triangles' excesses.
+#[inline(always)]
+fn cell_excess(a: f64, b: f64, c: f64, d: f64, dx: f64, dy: f64, inv_cz: f64) -> f64 {
+    // Corner triangles: normal of (dx, 0, dzx) × (0, dy, dzy) = (-dy dzx, -dx dzy, dx dy).
+    let xb = (dy * (b - a)) * (dy * (b - a));
+    let xt = (dy * (d - c)) * (dy * (d - c));
+    let yl = (dx * (c - a)) * (dx * (c - a));
+    let yr = (dx * (d - b)) * (dx * (d - b));
+    // Excess over the flat cell, sqrt(1+u) - 1 = u / (sqrt(1+u) + 1): no cancellation on nearly flat
+    // surfaces, where Sdr ~ 1e-6 would otherwise lose digits.
+    let ex = |u: f64| u / ((1.0 + u).sqrt() + 1.0);
+    0.25 * (ex((xb + yl) * inv_cz) + ex((xb + yr) * inv_cz) + ex((xt + yr) * inv_cz) + ex((xt + yl) * inv_cz))
+}
+
+/// [`HybridAcc`] of row `a` (and the cells between it and the next row `c`) on a fully measured map: no
+/// branches and no reductions inside the loops, so they vectorise; `buf` (length ≥ nx) holds the cell terms.
+fn hybrid_row_complete(a: &[f64], c: Option<&[f64]>, dx: f64, dy: f64, buf: &mut [f64]) -> HybridAcc {
+    with_avx2(
+        #[inline(always)]
+        || {
+            let nx = a.len();
+            let inv_cz = 1.0 / ((dx * dy) * (dx * dy));
+            let mut r = HybridAcc {
+                gx2: sum_sq_diff(&a[..nx - 1], &a[1..]) / (dx * dx),
+                nxp: nx - 1,
+                ..HybridAcc::default()
+            };
+            if let Some(c) = c {
+                r.gy2 = sum_sq_diff(a, c) / (dy * dy);
+                r.nyp = nx;
+                let n = nx - 1;
+                let cells = buf[..n]
+                    .iter_mut()
+                    .zip(a[..n].iter().zip(&a[1..]))
+                    .zip(c[..n].iter().zip(&c[1..]));
+                for ((o, (&p, &q)), (&u, &v)) in cells {
+                    *o = cell_excess(p, q, u, v, dx, dy, inv_cz);
+                }
+                r.area = lane_sum(&buf[..n]);
+                r.ncell = n;
+            }
+            r
+        },
+    )
+}
+
+/// Σ (q_k - p_k)² over two equally long slices, in independent lanes (vectorises).
+#[inline(always)]
+fn sum_sq_diff(p: &[f64], q: &[f64]) -> f64 {
+    let mut s = [0.0f64; LANES];
+    let (pc, qc) = (p.chunks_exact(LANES), q.chunks_exact(LANES));
+    let (pr, qr) = (pc.remainder(), qc.remainder());
+    for (x, y) in pc.zip(qc) {
+        for l in 0..LANES {
+            let d = y[l] - x[l];
+            s[l] += d * d;
+        }
+    }
+    let mut t = s.iter().sum::<f64>();
+    for (x, y) in pr.iter().zip(qr) {
+        t += (y - x) * (y - x);
+    }
+    t
+}
+
+/// Σ v in independent lanes (vectorises).
+#[inline(always)]
+fn lane_sum(v: &[f64]) -> f64 {
+    let mut s = [0.0f64; LANES];
+    let it = v.chunks_exact(LANES);
+    let rem = it.remainder();
+    for x in it {
+        for l in 0..LANES {
+            s[l] += x[l];
+        }
+    }
+    s.iter().sum::<f64>() + rem.iter().sum::<f64>()
+}
+
+/// Run `f` in a function compiled for AVX2 when the CPU has it (std caches the runtime check), else as built
+/// for the baseline target: the streaming kernels are inlined into it and use 4-wide vectors.
+#[inline(always)]
+fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the only requirement for calling `avx2` is a CPU with AVX2, checked on the line above.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// [`HybridAcc`] of row `a` and the cells to row `c`, skipping every difference or cell with a NaN point.
+fn hybrid_row_masked(a: &[f64], c: Option<&[f64]>, dx: f64, dy: f64) -> HybridAcc {
+    let nx = a.len();
+    let inv_cz = 1.0 / ((dx * dy) * (dx * dy));
+    let mut r = HybridAcc::default();
+    for j in 0..nx {
+        let p = a[j];
+        if !p.is_finite() {
+            continue;
+        }
+        if j + 1 < nx && a[j + 1].is_finite() {
+            let g = (a[j + 1] - p) / dx;
+            r.gx2 += g * g;
+            r.nxp += 1;
+        }
+        if let Some(c) = c {
+            let q = c[j];
+            if q.is_finite() {
+                let g = (q - p) / dy;
+                r.gy2 += g * g;
+                r.nyp += 1;
+                if j + 1 < nx && a[j + 1].is_finite() && c[j + 1].is_finite() {
+                    r.area += cell_excess(p, a[j + 1], q, c[j + 1], dx, dy, inv_cz);
+                    r.ncell += 1;
+                }
+            }
+        }
+    }
+    r
 }
 
 /// Spatial parameters (ISO 25178-2:2012 §4.2) from the autocorrelation function and the angular spectrum.

@@ -27,24 +27,48 @@ pub struct Args {
     /// Folder of instrument files for the `ingest` timing.
     #[arg(long, default_value = "../shared/surfaces")]
     samples: PathBuf,
+    /// Time only the items whose name contains one of these words (comma separated, e.g. `height,Sk`); the
+    /// ingest timing runs when `ingest` is among them. Default: everything.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
 }
 
-fn median_time(repeats: usize, mut f: impl FnMut()) -> f64 {
-    let mut t: Vec<f64> = (0..repeats.max(1))
+/// Medians of the wall time and of the CPU time of all the process's threads (s) over `repeats` runs. CPU
+/// time tells a slow kernel from a busy machine: on a shared box the wall time also holds waiting for a core.
+fn median_times(repeats: usize, f: impl Fn()) -> (f64, f64) {
+    let mut t: Vec<(f64, f64)> = (0..repeats.max(1))
         .map(|_| {
+            let c0 = process_cpu_seconds();
             let t0 = Instant::now();
             f();
-            t0.elapsed().as_secs_f64()
+            (t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0)
         })
         .collect();
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    let mid = t.len() / 2;
+    t.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let wall = t[mid].0;
+    t.sort_by(|a, b| a.1.total_cmp(&b.1));
+    (wall, t[mid].1)
+}
+
+/// CPU time (s) of every thread of this process so far, from /proc/self/task/*/schedstat (Linux; NaN elsewhere).
+fn process_cpu_seconds() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    let mut ns = 0u64;
+    for e in dir.flatten() {
+        if let Ok(s) = std::fs::read_to_string(e.path().join("schedstat")) {
+            ns += s.split_whitespace().next().and_then(|v| v.parse().ok()).unwrap_or(0);
+        }
+    }
+    ns as f64 * 1e-9
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let lc = 800e-6;
-    println!("| item | size | topo (s) | peer | peer (s) | speed-up |");
-    println!("|---|---|---|---|---|---|");
+    println!("| item | size | topo (s) | topo CPU (s) | peer | peer (s) | speed-up |");
+    println!("|---|---|---|---|---|---|---|");
     for &n in &a.sizes {
         anyhow::ensure!(n >= 16, "--sizes: {n} is too small (at least 16 points per side)");
         let spec = FieldSpec {
@@ -55,28 +79,48 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         };
         let map = HeightMap::new(gaussian_field(n, n, 1e-6, 1e-6, &spec, 20240601), 1e-6, 1e-6)?;
         let r = a.repeats;
+        let want = |item: &str| a.only.is_empty() || a.only.iter().any(|w| item.contains(w.as_str()));
+        let time = |item: &str, f: &dyn Fn()| {
+            if want(item) {
+                median_times(r, f)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        };
         let ours = [
             (
                 "height (Sa Sq Ssk Sku Sp Sv Sz)",
-                median_time(r, || drop(height_parameters(&map))),
+                time("height (Sa Sq Ssk Sku Sp Sv Sz)", &|| drop(height_parameters(&map))),
             ),
-            ("hybrid (Sdq Sdr)", median_time(r, || drop(hybrid_parameters(&map)))),
+            (
+                "hybrid (Sdq Sdr)",
+                time("hybrid (Sdq Sdr)", &|| drop(hybrid_parameters(&map))),
+            ),
             (
                 "spatial (Sal Str Std)",
-                median_time(r, || drop(spatial_parameters(&map, 0.2))),
+                time("spatial (Sal Str Std)", &|| drop(spatial_parameters(&map, 0.2))),
             ),
             (
                 "Sk family",
-                median_time(r, || drop(MaterialRatioCurve::new(&map).map(|c| c.sk_family()))),
+                time("Sk family", &|| {
+                    drop(MaterialRatioCurve::new(&map).map(|c| c.sk_family()))
+                }),
             ),
-            ("all 35 parameters", median_time(r, || drop(Roughness::compute(&map)))),
+            (
+                "all 35 parameters",
+                time("all 35 parameters", &|| drop(Roughness::compute(&map))),
+            ),
             (
                 "Gaussian high-pass 800 um",
-                median_time(r, || drop(filter::gaussian_highpass(&map, lc))),
+                time("Gaussian high-pass 800 um", &|| {
+                    drop(filter::gaussian_highpass(&map, lc))
+                }),
             ),
             (
                 "robust Gaussian 800 um",
-                median_time(r, || drop(filter::robust_gaussian_lowpass(&map, lc))),
+                time("robust Gaussian 800 um", &|| {
+                    drop(filter::robust_gaussian_lowpass(&map, lc))
+                }),
             ),
         ];
         let peers: serde_json_lite::Map = match &a.python {
@@ -112,24 +156,27 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             };
             peers.iter().find(|(k, _)| k == key).map(|(k, v)| (k.as_str(), *v))
         };
-        for (item, t) in ours {
+        for (item, (t, cpu)) in ours {
+            if t.is_nan() {
+                continue;
+            }
             match peer_for(item) {
-                Some((k, p)) => println!("| {item} | {n}² | {t:.3} | {k} | {p:.3} | {:.1}x |", p / t),
-                None => println!("| {item} | {n}² | {t:.3} | | | |"),
+                Some((k, p)) => println!("| {item} | {n}² | {t:.3} | {cpu:.3} | {k} | {p:.3} | {:.1}x |", p / t),
+                None => println!("| {item} | {n}² | {t:.3} | {cpu:.3} | | | |"),
             }
         }
         if let Some((_, p)) = peers.iter().find(|(k, _)| k == "surfalize Gaussian high-pass") {
-            println!("| (surfalize Gaussian high-pass, for reference) | {n}² | | surfalize | {p:.3} | |");
+            println!("| (surfalize Gaussian high-pass, for reference) | {n}² | | | surfalize | {p:.3} | |");
         }
     }
-    if a.samples.is_dir() {
+    if a.samples.is_dir() && (a.only.is_empty() || a.only.iter().any(|w| w == "ingest")) {
         let files = collect_inputs(std::slice::from_ref(&a.samples))?;
         let out = std::env::temp_dir().join(format!("topo-bench-ingest-{}", std::process::id()));
         let settings = IngestSettings::default();
-        let t = median_time(a.repeats, || drop(ingest_batch(&files, &settings, &out, &|_| {})));
+        let (t, cpu) = median_times(a.repeats, || drop(ingest_batch(&files, &settings, &out, &|_| {})));
         let _ = std::fs::remove_dir_all(&out);
         println!(
-            "| topo ingest of {} files in {} (default settings) | | {t:.3} | | | |",
+            "| topo ingest of {} files in {} (default settings) | | {t:.3} | {cpu:.3} | | | |",
             files.len(),
             a.samples.display()
         );
