@@ -363,21 +363,17 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
     }
 }
 
-/// LSD radix sort of u64 keys, ascending: 11-bit digits; passes where every key shares the digit are skipped.
-/// With `exact_low_bits = false` only bits 20..64 are radix-sorted (4 passes) and a final insertion pass puts
-/// the keys that differ in the low 20 bits only in order, which is exact and O(N) on such nearly sorted data.
-fn radix_sort_u64(keys: &mut Vec<u64>, exact_low_bits: bool) {
+/// Stable LSD radix sort of u64 keys by their high 32 bits, ascending: three 11-bit digit passes (bits 32..65),
+/// passes where every key shares the digit are skipped. Keys equal in the high bits keep their input order, so
+/// keys built as `(q << 32) | index` from ascending indices come out fully sorted.
+fn radix_sort_high32(keys: &mut Vec<u64>) {
     const BITS: u32 = 11;
     const NB: usize = 1 << BITS;
     let n = keys.len();
     if n < 2 {
         return;
     }
-    let shifts: &[u32] = if exact_low_bits {
-        &[0, 11, 22, 33, 44, 55]
-    } else {
-        &[20, 31, 42, 53]
-    };
+    let shifts: &[u32] = &[32, 43, 54];
     let np = shifts.len();
     let mut hist = vec![0usize; NB * np];
     for &k in keys.iter() {
@@ -403,18 +399,6 @@ fn radix_sort_u64(keys: &mut Vec<u64>, exact_low_bits: bool) {
             h[d] += 1;
         }
         std::mem::swap(keys, &mut buf);
-    }
-    if !exact_low_bits {
-        // Insertion pass: only keys equal in bits 20..64 can be out of order, and they are adjacent.
-        for i in 1..n {
-            let k = keys[i];
-            let mut j = i;
-            while j > 0 && keys[j - 1] > k {
-                keys[j] = keys[j - 1];
-                j -= 1;
-            }
-            keys[j] = k;
-        }
     }
 }
 
@@ -479,6 +463,7 @@ pub fn argsort_desc(z: &[f64]) -> Vec<u32> {
     } else {
         0.0
     };
+    // Keys in ascending index order: the stable sort on the height bits then breaks ties by index.
     let mut keys: Vec<u64> = z
         .iter()
         .enumerate()
@@ -492,13 +477,26 @@ pub fn argsort_desc(z: &[f64]) -> Vec<u32> {
             (q << 32) | i as u64
         })
         .collect();
-    radix_sort_u64(&mut keys, true);
+    radix_sort_high32(&mut keys);
     keys.into_iter().map(|k| (k & 0xffff_ffff) as u32).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// argsort_desc against a comparison sort of (height desc, index asc), with many exact ties and NaN.
+    #[test]
+    fn argsort_matches_comparison_sort_with_ties() {
+        let z: Vec<f64> = (0..50_000)
+            .map(|i| if i % 97 == 0 { f64::NAN } else { ((i * 7919) % 1013) as f64 * 1e-7 - 3e-5 })
+            .collect();
+        let got = argsort_desc(&z);
+        let mut want: Vec<u32> = (0..z.len() as u32).collect();
+        let key = |i: u32| if z[i as usize].is_finite() { -z[i as usize] } else { f64::INFINITY };
+        want.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
+        assert_eq!(got, want);
+    }
 
     #[test]
     fn radix_sort_matches_comparison_sort() {
