@@ -489,11 +489,23 @@ mod tests {
     #[test]
     fn argsort_matches_comparison_sort_with_ties() {
         let z: Vec<f64> = (0..50_000)
-            .map(|i| if i % 97 == 0 { f64::NAN } else { ((i * 7919) % 1013) as f64 * 1e-7 - 3e-5 })
+            .map(|i| {
+                if i % 97 == 0 {
+                    f64::NAN
+                } else {
+                    ((i * 7919) % 1013) as f64 * 1e-7 - 3e-5
+                }
+            })
             .collect();
         let got = argsort_desc(&z);
         let mut want: Vec<u32> = (0..z.len() as u32).collect();
-        let key = |i: u32| if z[i as usize].is_finite() { -z[i as usize] } else { f64::INFINITY };
+        let key = |i: u32| {
+            if z[i as usize].is_finite() {
+                -z[i as usize]
+            } else {
+                f64::INFINITY
+            }
+        };
         want.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));
         assert_eq!(got, want);
     }

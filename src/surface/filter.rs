@@ -359,9 +359,143 @@ fn axes(map: &HeightMap, cutoff: f64, what: &'static str) -> Result<(Axis, Axis)
     Ok((ax, ay))
 }
 
+/// Columns per work item of the column pass of [`plane_regression_complete`]: 8 f64 = one cache line of each
+/// output row, 8 complex = two lines of each intermediate row.
+const COL_BLOCK: usize = 8;
+
+/// First-order Gaussian regression of a complete map with FFT-mode axes, without transposes or per-point
+/// closures (same equations as the general path of [`regression`], see the module doc):
+/// * rows, two at a time as one complex line `z_r + i z_(r+1)`: one forward FFT, two inverse FFTs give the
+///   x-convolutions with `g` and `g1` of both rows; stored row-major as `(g*z) + i (g1*z)`;
+/// * columns, in blocks of [`COL_BLOCK`] read straight from that array: one forward FFT of the complex
+///   column and two inverse FFTs give `F00 + i F10` (with `g`) and `F01` (real part, with `g1`);
+/// * the weight moments are products of 1-D edge profiles (all weights 1), and the 3x3 local-plane system is
+///   solved per point as it is written. In the interior the profiles are those of a full window and the
+///   result is the plain Gaussian convolution.
+fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis) -> Array2<f64> {
+    let (ny, nx) = (map.ny(), map.nx());
+    let zstd = map.heights().as_standard_layout();
+    let z = zstd.as_slice().expect("standard layout after as_standard_layout");
+    // (z - mean) / rms, as the general path: O(1) values in the FFT lines.
+    let n = z.len() as f64;
+    let mean = z.par_iter().sum::<f64>() / n;
+    let var = z.par_iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+    let rms = if var > 0.0 { var.sqrt() } else { 1.0 };
+    let inv_rms = 1.0 / rms;
+    let profile = |a: &Axis, k: usize| -> Vec<f64> {
+        let bl = a.buf_len();
+        let mut spec = vec![C::new(0.0, 0.0); bl];
+        let mut out = vec![C::new(0.0, 0.0); bl];
+        let mut scratch = vec![C::new(0.0, 0.0); a.scratch_len()];
+        spec[..a.n].iter_mut().for_each(|v| *v = C::new(1.0, 0.0));
+        a.forward(&mut spec, &mut scratch);
+        a.apply(k, &spec, &mut out, &mut scratch);
+        out[..a.n].iter().map(|c| c.re).collect()
+    };
+    let (x0, x1, x2) = (profile(ax, K_G0), profile(ax, K_G1), profile(ax, K_G2));
+    let (y0, y1, y2) = (profile(ay, K_G0), profile(ay, K_G1), profile(ay, K_G2));
+    // Per-row factors of the 3x3 solution (see the column pass): q0 q2 - q1², 1/(q0 (q0 q2 - q1²)), the
+    // conditioning ratio (q0 q2 - q1²)/(q0 q2) (plane_constant's fallback test, factorised).
+    let dqs: Vec<f64> = (0..ny).map(|i| y0[i] * y2[i] - y1[i] * y1[i]).collect();
+    let inv_qs: Vec<f64> = (0..ny).map(|i| 1.0 / (y0[i] * dqs[i])).collect();
+    let rqs: Vec<f64> = (0..ny).map(|i| dqs[i] / (y0[i] * y2[i])).collect();
+    // Row pass: t[i * nx + j] = (g * z_i)(j) + i (g1 * z_i)(j).
+    let mut t = vec![C::new(0.0, 0.0); ny * nx];
+    let (bl, sl) = (ax.buf_len(), ax.scratch_len());
+    t.par_chunks_mut(2 * nx).enumerate().for_each_init(
+        || {
+            (
+                vec![C::new(0.0, 0.0); bl],
+                vec![C::new(0.0, 0.0); bl],
+                vec![C::new(0.0, 0.0); bl],
+                vec![C::new(0.0, 0.0); sl],
+            )
+        },
+        |(spec, w0, w1, scratch), (p, dst)| {
+            let r0 = 2 * p;
+            let two = dst.len() == 2 * nx;
+            let a = &z[r0 * nx..(r0 + 1) * nx];
+            if two {
+                let b = &z[(r0 + 1) * nx..(r0 + 2) * nx];
+                for ((s, &u), &v) in spec.iter_mut().zip(a).zip(b) {
+                    *s = C::new((u - mean) * inv_rms, (v - mean) * inv_rms);
+                }
+            } else {
+                for (s, &u) in spec.iter_mut().zip(a) {
+                    *s = C::new((u - mean) * inv_rms, 0.0);
+                }
+            }
+            ax.forward(spec, scratch);
+            ax.apply(K_G0, spec, w0, scratch);
+            ax.apply(K_G1, spec, w1, scratch);
+            let (d0, d1) = dst.split_at_mut(nx);
+            for ((d, a0), a1) in d0.iter_mut().zip(&w0[..nx]).zip(&w1[..nx]) {
+                *d = C::new(a0.re, a1.re);
+            }
+            for ((d, a0), a1) in d1.iter_mut().zip(&w0[..nx]).zip(&w1[..nx]) {
+                *d = C::new(a0.im, a1.im);
+            }
+        },
+    );
+    // Column pass straight into the row-major result: disjoint column blocks of one array.
+    let mut out = Array2::<f64>::zeros((ny, nx));
+    let blocks: Vec<_> = out.axis_chunks_iter_mut(ndarray::Axis(1), COL_BLOCK).collect();
+    let (bl, sl) = (ay.buf_len(), ay.scratch_len());
+    let t = &t[..];
+    blocks.into_par_iter().enumerate().for_each_init(
+        || {
+            (
+                vec![C::new(0.0, 0.0); bl * COL_BLOCK],
+                vec![C::new(0.0, 0.0); bl],
+                vec![C::new(0.0, 0.0); bl],
+                vec![C::new(0.0, 0.0); sl],
+            )
+        },
+        |(lines, c0, c1, scratch), (b, mut view)| {
+            let j0 = b * COL_BLOCK;
+            let nb = view.ncols();
+            for i in 0..ny {
+                let row = &t[i * nx + j0..i * nx + j0 + nb];
+                for (q, &v) in row.iter().enumerate() {
+                    lines[q * bl + i] = v;
+                }
+            }
+            for q in 0..nb {
+                let j = j0 + q;
+                let line = &mut lines[q * bl..(q + 1) * bl];
+                ay.forward(line, scratch);
+                ay.apply(K_G0, line, c0, scratch);
+                ay.apply(K_G1, line, c1, scratch);
+                let (p0, p1, p2) = (x0[j], x1[j], x2[j]);
+                let dp = p0 * p2 - p1 * p1;
+                let (inv_p, rp) = (1.0 / (p0 * dp), dp / (p0 * p2));
+                let mut col = view.column_mut(q);
+                for (i, o) in col.iter_mut().enumerate() {
+                    let (f00, f10, f01) = (c0[i].re, c0[i].im, c1[i].re);
+                    let (q0, q1, q2, dq) = (y0[i], y1[i], y2[i], dqs[i]);
+                    // Separable moments: the determinant factorises, det = a00 (p0 p2 - p1²)(q0 q2 - q1²).
+                    let v = if rp * rqs[i] > 1e-9 {
+                        let m11 = p0 * p2 * q0 * q2 - p1 * p1 * q1 * q1;
+                        (f00 * m11 - f10 * p0 * p1 * dq - f01 * q0 * q1 * dp) * inv_p * inv_qs[i]
+                    } else {
+                        f00 / (p0 * q0)
+                    };
+                    *o = v * rms + mean;
+                }
+            }
+        },
+    );
+    out
+}
+
 /// Gaussian regression of `z` with point weights `w` (`None`: 1 on measured points, 0 elsewhere).
 /// Returns the reference surface, NaN where not measured (or where the window holds no weight).
 fn regression(map: &HeightMap, w: Option<&[f64]>, order: RegressionOrder, ax: &Axis, ay: &Axis) -> Array2<f64> {
+    if order == RegressionOrder::One && w.is_none() && map.is_complete() {
+        if let (Mode::Fft { .. }, Mode::Fft { .. }) = (&ax.mode, &ay.mode) {
+            return plane_regression_complete(map, ax, ay);
+        }
+    }
     let (ny, nx) = (map.ny(), map.nx());
     // a HeightMap may hold a non-standard (e.g. Fortran-order) array: work on a row-major view
     let valid_std = map.valid().as_standard_layout();
@@ -539,7 +673,16 @@ pub fn gaussian_regression_lowpass(
 /// # Errors
 /// As [`gaussian_lowpass`].
 pub fn gaussian_highpass(map: &HeightMap, cutoff: f64) -> Result<HeightMap, SurfaceError> {
-    Ok(subtract(map, &gaussian_lowpass(map, cutoff)?))
+    let (ax, ay) = axes(map, cutoff, "Gaussian filter")?;
+    // z - reference in place in the reference's buffer (NaN where either is NaN), one map_heights.
+    let mut r = regression(map, None, RegressionOrder::One, &ax, &ay);
+    match (r.as_slice_mut(), map.heights().as_slice()) {
+        (Some(rs), Some(zs)) => rs.par_iter_mut().zip(zs).for_each(|(w, &zz)| *w = zz - *w),
+        _ => ndarray::Zip::from(&mut r)
+            .and(map.heights())
+            .for_each(|w, &zz| *w = zz - *w),
+    }
+    Ok(map.map_heights(r))
 }
 
 /// Settings of the robust Gaussian regression filter.
@@ -770,6 +913,27 @@ mod tests {
             }
             for (a, b) in results[0].iter().zip(&results[1]) {
                 assert!((a - b).norm() < 1e-11, "kernel {k}: {a} vs {b}");
+            }
+        }
+    }
+
+    /// The complete-map fast path (separable weight moments, factorised 3x3 solution, no transposes) equals the
+    /// general weighted regression with all weights 1 to rounding, edges included, for both row parities.
+    #[test]
+    fn complete_map_fast_path_matches_general_regression() {
+        for &(ny, nx) in &[(61usize, 80usize), (64, 57)] {
+            let z = Array2::from_shape_fn((ny, nx), |(i, j)| {
+                ((i * 31 + j * 17) % 23) as f64 * 1e-7 + (i as f64 * 0.3).sin() * 2e-7 + j as f64 * 1e-8
+            });
+            let map = HeightMap::new(z, 1e-6, 1.3e-6).unwrap();
+            let (ax, ay) = axes(&map, 60e-6, "test").unwrap();
+            assert!(matches!(ax.mode, Mode::Fft { .. }) && matches!(ay.mode, Mode::Fft { .. }));
+            let fast = regression(&map, None, RegressionOrder::One, &ax, &ay);
+            let ones = vec![1.0; ny * nx];
+            let general = regression(&map, Some(&ones), RegressionOrder::One, &ax, &ay);
+            for (a, b) in fast.iter().zip(general.iter()) {
+                // heights ~1e-6 m: rounding of FFT convolutions and Cramer's rule, ~1e-15 relative
+                assert!((a - b).abs() < 1e-17, "{a} vs {b}");
             }
         }
     }
