@@ -1,55 +1,172 @@
 //! Areal material ratio curve; ISO 13565-2 Sk family, ISO 13565-3 Spq/Svq/Smq; Smr(c), Smc(mr), Sxp, Vmp, Vmc,
 //! Vvc, Vvv.
 //!
-//! The curve is built from **all** valid heights sorted (no level sampling): point i of N (descending height)
-//! sits at material ratio mr_i = (i + ½)/N, and the curve is linear between points. Areas and volumes are exact
-//! sums over the points (the material above a level c is Σ max(z - c, 0)/N), so dense tails are honoured; a
-//! peer that sampled the curve sparsely got Spk 9× wrong. Heights are taken about the mean of the valid points.
+//! The curve is that of **all** valid heights (no level sampling): point i of N (descending height) sits at
+//! material ratio mr_i = (i + ½)/N, and the curve is linear between points. Areas and volumes are exact sums
+//! over the points (the material above a level c is Σ max(z - c, 0)/N), so dense tails are honoured; a peer
+//! that sampled the curve sparsely got Spk 9× wrong. Heights are taken about the mean of the valid points.
 //! Material ratios are fractions in [0, 1] in this module (×100 for the ISO percentages).
+//!
+//! # Numerics: histogram plus exact in-bin refinement, no full sort
+//! The heights are binned once into ~N/64 equal-width bins (counts and sums per bin; bins are in height
+//! order, so the rank range of every bin is known). A query needs exact sorted values only in the bins it
+//! touches (the bin of a level c, the bins of the ranks around a material ratio, the bins where the
+//! least-gradient window can lie); those bins are gathered in one pass over the heights and sorted, and kept
+//! for later queries. Every result is then the same as from the fully sorted heights, except, above
+//! [`EXACT_WINDOW_MAX`] points, the slope of the Sk equivalent line: it takes the bins strictly inside the 40 %
+//! window by count and sum plus an estimate of each bin's in-bin term for points spread uniformly over the
+//! bin (Σz needs no order; the in-bin term Σ(mr - m̄r_b)(z - z̄_b) is at most about (c/M)² of the total for
+//! bins of c points in a window of M: ~1e-8 relative on a continuous 2048² map, more where tie groups of
+//! quantised heights fill single bins).
 use crate::surface::{HeightMap, SurfaceError};
+use rayon::prelude::*;
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
 
 /// The areal material ratio (Abbott–Firestone) curve of one height map (ISO 25178-2:2012 §3.3.3, §4.5).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MaterialRatioCurve {
-    /// Valid heights about their mean, descending, m.
-    z: Vec<f64>,
-    /// prefix[k] = Σ_{i<k} z[i], m (for O(log N) volumes).
-    prefix: Vec<f64>,
+#[derive(Debug)]
+pub struct MaterialRatioCurve<'a> {
+    /// The finite heights, raw (not about the mean), any order, m.
+    z: Cow<'a, [f64]>,
+    /// Mean of `z`, m.
+    mean: f64,
+    /// Highest and lowest raw height, m.
+    top: f64,
+    bot: f64,
+    /// Bins per unit height (1/m): bin(v) = min(⌊(top - v)·scale⌋, nb - 1); bin 0 holds the highest points.
+    scale: f64,
+    /// cnt[b] = number of points in bins < b (length nb + 1), i.e. the rank of the first point of bin b.
+    cnt: Vec<usize>,
+    /// sum[b] = Σ (z - mean) over bins < b (length nb + 1), m.
+    sum: Vec<f64>,
+    /// Bins gathered so far: their heights about the mean, descending.
+    cache: Mutex<BTreeMap<usize, Arc<Vec<f64>>>>,
 }
 
-impl MaterialRatioCurve {
-    /// Curve of the valid heights of `map`, about their mean.
+impl Clone for MaterialRatioCurve<'_> {
+    fn clone(&self) -> Self {
+        Self {
+            z: self.z.clone(),
+            mean: self.mean,
+            top: self.top,
+            bot: self.bot,
+            scale: self.scale,
+            cnt: self.cnt.clone(),
+            sum: self.sum.clone(),
+            cache: Mutex::new(self.cache.lock().map(|c| c.clone()).unwrap_or_default()),
+        }
+    }
+}
+
+impl PartialEq for MaterialRatioCurve<'_> {
+    /// Same heights (in the same order) = same curve; the cache of gathered bins does not take part.
+    fn eq(&self, o: &Self) -> bool {
+        self.z == o.z
+    }
+}
+
+/// Up to this many points the Sk equivalent line is fitted point by point over the whole 40 % window (every
+/// bin gathered: exact); above it the window interior is taken bin by bin (see the module doc).
+const EXACT_WINDOW_MAX: usize = 1 << 20;
+
+/// Points per parallel work item of the passes over the heights.
+const CHUNK: usize = 1 << 16;
+
+/// Σv, max v, min v of finite values, in 4 independent lanes (vectorises).
+fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
+    const L: usize = 4;
+    let (mut s, mut hi, mut lo) = ([0.0f64; L], [f64::NEG_INFINITY; L], [f64::INFINITY; L]);
+    let it = c.chunks_exact(L);
+    let rem = it.remainder();
+    for x in it {
+        for l in 0..L {
+            s[l] += x[l];
+            hi[l] = if x[l] > hi[l] { x[l] } else { hi[l] };
+            lo[l] = if x[l] < lo[l] { x[l] } else { lo[l] };
+        }
+    }
+    let mut r = (
+        s.iter().sum::<f64>(),
+        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        lo.iter().copied().fold(f64::INFINITY, f64::min),
+    );
+    for &v in rem {
+        r = (r.0 + v, r.1.max(v), r.2.min(v));
+    }
+    r
+}
+
+impl<'a> MaterialRatioCurve<'a> {
+    /// Curve of the valid heights of `map`, about their mean (borrows the heights of a complete map).
     ///
     /// # Errors
     /// [`SurfaceError::TooFewPoints`] with fewer than 2 valid points.
-    pub fn new(map: &HeightMap) -> Result<Self, SurfaceError> {
-        Self::from_heights(map.heights().iter().copied().filter(|z| z.is_finite()).collect())
+    pub fn new(map: &'a HeightMap) -> Result<Self, SurfaceError> {
+        match map.heights().as_slice_memory_order() {
+            Some(s) if map.is_complete() => Self::build(Cow::Borrowed(s)),
+            _ => Self::from_heights(map.valid_heights()),
+        }
     }
 
     /// Curve of a set of heights (m, any order, non-finite values dropped), about their mean.
     ///
     /// # Errors
     /// [`SurfaceError::TooFewPoints`] with fewer than 2 finite heights.
-    pub fn from_heights(mut z: Vec<f64>) -> Result<Self, SurfaceError> {
+    pub fn from_heights(mut z: Vec<f64>) -> Result<MaterialRatioCurve<'static>, SurfaceError> {
         z.retain(|v| v.is_finite());
-        if z.len() < 2 {
+        MaterialRatioCurve::build(Cow::Owned(z))
+    }
+
+    /// Histogram of finite heights `z`.
+    fn build(z: Cow<'a, [f64]>) -> Result<Self, SurfaceError> {
+        let n = z.len();
+        if n < 2 {
             return Err(SurfaceError::TooFewPoints {
                 what: "material ratio curve",
                 needed: 2,
-                have: z.len(),
+                have: n,
             });
         }
-        let mean = z.iter().sum::<f64>() / z.len() as f64;
-        sort_f64_desc(&mut z);
-        let mut prefix = Vec::with_capacity(z.len() + 1);
-        let mut acc = 0.0;
-        prefix.push(0.0);
-        for v in z.iter_mut() {
-            *v -= mean;
-            acc += *v;
-            prefix.push(acc);
+        let (total, top, bot) = z.par_chunks(CHUNK).map(sum_max_min).reduce(
+            || (0.0, f64::NEG_INFINITY, f64::INFINITY),
+            |a, b| (a.0 + b.0, a.1.max(b.1), a.2.min(b.2)),
+        );
+        let mean = total / n as f64;
+        let nb = (n / 64).clamp(16, 1 << 20);
+        let scale = if top > bot { nb as f64 / (top - bot) } else { 0.0 };
+        let bin = |v: f64| (((top - v) * scale) as usize).min(nb - 1);
+        // One histogram per thread over a contiguous part of the heights, then merged.
+        let parts = rayon::current_num_threads().max(1);
+        let part = n.div_ceil(parts);
+        let hists: Vec<(Vec<usize>, Vec<f64>)> = z
+            .par_chunks(part)
+            .map(|c| {
+                let (mut k, mut s) = (vec![0usize; nb], vec![0.0f64; nb]);
+                for &v in c {
+                    let b = bin(v);
+                    k[b] += 1;
+                    s[b] += v - mean;
+                }
+                (k, s)
+            })
+            .collect();
+        let (mut cnt, mut sum) = (vec![0usize; nb + 1], vec![0.0f64; nb + 1]);
+        for b in 0..nb {
+            let (k, s) = hists.iter().fold((0, 0.0), |(k, s), h| (k + h.0[b], s + h.1[b]));
+            cnt[b + 1] = cnt[b] + k;
+            sum[b + 1] = sum[b] + s;
         }
-        Ok(Self { z, prefix })
+        Ok(Self {
+            z,
+            mean,
+            top,
+            bot,
+            scale,
+            cnt,
+            sum,
+            cache: Mutex::new(BTreeMap::new()),
+        })
     }
 
     /// Number of points.
@@ -62,55 +179,182 @@ impl MaterialRatioCurve {
         self.z.is_empty()
     }
 
-    /// The heights about the mean, descending, m.
-    pub fn heights_desc(&self) -> &[f64] {
-        &self.z
+    fn nb(&self) -> usize {
+        self.cnt.len() - 1
+    }
+
+    /// Bin of a height `c` about the mean.
+    fn bin_of(&self, c: f64) -> usize {
+        let v = (((self.top - (c + self.mean)) * self.scale).max(0.0)) as usize;
+        v.min(self.nb() - 1)
+    }
+
+    /// Bin holding rank `k` (0 = highest point).
+    fn bin_of_rank(&self, k: usize) -> usize {
+        self.cnt.partition_point(|&c| c <= k) - 1
+    }
+
+    /// Gather the heights of every bin in `bins` not cached yet, in one pass over the heights, and sort them.
+    fn ensure(&self, bins: impl IntoIterator<Item = usize>) {
+        let nb = self.nb();
+        let missing: Vec<usize> = {
+            let cache = self.cache.lock().expect("material ratio cache");
+            let mut m: Vec<usize> = bins.into_iter().filter(|b| *b < nb && !cache.contains_key(b)).collect();
+            m.sort_unstable();
+            m.dedup();
+            m
+        };
+        if missing.is_empty() {
+            return;
+        }
+        const NONE: u32 = u32::MAX;
+        let mut slot = vec![NONE; nb];
+        for (i, &b) in missing.iter().enumerate() {
+            slot[b] = i as u32;
+        }
+        let (top, scale, mean) = (self.top, self.scale, self.mean);
+        let parts = rayon::current_num_threads().max(1);
+        let part = self.z.len().div_ceil(parts);
+        let got: Vec<Vec<Vec<f64>>> = self
+            .z
+            .par_chunks(part)
+            .map(|c| {
+                let mut out = vec![Vec::new(); missing.len()];
+                for &v in c {
+                    let b = (((top - v) * scale) as usize).min(nb - 1);
+                    let s = slot[b];
+                    if s != NONE {
+                        out[s as usize].push(v - mean);
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut merged: Vec<(usize, Vec<f64>)> = missing
+            .iter()
+            .enumerate()
+            .map(|(i, &b)| {
+                let mut v = Vec::with_capacity(self.cnt[b + 1] - self.cnt[b]);
+                for g in &got {
+                    v.extend_from_slice(&g[i]);
+                }
+                (b, v)
+            })
+            .collect();
+        merged
+            .par_iter_mut()
+            .for_each(|(_, v)| v.sort_unstable_by(|a, b| b.total_cmp(a)));
+        let mut cache = self.cache.lock().expect("material ratio cache");
+        for (b, v) in merged {
+            debug_assert_eq!(v.len(), self.cnt[b + 1] - self.cnt[b]);
+            cache.insert(b, Arc::new(v));
+        }
+    }
+
+    /// The sorted heights of bin `b` (about the mean, descending); gathers it if needed.
+    fn bin_values(&self, b: usize) -> Arc<Vec<f64>> {
+        if let Some(v) = self.cache.lock().expect("material ratio cache").get(&b) {
+            return v.clone();
+        }
+        self.ensure([b]);
+        self.cache.lock().expect("material ratio cache")[&b].clone()
+    }
+
+    /// Height of rank `k` (0 = highest), about the mean.
+    fn at_rank(&self, k: usize) -> f64 {
+        let b = self.bin_of_rank(k);
+        self.bin_values(b)[k - self.cnt[b]]
+    }
+
+    /// Σ of the `k` highest heights about the mean.
+    fn top_sum(&self, k: usize) -> f64 {
+        if k == 0 {
+            return 0.0;
+        }
+        if k >= self.len() {
+            return self.sum[self.nb()];
+        }
+        let b = self.bin_of_rank(k);
+        let inside = k - self.cnt[b];
+        self.sum[b] + self.bin_values(b)[..inside].iter().sum::<f64>()
+    }
+
+    /// The bins a rank-pair query at material ratio `mr` reads (see [`Self::height_at`]).
+    fn bins_for_ratio(&self, mr: f64) -> [usize; 2] {
+        let n = self.len();
+        let u = (mr.clamp(0.0, 1.0) * n as f64 - 0.5).clamp(0.0, (n - 1) as f64);
+        let k = u.floor() as usize;
+        [self.bin_of_rank(k), self.bin_of_rank((k + 1).min(n - 1))]
+    }
+
+    /// The bins a level query at `c` reads: the bin of c and the nearest non-empty bins above and below it.
+    fn bins_for_level(&self, c: f64) -> [usize; 3] {
+        let b = self.bin_of(c);
+        let above = (0..b).rev().find(|&q| self.cnt[q + 1] > self.cnt[q]).unwrap_or(b);
+        let below = (b + 1..self.nb()).find(|&q| self.cnt[q + 1] > self.cnt[q]).unwrap_or(b);
+        [above, b, below]
     }
 
     /// Smc(mr): the height c (m, about the mean) at which the material ratio is `mr` (fraction; clamped to
     /// [0, 1]); ISO 25178-2 §4.5.2 inverse areal material ratio.
     pub fn height_at(&self, mr: f64) -> f64 {
-        let n = self.z.len();
+        let n = self.len();
         let u = mr.clamp(0.0, 1.0) * n as f64 - 0.5;
         if u <= 0.0 {
-            return self.z[0];
+            return self.top - self.mean;
         }
         if u >= (n - 1) as f64 {
-            return self.z[n - 1];
+            return self.bot - self.mean;
         }
+        self.ensure(self.bins_for_ratio(mr));
         let k = u.floor() as usize;
         let t = u - k as f64;
-        self.z[k] + t * (self.z[k + 1] - self.z[k])
+        let (a, b) = (self.at_rank(k), self.at_rank(k + 1));
+        a + t * (b - a)
+    }
+
+    /// Number of points strictly above level `c` (about the mean).
+    fn count_above(&self, c: f64) -> usize {
+        let b = self.bin_of(c);
+        self.cnt[b] + self.bin_values(b).partition_point(|&v| v > c)
     }
 
     /// Smr(c): material ratio (fraction) at height `c` (m, about the mean); ISO 25178-2 §4.5.1. 0 above the
     /// highest point, 1 below the lowest, the inverse of [`Self::height_at`] in between.
     pub fn ratio_at(&self, c: f64) -> f64 {
-        let n = self.z.len();
-        if c >= self.z[0] {
+        let n = self.len();
+        if c >= self.top - self.mean {
             return 0.0;
         }
-        if c <= self.z[n - 1] {
+        if c <= self.bot - self.mean {
             return 1.0;
         }
+        self.ensure(self.bins_for_level(c));
         // k = number of points strictly above c (≥ 1 and ≤ n-1 here).
-        let k = self.z.partition_point(|&v| v > c);
-        let (hi, lo) = (self.z[k - 1], self.z[k]);
+        let k = self.count_above(c).clamp(1, n - 1);
+        let (hi, lo) = (self.at_rank(k - 1), self.at_rank(k));
         let u = (k - 1) as f64 + if hi > lo { (hi - c) / (hi - lo) } else { 0.0 };
         ((u + 0.5) / n as f64).clamp(0.0, 1.0)
     }
 
     /// Material volume above level `c` per unit area, Σ max(z - c, 0)/N (m³/m² = m).
     pub fn material_above(&self, c: f64) -> f64 {
-        let k = self.z.partition_point(|&v| v > c);
-        (self.prefix[k] - c * k as f64) / self.z.len() as f64
+        let b = self.bin_of(c);
+        let v = self.bin_values(b);
+        let inside = v.partition_point(|&x| x > c);
+        let k = self.cnt[b] + inside;
+        (self.sum[b] + v[..inside].iter().sum::<f64>() - c * k as f64) / self.len() as f64
     }
 
     /// Void volume below level `c` per unit area, Σ max(c - z, 0)/N (m³/m² = m).
     pub fn void_below(&self, c: f64) -> f64 {
-        let n = self.z.len();
-        let k = self.z.partition_point(|&v| v >= c);
-        (c * (n - k) as f64 - (self.prefix[n] - self.prefix[k])) / n as f64
+        let n = self.len();
+        let b = self.bin_of(c);
+        let v = self.bin_values(b);
+        let inside = v.partition_point(|&x| x >= c);
+        let k = self.cnt[b] + inside;
+        let above = self.sum[b] + v[..inside].iter().sum::<f64>();
+        (c * (n - k) as f64 - (self.sum[self.nb()] - above)) / n as f64
     }
 
     /// Vm(mr): material volume at material ratio `mr` (ISO 25178-2 §4.5.4), m³/m².
@@ -126,6 +370,7 @@ impl MaterialRatioCurve {
     /// Volume parameters with the ISO 25178-3 defaults p = 10 %, q = 80 %.
     pub fn volumes(&self) -> VolumeParams {
         let (p, q) = (0.10, 0.80);
+        self.ensure(self.bins_for_ratio(p).into_iter().chain(self.bins_for_ratio(q)));
         let (vmp, vmq) = (self.vm(p), self.vm(q));
         let (vvp, vvq) = (self.vv(p), self.vv(q));
         VolumeParams {
@@ -138,44 +383,119 @@ impl MaterialRatioCurve {
 
     /// Sxp(p, q) = Smc(p) - Smc(q), m (ISO 25178-2 §4.5.3; ISO 25178-3 defaults p = 2.5 %, q = 50 %).
     pub fn sxp(&self, p: f64, q: f64) -> f64 {
+        self.ensure(self.bins_for_ratio(p).into_iter().chain(self.bins_for_ratio(q)));
         self.height_at(p) - self.height_at(q)
     }
 
     /// The ISO 13565-2 Sk family, constructed as in ../shared/reference/surfaces.md steps 1–6:
     /// 1. the curve above; 2. over all windows [a, a + 40 %] (in whole points, a = point index) the secant with
-    ///    the least gradient, z(a) - z(a + 40 %); ties (within 1e-12 of the height range, e.g. a sampled
-    ///    sinusoid whose first and last windows are mirror images) keep the first window;
+    ///    the least gradient, z(a) - z(a + 40 %); ties (windows within 1e-12 of the height range of the least,
+    ///    e.g. a sampled sinusoid whose first and last windows are mirror images) keep the first window;
     /// 3. the equivalent straight line = least-squares fit of z on mr over the points inside that window;
     /// 4. its values at mr = 0 and 100 % are the core limits, Sk = their difference;
     /// 5. Smr1, Smr2 = material ratios at the limits (0 / 100 % when outside the data);
     /// 6. Spk = 2 A1 / Smr1, Svk = 2 A2 / (1 - Smr2), A1 (A2) the exact area between the curve and the upper
     ///    (lower) limit above (below) it.
+    ///
+    /// Step 2 without a sort: for each run of windows whose two ends stay in the same two bins, the bins bound
+    /// the secant; only runs whose lower bound is within the tie tolerance of the least upper bound can hold
+    /// the least window, and only their bins are gathered and scanned exactly.
     pub fn sk_family(&self) -> SkFamily {
-        let n = self.z.len();
-        let z = &self.z;
+        let n = self.len();
+        let nb = self.nb();
         let w = ((0.4 * n as f64).round() as usize).clamp(1, n - 1);
-        let tol = 1e-12 * (z[0] - z[n - 1]).abs();
-        let (mut best, mut best_d) = (0usize, f64::INFINITY);
-        for a in 0..n - w {
-            let d = z[a] - z[a + w];
-            if d < best_d - tol {
-                best = a;
-                best_d = d;
+        let tol = 1e-12 * (self.top - self.bot).abs();
+        // Height bounds of bin b about the mean, widened by 1e-6 of a bin for the rounding of the binning.
+        let (hb, m) = if self.scale > 0.0 {
+            (1.0 / self.scale, 1e-6 / self.scale)
+        } else {
+            (0.0, 0.0)
+        };
+        let hi = |b: usize| self.top - self.mean - b as f64 * hb + m;
+        let lo = |b: usize| self.top - self.mean - (b + 1) as f64 * hb - m;
+        // Runs (a0, a1, bin of a, bin of a + w) for a in 0..=n-1-w.
+        let last = n - 1 - w;
+        let mut runs = Vec::new();
+        let (mut a, mut bt, mut bb) = (0usize, self.bin_of_rank(0), self.bin_of_rank(w));
+        while a <= last {
+            let a1 = self.cnt[bt + 1].min(self.cnt[bb + 1] - w).min(last + 1);
+            runs.push((a, a1, bt, bb));
+            a = a1;
+            if a > last {
+                break;
+            }
+            while self.cnt[bt + 1] <= a {
+                bt += 1;
+            }
+            while self.cnt[bb + 1] <= a + w {
+                bb += 1;
             }
         }
+        let ubest = runs.iter().map(|r| hi(r.2) - lo(r.3)).fold(f64::INFINITY, f64::min);
+        let cand: Vec<_> = runs.into_iter().filter(|r| lo(r.2) - hi(r.3) <= ubest + tol).collect();
+        let next_nonempty = |b: usize| (b + 1..nb).find(|&q| self.cnt[q + 1] > self.cnt[q]).unwrap_or(b);
+        self.ensure(cand.iter().flat_map(|r| [r.2, r.3, next_nonempty(r.3)]));
+        // Exact secants of the candidate runs, each run's two bins fetched once.
+        let (mut dmin, mut ds) = (f64::INFINITY, Vec::with_capacity(cand.len()));
+        for r in &cand {
+            let (vt, vb) = (self.bin_values(r.2), self.bin_values(r.3));
+            let (ot, ob) = (self.cnt[r.2], self.cnt[r.3]);
+            let d: Vec<f64> = (r.0..r.1).map(|a| vt[a - ot] - vb[a + w - ob]).collect();
+            dmin = d.iter().copied().fold(dmin, f64::min);
+            ds.push(d);
+        }
+        let best = cand
+            .iter()
+            .zip(&ds)
+            .find_map(|(r, d)| d.iter().position(|&v| v <= dmin + tol).map(|p| r.0 + p))
+            .unwrap_or(0);
         // Least squares z = c0 + c1·mr over points best..=best+w, mr_i = (i + ½)/N; centred sums for accuracy.
-        let m = (w + 1) as f64;
+        let mcount = (w + 1) as f64;
+        let end = best + w + 1;
         let xbar = (best as f64 + 0.5 * w as f64 + 0.5) / n as f64;
-        let ybar = (self.prefix[best + w + 1] - self.prefix[best]) / m;
-        let (mut sxy, mut sxx) = (0.0, 0.0);
-        for (i, &y) in z.iter().enumerate().skip(best).take(w + 1) {
-            let dx = (i as f64 + 0.5) / n as f64 - xbar;
-            sxy += dx * (y - ybar);
-            sxx += dx * dx;
+        let ybar = (self.top_sum(end) - self.top_sum(best)) / mcount;
+        let sxx = (mcount * mcount - 1.0) * mcount / (12.0 * n as f64 * n as f64);
+        let (b0, b1) = (self.bin_of_rank(best), self.bin_of_rank(end - 1));
+        let mut sxy = 0.0;
+        // The two end bins point by point (they are sorted); the bins between by count and sum.
+        let mut point_terms = |from: usize, to: usize| {
+            let b = self.bin_of_rank(from);
+            let (v, o) = (self.bin_values(b), self.cnt[b]);
+            for i in from..to {
+                sxy += ((i as f64 + 0.5) / n as f64 - xbar) * (v[i - o] - ybar);
+            }
+        };
+        if b0 == b1 {
+            point_terms(best, end);
+        } else {
+            point_terms(best, self.cnt[b0 + 1]);
+            point_terms(self.cnt[b1], end);
+            if n <= EXACT_WINDOW_MAX {
+                // The bins between point by point too: exact.
+                self.ensure(b0 + 1..b1);
+                for b in b0 + 1..b1 {
+                    if self.cnt[b + 1] > self.cnt[b] {
+                        point_terms(self.cnt[b], self.cnt[b + 1]);
+                    }
+                }
+            } else {
+                let h = if self.scale > 0.0 { 1.0 / self.scale } else { 0.0 };
+                for b in b0 + 1..b1 {
+                    let c = (self.cnt[b + 1] - self.cnt[b]) as f64;
+                    if c > 0.0 {
+                        let xb = (self.cnt[b] as f64 + 0.5 * (c - 1.0) + 0.5) / n as f64;
+                        sxy += (xb - xbar) * (self.sum[b + 1] - self.sum[b] - c * ybar);
+                        // In-bin term Σ(mr - mr_b)(z - z_b) for c uniform order statistics over the bin width h
+                        // (E z_(t) falls by h/(c+1) per point): -(h/(c+1)) c (c²-1) / (12 N).
+                        sxy -= h / (c + 1.0) * c * (c * c - 1.0) / (12.0 * n as f64);
+                    }
+                }
+            }
         }
         let slope = sxy / sxx;
         let upper = ybar - slope * xbar;
         let lower = upper + slope;
+        self.ensure(self.bins_for_level(upper).into_iter().chain(self.bins_for_level(lower)));
         let smr1 = self.ratio_at(upper);
         let smr2 = self.ratio_at(lower);
         let a1 = self.material_above(upper);
@@ -202,8 +522,9 @@ impl MaterialRatioCurve {
     /// Spq = -slope of the plateau line, Svq = -slope of the valley line (m per unit deviate; both equal Sq for a
     /// Gaussian surface), Smq = Φ(x) at the intersection of the two lines (fraction; NaN when parallel).
     pub fn probability_family(&self) -> ProbabilityFamily {
-        let n = self.z.len();
+        let n = self.len();
         let m = n.min(4000);
+        self.ensure((0..m).flat_map(|k| self.bins_for_ratio((k as f64 + 0.5) / m as f64)));
         let mut xs = Vec::with_capacity(m);
         let mut ys = Vec::with_capacity(m);
         for k in 0..m {
@@ -484,6 +805,107 @@ pub fn argsort_desc(z: &[f64]) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The old full-sort construction (sorted heights, prefix sums), kept here as the reference the histogram
+    /// curve must reproduce: (window start index, Sk, Spk, Svk, Smr1, Smr2).
+    fn sorted_reference(z: &[f64]) -> (usize, f64, f64, f64, f64, f64) {
+        let n = z.len();
+        let mean = z.iter().sum::<f64>() / n as f64;
+        let mut s: Vec<f64> = z.iter().map(|v| v - mean).collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        let w = ((0.4 * n as f64).round() as usize).clamp(1, n - 1);
+        let tol = 1e-12 * (s[0] - s[n - 1]);
+        let dmin = (0..n - w).map(|a| s[a] - s[a + w]).fold(f64::INFINITY, f64::min);
+        let best = (0..n - w).find(|&a| s[a] - s[a + w] <= dmin + tol).unwrap();
+        let pts: Vec<(f64, f64)> = (best..=best + w).map(|i| ((i as f64 + 0.5) / n as f64, s[i])).collect();
+        let (xb, yb) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64,
+            pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64,
+        );
+        let sxy: f64 = pts.iter().map(|p| (p.0 - xb) * (p.1 - yb)).sum();
+        let sxx: f64 = pts.iter().map(|p| (p.0 - xb) * (p.0 - xb)).sum();
+        let upper = yb - sxy / sxx * xb;
+        let lower = upper + sxy / sxx;
+        let ratio = |c: f64| {
+            let k = s.partition_point(|&v| v > c);
+            if k == 0 {
+                return 0.0;
+            }
+            if k == n {
+                return 1.0;
+            }
+            let (hi, lo) = (s[k - 1], s[k]);
+            (((k - 1) as f64 + if hi > lo { (hi - c) / (hi - lo) } else { 0.0 }) + 0.5) / n as f64
+        };
+        let a1: f64 = s.iter().map(|&v| (v - upper).max(0.0)).sum::<f64>() / n as f64;
+        let a2: f64 = s.iter().map(|&v| (lower - v).max(0.0)).sum::<f64>() / n as f64;
+        let (m1, m2) = (ratio(upper), ratio(lower));
+        let spk = if m1 > 0.0 { 2.0 * a1 / m1 } else { 0.0 };
+        let svk = if m2 < 1.0 { 2.0 * a2 / (1.0 - m2) } else { 0.0 };
+        (best, upper - lower, spk, svk, m1, m2)
+    }
+
+    /// Histogram curve = full sort: same least-gradient window (exact scan of the candidate bins), Sk family to
+    /// 1e-9 relative (the window interior is summed by bins: the bound in the module doc is ~1e-8 here), and
+    /// height_at / ratio_at / material_above to rounding, on a skewed heavy-tailed sample with repeated values.
+    #[test]
+    fn histogram_curve_matches_full_sort() {
+        for npts in [300_000usize, 1_100_000] {
+            histogram_curve_case(npts);
+        }
+    }
+
+    fn histogram_curve_case(npts: usize) {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let z: Vec<f64> = (0..npts)
+            .map(|i| {
+                let u: f64 = StandardNormal.sample(&mut rng);
+                let v = if u < -1.0 { -1.0 + 3.0 * (u + 1.0) } else { 0.6 * u };
+                let v = if i % 10 == 0 { (v * 20.0).round() / 20.0 } else { v };
+                v * 1e-6
+            })
+            .collect();
+        let c = MaterialRatioCurve::from_heights(z.clone()).unwrap();
+        let sk = c.sk_family();
+        let (best, rsk, rspk, rsvk, rm1, rm2) = sorted_reference(&z);
+        assert_eq!(sk.window_start, best as f64 / z.len() as f64);
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-30);
+        let errs = (rel(sk.sk, rsk), rel(sk.spk, rspk), rel(sk.svk, rsvk));
+        // Exact fit up to EXACT_WINDOW_MAX (rounding: 1e-9); above it the in-bin estimate, whose error is at
+        // most (c/M)² ≈ (1000/440k)² ≈ 5e-6 for this sample's tie groups of ~1000 equal heights per bin.
+        let tol = if npts <= EXACT_WINDOW_MAX { 1e-9 } else { 1e-5 };
+        assert!(
+            errs.0 < tol && errs.1 < tol && errs.2 < tol,
+            "{npts}: {sk:?} rel errors {errs:?}"
+        );
+        assert!(
+            (sk.smr1 - rm1).abs() < tol && (sk.smr2 - rm2).abs() < tol,
+            "{sk:?} {rm1} {rm2}"
+        );
+        let mean = z.iter().sum::<f64>() / z.len() as f64;
+        let mut s: Vec<f64> = z.iter().map(|v| v - mean).collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        for &mr in &[0.001f64, 0.1, 0.37, 0.8, 0.999] {
+            let u = mr * s.len() as f64 - 0.5;
+            let k = u.floor() as usize;
+            let want = s[k] + (u - k as f64) * (s[k + 1] - s[k]);
+            // the mean is summed in parallel chunks here and serially in the test: a few ulp
+            assert!((c.height_at(mr) - want).abs() < 1e-12 * 1e-6, "height_at({mr})");
+            let lvl = want + 1e-9; // between points, off the tie groups of the rounded heights
+            let k = s.partition_point(|&v| v > lvl);
+            let r = ((k - 1) as f64 + (s[k - 1] - lvl) / (s[k - 1] - s[k]) + 0.5) / s.len() as f64;
+            assert!((c.ratio_at(lvl) - r).abs() < 1e-12, "ratio_at at {mr}");
+            let above: f64 = s.iter().map(|&v| (v - want).max(0.0)).sum::<f64>() / s.len() as f64;
+            // Σz - c·k cancels near mr = 1 (and the test sums serially): rounding, 1e-9 relative
+            let got = c.material_above(want);
+            assert!(
+                (got - above).abs() < 1e-9 * above,
+                "material_above at {mr}: {got} vs {above}"
+            );
+        }
+    }
 
     /// argsort_desc against a comparison sort of (height desc, index asc), with many exact ties and NaN.
     #[test]
