@@ -451,34 +451,58 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
     for c in spec.iter_mut() {
         *c = Complex64::new(c.norm_sqr(), 0.0);
     }
-    let (ly, lx) = (2 * ny - 1, 2 * nx - 1);
-    let mut acf = correlation_from_power(&mut spec, ny, nx, my, mx, &mut planner);
-    if map.is_complete() {
-        for (r, row) in acf.chunks_mut(lx).enumerate() {
-            let cy = (ny - (r as isize - (ny as isize - 1)).unsigned_abs()) as f64;
-            for (c, v) in row.iter_mut().enumerate() {
-                let cx = (nx - (c as isize - (nx as isize - 1)).unsigned_abs()) as f64;
-                *v /= cy * cx;
-            }
-        }
+    inverse_columns(&mut spec, my, &mut planner);
+    let mut mspec = if map.is_complete() {
+        None
     } else {
         let m: Vec<f64> = map.valid().iter().map(|&v| if v { 1.0 } else { 0.0 }).collect();
         let mut ms = half_spectrum(&m, ny, nx, my, mx, &mut planner);
         for c in ms.iter_mut() {
             *c = Complex64::new(c.norm_sqr(), 0.0);
         }
-        let counts = correlation_from_power(&mut ms, ny, nx, my, mx, &mut planner);
-        // Counts are integers computed in floating point; lags with (almost) no overlapping pair are undefined.
-        for (v, &c) in acf.iter_mut().zip(&counts) {
-            *v = if c > 0.5 { *v / c } else { f64::NAN };
+        inverse_columns(&mut ms, my, &mut planner);
+        Some(ms)
+    };
+    // Lags cropped to a quarter of the field first (the rows of the other lags are never transformed); when
+    // the decay region reaches the crop border, again with every lag. Same result: the region, its rays and
+    // the border test only read lags inside the array they are given.
+    let (mut ry, mut rx) = (
+        (ny - 1).min(((ny - 1) / 4).max(32)),
+        (nx - 1).min(((nx - 1) / 4).max(32)),
+    );
+    let (short, long, touches) = loop {
+        let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
+        let mut acf = correlation_rows(&spec, ry, rx, my, mx, &mut planner);
+        match mspec.as_mut() {
+            None => {
+                for (r, row) in acf.chunks_mut(lx).enumerate() {
+                    let cy = (ny - (r as isize - ry as isize).unsigned_abs()) as f64;
+                    for (c, v) in row.iter_mut().enumerate() {
+                        let cx = (nx - (c as isize - rx as isize).unsigned_abs()) as f64;
+                        *v /= cy * cx;
+                    }
+                }
+            }
+            Some(ms) => {
+                let counts = correlation_rows(ms, ry, rx, my, mx, &mut planner);
+                // Counts are integers computed in floating point; lags with (almost) no overlapping pair are
+                // undefined.
+                for (v, &c) in acf.iter_mut().zip(&counts) {
+                    *v = if c > 0.5 { *v / c } else { f64::NAN };
+                }
+            }
         }
-    }
-    let centre = (ny - 1) * lx + (nx - 1);
-    let c0 = acf[centre];
-    for v in acf.iter_mut() {
-        *v /= c0;
-    }
-    let (short, long, touches) = decay_lengths(&acf, ly, lx, ny - 1, nx - 1, s, map.dx(), map.dy());
+        let c0 = acf[ry * lx + rx];
+        for v in acf.iter_mut() {
+            *v /= c0;
+        }
+        let r = decay_lengths(&acf, ly, lx, ry, rx, s, map.dx(), map.dy());
+        if r.2 && (ry < ny - 1 || rx < nx - 1) {
+            (ry, rx) = (ny - 1, nx - 1);
+            continue;
+        }
+        break r;
+    };
     let str_ratio = if touches || !(long > 0.0) {
         f64::NAN
     } else {
@@ -566,6 +590,7 @@ fn half_spectrum(
 /// of the padded arrays, unnormalised by the FFT length, returned for lags τy in -(ny-1)..ny, τx in -(nx-1)..nx
 /// as a row-major (2ny-1, 2nx-1) array with zero lag at (ny-1, nx-1). Exact linear correlation because
 /// my ≥ 2ny-1, mx ≥ 2nx-1. Divided by my·mx here.
+#[cfg(test)]
 fn correlation_from_power(
     p: &mut [Complex64],
     ny: usize,
@@ -574,18 +599,37 @@ fn correlation_from_power(
     mx: usize,
     planner: &mut FftPlanner<f64>,
 ) -> Vec<f64> {
-    let nh = mx / 2 + 1;
+    inverse_columns(p, my, planner);
+    correlation_rows(p, ny - 1, nx - 1, my, mx, planner)
+}
+
+/// First half of the inverse 2-D DFT of a [`half_spectrum`]-layout array: the inverse DFT of every column, in
+/// place.
+fn inverse_columns(p: &mut [Complex64], my: usize, planner: &mut FftPlanner<f64>) {
     let col_ifft = planner.plan_fft_inverse(my);
-    let row_ifft = planner.plan_fft_inverse(mx);
     p.par_chunks_mut(my).for_each_init(
         || vec![Complex64::new(0.0, 0.0); col_ifft.get_inplace_scratch_len()],
         |scratch, col| col_ifft.process_with_scratch(col, scratch),
     );
-    let p: &[Complex64] = p;
-    let (ly, lx) = (2 * ny - 1, 2 * nx - 1);
+}
+
+/// Second half, for the lags |τy| ≤ ry, |τx| ≤ rx only (the rows of the other lags are never transformed):
+/// row-major (2ry+1, 2rx+1) with zero lag at (ry, rx), divided by my·mx. `p` has been through
+/// [`inverse_columns`].
+fn correlation_rows(
+    p: &[Complex64],
+    ry: usize,
+    rx: usize,
+    my: usize,
+    mx: usize,
+    planner: &mut FftPlanner<f64>,
+) -> Vec<f64> {
+    let nh = mx / 2 + 1;
+    let row_ifft = planner.plan_fft_inverse(mx);
+    let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
     let norm = 1.0 / (my as f64 * mx as f64);
     let mut out = vec![0.0f64; ly * lx];
-    // Output row r is lag τy = r - (ny-1), i.e. spectrum row (τy mod my).
+    // Output row r is lag τy = r - ry, i.e. spectrum row (τy mod my); two rows per complex transform.
     out.par_chunks_mut(2 * lx).enumerate().for_each_init(
         || {
             (
@@ -596,7 +640,7 @@ fn correlation_from_power(
         |(buf, scratch), (pi, o)| {
             let r0 = 2 * pi;
             let r1 = r0 + 1;
-            let yrow = |r: usize| ((r as isize - (ny as isize - 1)).rem_euclid(my as isize)) as usize;
+            let yrow = |r: usize| ((r as isize - ry as isize).rem_euclid(my as isize)) as usize;
             let y0 = yrow(r0);
             let y1 = if r1 < ly { Some(yrow(r1)) } else { None };
             for (k, b) in buf.iter_mut().enumerate() {
@@ -609,7 +653,7 @@ fn correlation_from_power(
             }
             row_ifft.process_with_scratch(buf, scratch);
             for c in 0..lx {
-                let x = ((c as isize - (nx as isize - 1)).rem_euclid(mx as isize)) as usize;
+                let x = ((c as isize - rx as isize).rem_euclid(mx as isize)) as usize;
                 o[c] = buf[x].re * norm;
                 if y1.is_some() {
                     o[lx + c] = buf[x].im * norm;
