@@ -875,10 +875,11 @@ pub fn feature_parameters(map: &HeightMap, pruning: f64) -> Result<FeatureParams
         .map(|s| s.to_vec())
         .unwrap_or_else(|| map.heights().iter().copied().collect());
     let order = super::material_ratio::argsort_desc(&z);
+    let complete = map.is_complete();
     // Peaks and pits are independent merge trees: one per core.
     let (peaks, pits) = rayon::join(
-        || significant_extrema(&z, order.iter().copied(), ny, nx, thr, false),
-        || significant_extrema(&z, order.iter().rev().copied(), ny, nx, thr, true),
+        || significant_extrema(&z, order.iter().copied(), ny, nx, thr, false, complete),
+        || significant_extrema(&z, order.iter().rev().copied(), ny, nx, thr, true, complete),
     );
     let (dx, dy) = (map.dx(), map.dy());
     let mut kappa = 0.0;
@@ -918,7 +919,9 @@ pub fn feature_parameters(map: &HeightMap, pruning: f64) -> Result<FeatureParams
 }
 
 /// Interior 8-neighbour extrema (maxima when `order` is descending in z) with prominence ≥ `thr`, by union–find
-/// over `order` (indices into the row-major `z`). `pits` only changes the sign used for prominence.
+/// over `order` (indices into the row-major `z`). `pits` only changes the sign used for prominence;
+/// `complete` = every height is finite.
+#[allow(clippy::too_many_arguments)]
 fn significant_extrema(
     z: &[f64],
     order: impl Iterator<Item = u32>,
@@ -926,6 +929,7 @@ fn significant_extrema(
     nx: usize,
     thr: f64,
     pits: bool,
+    complete: bool,
 ) -> Vec<usize> {
     const NONE: u32 = u32::MAX;
     let n = z.len();
@@ -944,7 +948,8 @@ fn significant_extrema(
     let mut roots = [0u32; 8];
     for p in order {
         let pu = p as usize;
-        if !z[pu].is_finite() {
+        // (On a complete map every point is valid: no random read of its height just to check that.)
+        if !complete && !z[pu].is_finite() {
             continue;
         }
         let (i, j) = (pu / nx, pu % nx);
