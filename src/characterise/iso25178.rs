@@ -38,14 +38,29 @@ pub struct HeightParams {
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] with no valid point.
 pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> {
+    // Two passes over memory (sum, then central moments), each split into chunks run in parallel and
+    // vectorised over LANES independent accumulators; chunked (pairwise-like) summation is also more accurate
+    // than one running sum. Order does not matter, so the memory order of the array is used as it is.
     let z = map.heights();
-    let (mut n, mut sum) = (0usize, 0.0f64);
-    for &v in z.iter() {
-        if v.is_finite() {
-            n += 1;
-            sum += v;
+    let owned;
+    let zs: &[f64] = match z.as_slice_memory_order() {
+        Some(s) => s,
+        None => {
+            owned = z.iter().copied().collect::<Vec<f64>>();
+            &owned
         }
-    }
+    };
+    let complete = map.is_complete();
+    let (sum, n) = zs
+        .par_chunks(CHUNK)
+        .map(|c| {
+            if complete {
+                (c.iter().sum::<f64>(), c.len())
+            } else {
+                sum_count(c)
+            }
+        })
+        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     if n == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "height parameters",
@@ -54,20 +69,29 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
         });
     }
     let mean = sum / n as f64;
-    let (mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0);
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in z.iter() {
-        if v.is_finite() {
-            let d = v - mean;
-            let d2 = d * d;
-            s1 += d.abs();
-            s2 += d2;
-            s3 += d2 * d;
-            s4 += d2 * d2;
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
+    let m = zs
+        .par_chunks(CHUNK)
+        .map(|c| {
+            if complete {
+                with_avx2(|| central_moments::<false>(c, mean))
+            } else {
+                with_avx2(|| central_moments::<true>(c, mean))
+            }
+        })
+        .reduce(
+            || [0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY],
+            |a, b| {
+                [
+                    a[0] + b[0],
+                    a[1] + b[1],
+                    a[2] + b[2],
+                    a[3] + b[3],
+                    a[4].min(b[4]),
+                    a[5].max(b[5]),
+                ]
+            },
+        );
+    let [s1, s2, s3, s4, lo, hi] = m;
     let nf = n as f64;
     let sq = (s2 / nf).sqrt();
     Ok(HeightParams {
@@ -80,6 +104,79 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
         sv: mean - lo,
         sz: hi - lo,
     })
+}
+
+/// Points per parallel work item of the streaming kernels (fits L2 together with its accumulators).
+const CHUNK: usize = 1 << 16;
+/// Independent accumulators per kernel: lets the compiler keep a SIMD register of partial sums.
+const LANES: usize = 4;
+
+/// Sum and count of the finite values of `c`.
+fn sum_count(c: &[f64]) -> (f64, usize) {
+    let mut s = [0.0f64; LANES];
+    let mut k = [0usize; LANES];
+    let mut it = c.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            let ok = b[l].is_finite();
+            s[l] += if ok { b[l] } else { 0.0 };
+            k[l] += ok as usize;
+        }
+    }
+    let (mut st, mut kt) = (s.iter().sum::<f64>(), k.iter().sum::<usize>());
+    for &v in it.remainder() {
+        if v.is_finite() {
+            st += v;
+            kt += 1;
+        }
+    }
+    (st, kt)
+}
+
+/// Σ|d|, Σd², Σd³, Σd⁴ (d = z - mean) and min, max of the finite values of `c` (of all values when not
+/// `MASKED`: the caller knows they are all finite, and the loop has no selects).
+#[inline(always)]
+fn central_moments<const MASKED: bool>(c: &[f64], mean: f64) -> [f64; 6] {
+    let (mut s1, mut s2, mut s3, mut s4) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let (mut lo, mut hi) = ([f64::INFINITY; LANES], [f64::NEG_INFINITY; LANES]);
+    let mut it = c.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            let v = b[l];
+            let ok = !MASKED || v.is_finite();
+            let d = if ok { v - mean } else { 0.0 };
+            let d2 = d * d;
+            s1[l] += d.abs();
+            s2[l] += d2;
+            s3[l] += d2 * d;
+            s4[l] += d2 * d2;
+            // Plain comparisons (not f64::min/max, whose NaN rules cost extra instructions per lane).
+            let (vl, vh) = if ok { (v, v) } else { (f64::INFINITY, f64::NEG_INFINITY) };
+            lo[l] = if vl < lo[l] { vl } else { lo[l] };
+            hi[l] = if vh > hi[l] { vh } else { hi[l] };
+        }
+    }
+    let mut r = [
+        s1.iter().sum::<f64>(),
+        s2.iter().sum::<f64>(),
+        s3.iter().sum::<f64>(),
+        s4.iter().sum::<f64>(),
+        lo.iter().copied().fold(f64::INFINITY, f64::min),
+        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    for &v in it.remainder() {
+        if v.is_finite() {
+            let d = v - mean;
+            let d2 = d * d;
+            r[0] += d.abs();
+            r[1] += d2;
+            r[2] += d2 * d;
+            r[3] += d2 * d2;
+            r[4] = r[4].min(v);
+            r[5] = r[5].max(v);
+        }
+    }
+    r
 }
 
 /// Hybrid parameters (ISO 25178-2:2012 §4.3): root mean square gradient and developed area ratio.
@@ -103,66 +200,199 @@ pub struct HybridParams {
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] when no valid difference exists in either direction.
 pub fn hybrid_parameters(map: &HeightMap) -> Result<HybridParams, SurfaceError> {
-    let z = map.heights();
-    let (ny, nx) = z.dim();
+    let zstd = map.heights().as_standard_layout();
+    let z = zstd.as_slice().expect("standard layout after as_standard_layout");
+    let (ny, nx) = map.heights().dim();
     let (dx, dy) = (map.dx(), map.dy());
-    let (mut gx2, mut nxp, mut gy2, mut nyp) = (0.0f64, 0usize, 0.0f64, 0usize);
-    let (mut area, mut ncell) = (0.0f64, 0usize);
-    let cz = (dx * dy) * (dx * dy);
-    for i in 0..ny {
-        for j in 0..nx {
-            let a = z[[i, j]];
-            if !a.is_finite() {
-                continue;
-            }
-            if j + 1 < nx {
-                let b = z[[i, j + 1]];
-                if b.is_finite() {
-                    let g = (b - a) / dx;
-                    gx2 += g * g;
-                    nxp += 1;
+    let complete = map.is_complete();
+    // One fused pass: row i contributes its x differences and the y differences and cells to row i + 1.
+    let acc = (0..ny)
+        .into_par_iter()
+        .with_min_len(16)
+        .map_init(
+            || vec![0.0f64; nx],
+            |buf, i| {
+                let a = &z[i * nx..(i + 1) * nx];
+                let c = (i + 1 < ny).then(|| &z[(i + 1) * nx..(i + 2) * nx]);
+                if complete {
+                    hybrid_row_complete(a, c, dx, dy, buf)
+                } else {
+                    hybrid_row_masked(a, c, dx, dy)
                 }
-            }
-            if i + 1 < ny {
-                let c = z[[i + 1, j]];
-                if c.is_finite() {
-                    let g = (c - a) / dy;
-                    gy2 += g * g;
-                    nyp += 1;
-                }
-                if j + 1 < nx {
-                    let (b, d) = (z[[i, j + 1]], z[[i + 1, j + 1]]);
-                    if b.is_finite() && c.is_finite() && d.is_finite() {
-                        // Corner triangles: normal of (dx, 0, dzx) × (0, dy, dzy) = (-dy dzx, -dx dzy, dx dy).
-                        let xb = (dy * (b - a)).powi(2);
-                        let xt = (dy * (d - c)).powi(2);
-                        let yl = (dx * (c - a)).powi(2);
-                        let yr = (dx * (d - b)).powi(2);
-                        // Excess over the flat cell, sqrt(1+u) - 1 = u / (sqrt(1+u) + 1): no cancellation on
-                        // nearly flat surfaces, where Sdr ~ 1e-6 would otherwise lose 10 digits.
-                        let ex = |u: f64| u / ((1.0 + u).sqrt() + 1.0);
-                        area +=
-                            0.25 * (ex((xb + yl) / cz) + ex((xb + yr) / cz) + ex((xt + yr) / cz) + ex((xt + yl) / cz));
-                        ncell += 1;
-                    }
-                }
-            }
-        }
-    }
-    if nxp + nyp == 0 {
+            },
+        )
+        .reduce(HybridAcc::default, HybridAcc::add);
+    if acc.nxp + acc.nyp == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "Sdq",
             needed: 2,
             have: map.n_valid(),
         });
     }
-    let mx = if nxp > 0 { gx2 / nxp as f64 } else { 0.0 };
-    let my = if nyp > 0 { gy2 / nyp as f64 } else { 0.0 };
-    let sdr = if ncell > 0 { area / ncell as f64 } else { f64::NAN };
+    let mx = if acc.nxp > 0 { acc.gx2 / acc.nxp as f64 } else { 0.0 };
+    let my = if acc.nyp > 0 { acc.gy2 / acc.nyp as f64 } else { 0.0 };
+    let sdr = if acc.ncell > 0 {
+        acc.area / acc.ncell as f64
+    } else {
+        f64::NAN
+    };
     Ok(HybridParams {
         sdq: (mx + my).sqrt(),
         sdr,
     })
+}
+
+/// Partial sums of [`hybrid_parameters`]: Σ(Δz/dx)², pairs, Σ(Δz/dy)², pairs, Σ cell area excess, cells.
+#[derive(Default, Clone, Copy)]
+struct HybridAcc {
+    gx2: f64,
+    nxp: usize,
+    gy2: f64,
+    nyp: usize,
+    area: f64,
+    ncell: usize,
+}
+
+impl HybridAcc {
+    fn add(self, o: Self) -> Self {
+        Self {
+            gx2: self.gx2 + o.gx2,
+            nxp: self.nxp + o.nxp,
+            gy2: self.gy2 + o.gy2,
+            nyp: self.nyp + o.nyp,
+            area: self.area + o.area,
+            ncell: self.ncell + o.ncell,
+        }
+    }
+}
+
+/// Area excess of one cell over the flat cell (corners a b / c d = (i,j) (i,j+1) / (i+1,j) (i+1,j+1)), in units
+/// of the flat cell: half the sum of the four corner triangles' excesses.
+#[inline(always)]
+fn cell_excess(a: f64, b: f64, c: f64, d: f64, dx: f64, dy: f64, inv_cz: f64) -> f64 {
+    // Corner triangles: normal of (dx, 0, dzx) × (0, dy, dzy) = (-dy dzx, -dx dzy, dx dy).
+    let xb = (dy * (b - a)) * (dy * (b - a));
+    let xt = (dy * (d - c)) * (dy * (d - c));
+    let yl = (dx * (c - a)) * (dx * (c - a));
+    let yr = (dx * (d - b)) * (dx * (d - b));
+    // Excess over the flat cell, sqrt(1+u) - 1 = u / (sqrt(1+u) + 1): no cancellation on nearly flat
+    // surfaces, where Sdr ~ 1e-6 would otherwise lose digits.
+    let ex = |u: f64| u / ((1.0 + u).sqrt() + 1.0);
+    0.25 * (ex((xb + yl) * inv_cz) + ex((xb + yr) * inv_cz) + ex((xt + yr) * inv_cz) + ex((xt + yl) * inv_cz))
+}
+
+/// [`HybridAcc`] of row `a` (and the cells between it and the next row `c`) on a fully measured map: no
+/// branches and no reductions inside the loops, so they vectorise; `buf` (length ≥ nx) holds the cell terms.
+fn hybrid_row_complete(a: &[f64], c: Option<&[f64]>, dx: f64, dy: f64, buf: &mut [f64]) -> HybridAcc {
+    with_avx2(
+        #[inline(always)]
+        || {
+            let nx = a.len();
+            let inv_cz = 1.0 / ((dx * dy) * (dx * dy));
+            let mut r = HybridAcc {
+                gx2: sum_sq_diff(&a[..nx - 1], &a[1..]) / (dx * dx),
+                nxp: nx - 1,
+                ..HybridAcc::default()
+            };
+            if let Some(c) = c {
+                r.gy2 = sum_sq_diff(a, c) / (dy * dy);
+                r.nyp = nx;
+                let n = nx - 1;
+                let cells = buf[..n]
+                    .iter_mut()
+                    .zip(a[..n].iter().zip(&a[1..]))
+                    .zip(c[..n].iter().zip(&c[1..]));
+                for ((o, (&p, &q)), (&u, &v)) in cells {
+                    *o = cell_excess(p, q, u, v, dx, dy, inv_cz);
+                }
+                r.area = lane_sum(&buf[..n]);
+                r.ncell = n;
+            }
+            r
+        },
+    )
+}
+
+/// Σ (q_k - p_k)² over two equally long slices, in independent lanes (vectorises).
+#[inline(always)]
+fn sum_sq_diff(p: &[f64], q: &[f64]) -> f64 {
+    let mut s = [0.0f64; LANES];
+    let (pc, qc) = (p.chunks_exact(LANES), q.chunks_exact(LANES));
+    let (pr, qr) = (pc.remainder(), qc.remainder());
+    for (x, y) in pc.zip(qc) {
+        for l in 0..LANES {
+            let d = y[l] - x[l];
+            s[l] += d * d;
+        }
+    }
+    let mut t = s.iter().sum::<f64>();
+    for (x, y) in pr.iter().zip(qr) {
+        t += (y - x) * (y - x);
+    }
+    t
+}
+
+/// Σ v in independent lanes (vectorises).
+#[inline(always)]
+fn lane_sum(v: &[f64]) -> f64 {
+    let mut s = [0.0f64; LANES];
+    let it = v.chunks_exact(LANES);
+    let rem = it.remainder();
+    for x in it {
+        for l in 0..LANES {
+            s[l] += x[l];
+        }
+    }
+    s.iter().sum::<f64>() + rem.iter().sum::<f64>()
+}
+
+/// Run `f` in a function compiled for AVX2 when the CPU has it (std caches the runtime check), else as built
+/// for the baseline target: the streaming kernels are inlined into it and use 4-wide vectors.
+#[inline(always)]
+fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the only requirement for calling `avx2` is a CPU with AVX2, checked on the line above.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
+}
+
+/// [`HybridAcc`] of row `a` and the cells to row `c`, skipping every difference or cell with a NaN point.
+fn hybrid_row_masked(a: &[f64], c: Option<&[f64]>, dx: f64, dy: f64) -> HybridAcc {
+    let nx = a.len();
+    let inv_cz = 1.0 / ((dx * dy) * (dx * dy));
+    let mut r = HybridAcc::default();
+    for j in 0..nx {
+        let p = a[j];
+        if !p.is_finite() {
+            continue;
+        }
+        if j + 1 < nx && a[j + 1].is_finite() {
+            let g = (a[j + 1] - p) / dx;
+            r.gx2 += g * g;
+            r.nxp += 1;
+        }
+        if let Some(c) = c {
+            let q = c[j];
+            if q.is_finite() {
+                let g = (q - p) / dy;
+                r.gy2 += g * g;
+                r.nyp += 1;
+                if j + 1 < nx && a[j + 1].is_finite() && c[j + 1].is_finite() {
+                    r.area += cell_excess(p, a[j + 1], q, c[j + 1], dx, dy, inv_cz);
+                    r.ncell += 1;
+                }
+            }
+        }
+    }
+    r
 }
 
 /// Spatial parameters (ISO 25178-2:2012 §4.2) from the autocorrelation function and the angular spectrum.
@@ -221,34 +451,58 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
     for c in spec.iter_mut() {
         *c = Complex64::new(c.norm_sqr(), 0.0);
     }
-    let (ly, lx) = (2 * ny - 1, 2 * nx - 1);
-    let mut acf = correlation_from_power(&mut spec, ny, nx, my, mx, &mut planner);
-    if map.is_complete() {
-        for (r, row) in acf.chunks_mut(lx).enumerate() {
-            let cy = (ny - (r as isize - (ny as isize - 1)).unsigned_abs()) as f64;
-            for (c, v) in row.iter_mut().enumerate() {
-                let cx = (nx - (c as isize - (nx as isize - 1)).unsigned_abs()) as f64;
-                *v /= cy * cx;
-            }
-        }
+    inverse_columns(&mut spec, my, &mut planner);
+    let mut mspec = if map.is_complete() {
+        None
     } else {
         let m: Vec<f64> = map.valid().iter().map(|&v| if v { 1.0 } else { 0.0 }).collect();
         let mut ms = half_spectrum(&m, ny, nx, my, mx, &mut planner);
         for c in ms.iter_mut() {
             *c = Complex64::new(c.norm_sqr(), 0.0);
         }
-        let counts = correlation_from_power(&mut ms, ny, nx, my, mx, &mut planner);
-        // Counts are integers computed in floating point; lags with (almost) no overlapping pair are undefined.
-        for (v, &c) in acf.iter_mut().zip(&counts) {
-            *v = if c > 0.5 { *v / c } else { f64::NAN };
+        inverse_columns(&mut ms, my, &mut planner);
+        Some(ms)
+    };
+    // Lags cropped to a quarter of the field first (the rows of the other lags are never transformed); when
+    // the decay region reaches the crop border, again with every lag. Same result: the region, its rays and
+    // the border test only read lags inside the array they are given.
+    let (mut ry, mut rx) = (
+        (ny - 1).min(((ny - 1) / 4).max(32)),
+        (nx - 1).min(((nx - 1) / 4).max(32)),
+    );
+    let (short, long, touches) = loop {
+        let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
+        let mut acf = correlation_rows(&spec, ry, rx, my, mx, &mut planner);
+        match mspec.as_mut() {
+            None => {
+                for (r, row) in acf.chunks_mut(lx).enumerate() {
+                    let cy = (ny - (r as isize - ry as isize).unsigned_abs()) as f64;
+                    for (c, v) in row.iter_mut().enumerate() {
+                        let cx = (nx - (c as isize - rx as isize).unsigned_abs()) as f64;
+                        *v /= cy * cx;
+                    }
+                }
+            }
+            Some(ms) => {
+                let counts = correlation_rows(ms, ry, rx, my, mx, &mut planner);
+                // Counts are integers computed in floating point; lags with (almost) no overlapping pair are
+                // undefined.
+                for (v, &c) in acf.iter_mut().zip(&counts) {
+                    *v = if c > 0.5 { *v / c } else { f64::NAN };
+                }
+            }
         }
-    }
-    let centre = (ny - 1) * lx + (nx - 1);
-    let c0 = acf[centre];
-    for v in acf.iter_mut() {
-        *v /= c0;
-    }
-    let (short, long, touches) = decay_lengths(&acf, ly, lx, ny - 1, nx - 1, s, map.dx(), map.dy());
+        let c0 = acf[ry * lx + rx];
+        for v in acf.iter_mut() {
+            *v /= c0;
+        }
+        let r = decay_lengths(&acf, ly, lx, ry, rx, s, map.dx(), map.dy());
+        if r.2 && (ry < ny - 1 || rx < nx - 1) {
+            (ry, rx) = (ny - 1, nx - 1);
+            continue;
+        }
+        break r;
+    };
     let str_ratio = if touches || !(long > 0.0) {
         f64::NAN
     } else {
@@ -336,6 +590,7 @@ fn half_spectrum(
 /// of the padded arrays, unnormalised by the FFT length, returned for lags τy in -(ny-1)..ny, τx in -(nx-1)..nx
 /// as a row-major (2ny-1, 2nx-1) array with zero lag at (ny-1, nx-1). Exact linear correlation because
 /// my ≥ 2ny-1, mx ≥ 2nx-1. Divided by my·mx here.
+#[cfg(test)]
 fn correlation_from_power(
     p: &mut [Complex64],
     ny: usize,
@@ -344,18 +599,37 @@ fn correlation_from_power(
     mx: usize,
     planner: &mut FftPlanner<f64>,
 ) -> Vec<f64> {
-    let nh = mx / 2 + 1;
+    inverse_columns(p, my, planner);
+    correlation_rows(p, ny - 1, nx - 1, my, mx, planner)
+}
+
+/// First half of the inverse 2-D DFT of a [`half_spectrum`]-layout array: the inverse DFT of every column, in
+/// place.
+fn inverse_columns(p: &mut [Complex64], my: usize, planner: &mut FftPlanner<f64>) {
     let col_ifft = planner.plan_fft_inverse(my);
-    let row_ifft = planner.plan_fft_inverse(mx);
     p.par_chunks_mut(my).for_each_init(
         || vec![Complex64::new(0.0, 0.0); col_ifft.get_inplace_scratch_len()],
         |scratch, col| col_ifft.process_with_scratch(col, scratch),
     );
-    let p: &[Complex64] = p;
-    let (ly, lx) = (2 * ny - 1, 2 * nx - 1);
+}
+
+/// Second half, for the lags |τy| ≤ ry, |τx| ≤ rx only (the rows of the other lags are never transformed):
+/// row-major (2ry+1, 2rx+1) with zero lag at (ry, rx), divided by my·mx. `p` has been through
+/// [`inverse_columns`].
+fn correlation_rows(
+    p: &[Complex64],
+    ry: usize,
+    rx: usize,
+    my: usize,
+    mx: usize,
+    planner: &mut FftPlanner<f64>,
+) -> Vec<f64> {
+    let nh = mx / 2 + 1;
+    let row_ifft = planner.plan_fft_inverse(mx);
+    let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
     let norm = 1.0 / (my as f64 * mx as f64);
     let mut out = vec![0.0f64; ly * lx];
-    // Output row r is lag τy = r - (ny-1), i.e. spectrum row (τy mod my).
+    // Output row r is lag τy = r - ry, i.e. spectrum row (τy mod my); two rows per complex transform.
     out.par_chunks_mut(2 * lx).enumerate().for_each_init(
         || {
             (
@@ -366,7 +640,7 @@ fn correlation_from_power(
         |(buf, scratch), (pi, o)| {
             let r0 = 2 * pi;
             let r1 = r0 + 1;
-            let yrow = |r: usize| ((r as isize - (ny as isize - 1)).rem_euclid(my as isize)) as usize;
+            let yrow = |r: usize| ((r as isize - ry as isize).rem_euclid(my as isize)) as usize;
             let y0 = yrow(r0);
             let y1 = if r1 < ly { Some(yrow(r1)) } else { None };
             for (k, b) in buf.iter_mut().enumerate() {
@@ -379,7 +653,7 @@ fn correlation_from_power(
             }
             row_ifft.process_with_scratch(buf, scratch);
             for c in 0..lx {
-                let x = ((c as isize - (nx as isize - 1)).rem_euclid(mx as isize)) as usize;
+                let x = ((c as isize - rx as isize).rem_euclid(mx as isize)) as usize;
                 o[c] = buf[x].re * norm;
                 if y1.is_some() {
                     o[lx + c] = buf[x].im * norm;
@@ -601,10 +875,11 @@ pub fn feature_parameters(map: &HeightMap, pruning: f64) -> Result<FeatureParams
         .map(|s| s.to_vec())
         .unwrap_or_else(|| map.heights().iter().copied().collect());
     let order = super::material_ratio::argsort_desc(&z);
+    let complete = map.is_complete();
     // Peaks and pits are independent merge trees: one per core.
     let (peaks, pits) = rayon::join(
-        || significant_extrema(&z, order.iter().copied(), ny, nx, thr, false),
-        || significant_extrema(&z, order.iter().rev().copied(), ny, nx, thr, true),
+        || significant_extrema(&z, order.iter().copied(), ny, nx, thr, false, complete),
+        || significant_extrema(&z, order.iter().rev().copied(), ny, nx, thr, true, complete),
     );
     let (dx, dy) = (map.dx(), map.dy());
     let mut kappa = 0.0;
@@ -644,7 +919,9 @@ pub fn feature_parameters(map: &HeightMap, pruning: f64) -> Result<FeatureParams
 }
 
 /// Interior 8-neighbour extrema (maxima when `order` is descending in z) with prominence ≥ `thr`, by union–find
-/// over `order` (indices into the row-major `z`). `pits` only changes the sign used for prominence.
+/// over `order` (indices into the row-major `z`). `pits` only changes the sign used for prominence;
+/// `complete` = every height is finite.
+#[allow(clippy::too_many_arguments)]
 fn significant_extrema(
     z: &[f64],
     order: impl Iterator<Item = u32>,
@@ -652,6 +929,7 @@ fn significant_extrema(
     nx: usize,
     thr: f64,
     pits: bool,
+    complete: bool,
 ) -> Vec<usize> {
     const NONE: u32 = u32::MAX;
     let n = z.len();
@@ -670,7 +948,8 @@ fn significant_extrema(
     let mut roots = [0u32; 8];
     for p in order {
         let pu = p as usize;
-        if !z[pu].is_finite() {
+        // (On a complete map every point is valid: no random read of its height just to check that.)
+        if !complete && !z[pu].is_finite() {
             continue;
         }
         let (i, j) = (pu / nx, pu % nx);
