@@ -1,11 +1,12 @@
 //! `topo run`: the main job on the bundled defaults.
-use super::{characterise, ingest, synth};
+use super::simulate;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Run every stage available so far on the bundled defaults: generate the bundled liner surfaces if
-/// SURFACES holds no scan yet (`topo synth`), ingest them (`topo ingest`), characterise them
-/// (`topo characterise`). Outputs under OUT/.
+/// The whole pipeline on the bundled defaults: generate the bundled liner surfaces if SURFACES holds no
+/// scan yet (`topo synth`), ingest and characterise them, simulate the ring pack for every surface at every
+/// load point of pipelines/loadmap.toml (`topo simulate --all`; stages whose inputs did not change are
+/// skipped), then the roughness trends, plots and report (`topo analyse`). Outputs under OUT/.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Folder of scans; generated from pipelines/synth.toml when it holds none.
@@ -14,6 +15,9 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out")]
     out: PathBuf,
+    /// Redo every stage even when its inputs did not change.
+    #[arg(long)]
+    force: bool,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -21,49 +25,37 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let t0 = std::time::Instant::now();
-    let has_scans = std::fs::read_dir(&a.surfaces)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .any(|e| topo::formats::is_supported(&e.path()))
-        })
-        .unwrap_or(false);
-    let mut worst = ExitCode::SUCCESS;
-    if !has_scans {
-        let code = synth::run(synth::Args {
-            config: PathBuf::from("pipelines/synth.toml"),
-            out: a.surfaces.clone(),
-            only: vec![],
-            npy: false,
-            preview: false,
-        })?;
-        if code != ExitCode::SUCCESS {
-            return Ok(code);
+    let mut worst = simulate::run(simulate::Args {
+        surfaces: vec![],
+        load_points: vec![],
+        all: true,
+        surfaces_dir: a.surfaces.clone(),
+        config: PathBuf::from("pipelines"),
+        out: a.out.clone(),
+        force: a.force,
+        shard: None,
+        quiet: a.quiet,
+    })?;
+    let t1 = std::time::Instant::now();
+    match topo::analyse::analyse(&a.out) {
+        Ok(r) => println!(
+            "analyse: {} trend rows, {} plots in {:.1} s -> {}, {}",
+            r.trends.rows.len(),
+            r.plots.len(),
+            t1.elapsed().as_secs_f64(),
+            r.trends_path.display(),
+            r.report_path.display()
+        ),
+        Err(e) => {
+            eprintln!("analyse: {e}");
+            worst = ExitCode::from(1);
         }
     }
-    let code = ingest::run(ingest::Args {
-        inputs: vec![a.surfaces.clone()],
-        config: None,
-        lc: None,
-        spacing: None,
-        out: a.out.clone(),
-        quiet: a.quiet,
-    })?;
-    if code != ExitCode::SUCCESS {
-        worst = code;
-    }
-    let code = characterise::run(characterise::Args {
-        config: PathBuf::from("pipelines/characterise.toml"),
-        surfaces: vec![],
-        out: a.out.clone(),
-        quiet: a.quiet,
-    })?;
-    if code != ExitCode::SUCCESS {
-        worst = code;
-    }
     println!(
-        "topo run: done in {:.1} s; tables in {}",
+        "topo run: done in {:.1} s; tables in {}, report {}",
         t0.elapsed().as_secs_f64(),
-        a.out.display()
+        a.out.display(),
+        a.out.join("report.md").display()
     );
     Ok(worst)
 }
