@@ -81,7 +81,8 @@ impl<'a> CachedContact<'a> {
     #[inline]
     fn eval(&self, h: f64) -> Option<(f64, f64)> {
         let s = (h - self.h0) * self.inv_dh;
-        if !(s >= 0.0) || self.y.len() < 2 {
+        // also rejects NaN and huge s before the cast (an infinite gap saturates `as usize`)
+        if !(s >= 0.0 && s < (self.y.len() as f64 - 1.0)) {
             return None;
         }
         let k = s as usize;

@@ -133,11 +133,22 @@ pub fn load_contact_curve(out_dir: &Path, surface_id: &str, method: &str) -> Res
     let h = column_f64(&batch, "separation_um", &path)?;
     let p = column_f64(&batch, "contact_pressure_Pa", &path)?;
     let a = column_f64(&batch, "contact_area_ratio", &path)?;
-    let pts: Vec<(f64, f64, f64)> = rows
+    let mut pts: Vec<(f64, f64, f64)> = rows
         .iter()
         .filter(|&&i| p[i] > 0.0)
         .map(|&i| (h[i] * 1e-6, p[i], a[i]))
         .collect();
+    // An elastic–plastic curve saturates at full plastic contact (p = H at the closest levels): of a run
+    // of equal pressures keep the one at the largest separation, so the curve stays strictly decreasing.
+    pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut kept: Vec<(f64, f64, f64)> = Vec::with_capacity(pts.len());
+    for q in pts.into_iter().rev() {
+        if kept.last().is_none_or(|last| q.1 > last.1) {
+            kept.push(q);
+        }
+    }
+    kept.reverse();
+    let pts = kept;
     TabulatedContact::new(&pts).map_err(|e| Error::Case {
         case: format!("surface {surface_id}: contact curve ({method})"),
         detail: format!("{}: {e}", path.display()),

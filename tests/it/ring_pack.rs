@@ -64,3 +64,27 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
         );
     }
 }
+
+#[test]
+fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
+    // Issue 5's refinement check: 0.5 deg / 40 cells against 0.25 deg / 80 cells at the rated point.
+    let cfg = config();
+    let mut coarse = model(&cfg, 5, 0.5, 40);
+    let mut fine = model(&cfg, 5, 0.25, 80);
+    coarse.max_cycles = 3;
+    fine.max_cycles = 3;
+    let (a, b) = (run(&cfg, &coarse, 5), run(&cfg, &fine, 5));
+    let d_power = (a.mean_power - b.mean_power).abs() / b.mean_power;
+    let d_blowby = (a.blow_by - b.blow_by).abs() / b.blow_by;
+    println!(
+        "friction power {:.2} / {:.2} W ({:.2} %), blow-by {:.4e} / {:.4e} kg/s ({:.2} %)",
+        a.mean_power,
+        b.mean_power,
+        100.0 * d_power,
+        a.blow_by,
+        b.blow_by,
+        100.0 * d_blowby
+    );
+    assert!(d_blowby < 0.01, "blow-by changes {:.2} %", 100.0 * d_blowby);
+    assert!(d_power < 0.01, "friction power changes {:.2} %", 100.0 * d_power);
+}

@@ -54,7 +54,19 @@ pub fn face_lands(face: &Face, height: f64, cells: usize) -> Result<Vec<(f64, Ga
             let k = drop / (far * far);
             one(GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2)))
         }
-        Face::Taper { drop } => one(GapProfile::from_fn(cells, height, |x| drop * (1.0 - x / height))),
+        Face::Taper { drop } => {
+            // the bottom edge is rounded over the last 15 % of the face (1 um rise at the edge), as a
+            // lapped taper face is: the running crown sits just inside the edge, not on it
+            let (x0, rise) = (0.85 * height, 1e-6);
+            one(GapProfile::from_fn(cells, height, |x| {
+                let edge = if x > x0 {
+                    rise * ((x - x0) / (height - x0)).powi(2)
+                } else {
+                    0.0
+                };
+                drop * (1.0 - x / height) + edge
+            }))
+        }
         Face::TwoLand { land_width, drop, .. } => {
             let w = *land_width;
             if 2.0 * w >= height {
