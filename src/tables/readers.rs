@@ -143,7 +143,8 @@ pub fn load_contact_curve(out_dir: &Path, surface_id: &str, method: &str) -> Res
     pts.sort_by(|x, y| x.0.total_cmp(&y.0));
     let mut kept: Vec<(f64, f64, f64)> = Vec::with_capacity(pts.len());
     for q in pts.into_iter().rev() {
-        if kept.last().is_none_or(|last| q.1 > last.1) {
+        // only an equal-pressure run is collapsed; a pressure that rises with separation stays an error
+        if kept.last().is_none_or(|last| (q.1 - last.1).abs() > 1e-12 * last.1) {
             kept.push(q);
         }
     }
