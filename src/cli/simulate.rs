@@ -55,6 +55,7 @@ pub struct Args {
 fn hash_files(files: &[PathBuf]) -> String {
     let mut h = Sha256::new();
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
+    h.update(env!("TOPO_SOURCE_HASH").as_bytes());
     for f in files {
         h.update(f.display().to_string().as_bytes());
         h.update(std::fs::read(f).unwrap_or_default());

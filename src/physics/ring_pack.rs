@@ -394,6 +394,7 @@ pub fn run_ring_pack(
     }
 
     let p_cc = model.crankcase.0;
+    let t_grooves: [f64; 3] = std::array::from_fn(|i| model.rings[i].groove_temperature);
     let gas_inputs = |phi: f64, lift: [f64; 3], gaps: [f64; 3]| RingPackInputs {
         p_cylinder: cylinder.pressure(phi),
         t_cylinder: cylinder.temperature(phi),
@@ -401,16 +402,9 @@ pub fn run_ring_pack(
         t_crankcase: model.crankcase.1,
         lift,
         end_gap: gaps,
-        t_land: [
-            model.rings[0].groove_temperature,
-            model.rings[1].groove_temperature,
-            model.rings[2].groove_temperature,
-        ],
-        t_groove: [
-            model.rings[0].groove_temperature,
-            model.rings[1].groove_temperature,
-            model.rings[2].groove_temperature,
-        ],
+        // land gas at the temperature of the groove below it (the piston's temperature there)
+        t_land: t_grooves,
+        t_groove: t_grooves,
     };
     let gaps_at = |z: f64| -> [f64; 3] {
         let mut g = [0.0; 3];

@@ -107,10 +107,11 @@ pub fn case_summary_path(out: &Path, c: &Case) -> PathBuf {
 pub const META_INPUT_HASH: &str = "topo:input_hash";
 
 /// The input hash of a case: the surface's scan file bytes, the characterisation settings, the model
-/// configuration hash, the load point and the code version.
+/// configuration hash, the load point and the code version (package version and source-tree hash).
 pub fn input_hash(cfg: &ModelConfig, scan: Option<&Path>, characterise_settings: Option<&Path>, c: &Case) -> String {
     let mut h = Sha256::new();
     h.update(env!("CARGO_PKG_VERSION").as_bytes());
+    h.update(env!("TOPO_SOURCE_HASH").as_bytes());
     h.update(cfg.hash.as_bytes());
     for p in [scan, characterise_settings].into_iter().flatten() {
         h.update(std::fs::read(p).unwrap_or_default());

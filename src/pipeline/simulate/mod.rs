@@ -247,29 +247,18 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
             format!("{} rings: the gas network needs three", rings.len()),
         ));
     }
-    let pos: Vec<f64> = cfg.rings.iter().map(|r| r.position).collect();
-    let hts: Vec<f64> = cfg.rings.iter().map(|r| r.height).collect();
+    let per_ring = |f: fn(&RingSpec) -> f64| -> [f64; 3] { std::array::from_fn(|i| f(&cfg.rings[i])) };
+    let pos = per_ring(|r| r.position);
+    let hts = per_ring(|r| r.height);
     let gas_geometry = RingPackGeometry {
         bore: e.bore,
         land_height: [pos[0], pos[1] - pos[0] - hts[0], pos[2] - pos[1] - hts[1]],
         land_clearance,
-        ring_height: [hts[0], hts[1], hts[2]],
-        ring_radial_width: [
-            cfg.rings[0].radial_width,
-            cfg.rings[1].radial_width,
-            cfg.rings[2].radial_width,
-        ],
-        groove_axial_clearance: [
-            cfg.rings[0].groove_axial_clearance,
-            cfg.rings[1].groove_axial_clearance,
-            cfg.rings[2].groove_axial_clearance,
-        ],
-        groove_back_clearance: [
-            (cfg.rings[0].groove_depth - cfg.rings[0].radial_width).max(1e-4),
-            (cfg.rings[1].groove_depth - cfg.rings[1].radial_width).max(1e-4),
-            (cfg.rings[2].groove_depth - cfg.rings[2].radial_width).max(1e-4),
-        ],
-        end_gap: [cfg.rings[0].end_gap, cfg.rings[1].end_gap, cfg.rings[2].end_gap],
+        ring_height: hts,
+        ring_radial_width: per_ring(|r| r.radial_width),
+        groove_axial_clearance: per_ring(|r| r.groove_axial_clearance),
+        groove_back_clearance: per_ring(|r| (r.groove_depth - r.radial_width).max(1e-4)),
+        end_gap: per_ring(|r| r.end_gap),
         end_gap_height: land_clearance,
         ..RingPackGeometry::default()
     };
