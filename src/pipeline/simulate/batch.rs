@@ -163,6 +163,11 @@ pub fn run_cases(
         .par_iter()
         .map(|c| {
             let r = run_one(cfg, c, inp, &surfaces);
+            if r.is_err() {
+                // a failed case must not leave an older run's results to be assembled as if current
+                let _ = std::fs::remove_file(case_summary_path(&inp.out, c));
+                let _ = std::fs::remove_file(traces_path(&inp.out, c));
+            }
             on_done(c, matches!(r, Ok(true)));
             (c.clone(), r.map_err(|e| e.to_string()))
         })
