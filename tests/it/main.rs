@@ -15,5 +15,6 @@ mod simulate_config;
 mod ring_dynamics;
 mod ring_pack;
 mod gas;
-mod readers;
+pub mod readers;
 mod analyse;
+mod simulate_batch;

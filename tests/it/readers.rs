@@ -12,7 +12,7 @@ use topo::tables::{self, column_f64, column_str, read_parquet};
 
 /// Ingest the shared 256² Gaussian sample and characterise its central 48² window (5 flow-factor levels,
 /// 8 contact levels): a pipeline run of about a second in release.
-fn pipeline_out(dir: &Path) -> PathBuf {
+pub fn pipeline_out(dir: &Path) -> PathBuf {
     let gauss = dir.join("gauss.npy");
     std::fs::copy(common::sample("synthetic/gauss_iso_256.npy"), &gauss).unwrap();
     std::fs::write(dir.join("gauss.json"), r#"{"dx_um": 1.0, "z_unit": "um"}"#).unwrap();
