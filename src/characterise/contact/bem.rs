@@ -12,9 +12,7 @@
 //! d is the separation between the mean plane of the undeformed rough surface and the mean plane of the
 //! deformed flat — which, in the elastic case, is also the mean gap (Persson's mean interfacial separation).
 //! Convolutions use one pre-planned complex FFT per direction, with two real rows packed into one complex
-//! row (a real-to-complex transform at half the cost), and reuse all workspace; the row and column
-//! transforms are split into contiguous blocks over rayon's threads (each element is computed the same way
-//! whatever the split, so results do not depend on the thread count).
+//! row (a real-to-complex transform at half the cost), and reuse all workspace.
 //!
 //! Solver. The constrained conjugate gradient of Polonsky & Keer 1999 minimises ½pᵀKp + pᵀ(d − z) over the
 //! admissible pressures; for a prescribed mean pressure d is the Lagrange multiplier (the gap is shifted to
@@ -28,7 +26,6 @@
 //! roughness.
 use super::ContactError;
 use crate::surface::HeightMap;
-use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
@@ -88,8 +85,7 @@ struct Conv {
     rows: Vec<Complex<f64>>,
     /// Half spectrum, transposed: nc columns of ny.
     cols: Vec<Complex<f64>>,
-    /// one FFT scratch buffer per parallel task
-    scratch: Vec<Vec<Complex<f64>>>,
+    scratch: Vec<Complex<f64>>,
     /// 2/(E'|q|)/(nx ny) on the transposed half spectrum, 0 at q = 0.
     kernel: Vec<f64>,
 }
@@ -130,9 +126,7 @@ impl Conv {
             col_inv,
             rows: vec![Complex::new(0.0, 0.0); pairs * nx],
             cols: vec![Complex::new(0.0, 0.0); nc * ny],
-            scratch: (0..rayon::current_num_threads().clamp(1, 8))
-                .map(|_| vec![Complex::new(0.0, 0.0); scratch_len])
-                .collect(),
+            scratch: vec![Complex::new(0.0, 0.0); scratch_len],
             kernel,
         }
     }
@@ -148,118 +142,82 @@ impl Conv {
         s
     }
 
-    /// dst = K ∗ src (row-major ny × nx real fields). The row transforms, the column transforms (with the
-    /// kernel product between the forward and inverse ones) and the (un)packing run on rayon's threads in
-    /// contiguous chunks, each chunk with its own scratch buffer.
+    /// dst = K ∗ src (row-major ny × nx real fields).
     fn apply(&mut self, src: &[f64], dst: &mut [f64]) {
         let (nx, ny, nc) = (self.nx, self.ny, self.nc);
         let pairs = ny.div_ceil(2);
-        let tasks = self.scratch.len();
-        // pack two real rows into one complex row
-        let rows_per = pairs.div_ceil(tasks).max(1);
-        self.rows
-            .par_chunks_mut(rows_per * nx)
-            .enumerate()
-            .for_each(|(t, chunk)| {
-                for (jj, row) in chunk.chunks_mut(nx).enumerate() {
-                    let j = t * rows_per + jj;
-                    let r0 = &src[2 * j * nx..(2 * j + 1) * nx];
-                    if 2 * j + 1 < ny {
-                        let r1 = &src[(2 * j + 1) * nx..(2 * j + 2) * nx];
-                        for c in 0..nx {
-                            row[c] = Complex::new(r0[c], r1[c]);
-                        }
-                    } else {
-                        for c in 0..nx {
-                            row[c] = Complex::new(r0[c], 0.0);
-                        }
-                    }
-                }
-            });
-        let fwd = &self.row_fwd;
-        self.rows
-            .par_chunks_mut(rows_per * nx)
-            .zip(self.scratch.par_iter_mut())
-            .for_each(|(chunk, scr)| fwd.process_with_scratch(chunk, scr));
-        // Unpack the two real rows' spectra: A_k = (X_k + X̄_{−k})/2, B_k = (X_k − X̄_{−k})/(2i), written
-        // transposed (each task owns a block of columns k).
-        let rows = &self.rows;
-        let cols_per = nc.div_ceil(tasks).max(1);
-        self.cols
-            .par_chunks_mut(cols_per * ny)
-            .enumerate()
-            .for_each(|(t, chunk)| {
-                let k0 = t * cols_per;
-                let kn = chunk.len() / ny;
-                for j in 0..pairs {
-                    for kk in 0..kn {
-                        let k = k0 + kk;
-                        let km = (nx - k) % nx;
-                        let xk = rows[j * nx + k];
-                        let xm = rows[j * nx + km].conj();
-                        chunk[kk * ny + 2 * j] = (xk + xm) * 0.5;
-                        if 2 * j + 1 < ny {
-                            let d = xk - xm;
-                            chunk[kk * ny + 2 * j + 1] = Complex::new(0.5 * d.im, -0.5 * d.re);
-                        }
-                    }
-                }
-            });
-        // column transforms with the kernel product in between, per block of columns
-        let (cf, ci, kernel) = (&self.col_fwd, &self.col_inv, &self.kernel);
-        self.cols
-            .par_chunks_mut(cols_per * ny)
-            .zip(kernel.par_chunks(cols_per * ny))
-            .zip(self.scratch.par_iter_mut())
-            .for_each(|((chunk, kern), scr)| {
-                cf.process_with_scratch(chunk, scr);
-                for (c, &k) in chunk.iter_mut().zip(kern) {
-                    *c *= k;
-                }
-                ci.process_with_scratch(chunk, scr);
-            });
-        // Repack X_k = A_k + i B_k over the full row (A_{nx−k} = Ā_k for real rows), per block of rows.
-        let cols = &self.cols;
-        self.rows
-            .par_chunks_mut(rows_per * nx)
-            .enumerate()
-            .for_each(|(t, chunk)| {
-                for (jj, row) in chunk.chunks_mut(nx).enumerate() {
-                    let j = t * rows_per + jj;
-                    for k in 0..nx {
-                        let (kk, conj) = if k < nc { (k, false) } else { (nx - k, true) };
-                        let mut a = cols[kk * ny + 2 * j];
-                        let mut b = if 2 * j + 1 < ny {
-                            cols[kk * ny + 2 * j + 1]
-                        } else {
-                            Complex::new(0.0, 0.0)
-                        };
-                        if conj {
-                            a = a.conj();
-                            b = b.conj();
-                        }
-                        row[k] = Complex::new(a.re - b.im, a.im + b.re);
-                    }
-                }
-            });
-        let inv = &self.row_inv;
-        self.rows
-            .par_chunks_mut(rows_per * nx)
-            .zip(self.scratch.par_iter_mut())
-            .for_each(|(chunk, scr)| inv.process_with_scratch(chunk, scr));
-        dst.par_chunks_mut(2 * nx)
-            .zip(self.rows.par_chunks(nx))
-            .for_each(|(d, row)| {
-                let (d0, d1) = d.split_at_mut(nx.min(d.len()));
+        for j in 0..pairs {
+            let r0 = &src[2 * j * nx..(2 * j + 1) * nx];
+            let row = &mut self.rows[j * nx..(j + 1) * nx];
+            if 2 * j + 1 < ny {
+                let r1 = &src[(2 * j + 1) * nx..(2 * j + 2) * nx];
                 for c in 0..nx {
-                    d0[c] = row[c].re;
+                    row[c] = Complex::new(r0[c], r1[c]);
                 }
-                if !d1.is_empty() {
-                    for c in 0..nx {
-                        d1[c] = row[c].im;
+            } else {
+                for c in 0..nx {
+                    row[c] = Complex::new(r0[c], 0.0);
+                }
+            }
+        }
+        self.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
+        // Unpack the two real rows' spectra: A_k = (X_k + X̄_{−k})/2, B_k = (X_k − X̄_{−k})/(2i), written
+        // transposed; blocks of BLOCK row pairs keep both the reads and the writes in cache.
+        const BLOCK: usize = 8;
+        for jb in (0..pairs).step_by(BLOCK) {
+            let je = (jb + BLOCK).min(pairs);
+            for k in 0..nc {
+                let km = (nx - k) % nx;
+                for j in jb..je {
+                    let xk = self.rows[j * nx + k];
+                    let xm = self.rows[j * nx + km].conj();
+                    self.cols[k * ny + 2 * j] = (xk + xm) * 0.5;
+                    if 2 * j + 1 < ny {
+                        let d = xk - xm;
+                        self.cols[k * ny + 2 * j + 1] = Complex::new(0.5 * d.im, -0.5 * d.re);
                     }
                 }
-            });
+            }
+        }
+        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
+        for (c, &k) in self.cols.iter_mut().zip(&self.kernel) {
+            *c *= k;
+        }
+        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
+        // Repack X_k = A_k + i B_k over the full row (A_{nx−k} = Ā_k for real rows).
+        for jb in (0..pairs).step_by(BLOCK) {
+            let je = (jb + BLOCK).min(pairs);
+            for k in 0..nx {
+                let (kk, conj) = if k < nc { (k, false) } else { (nx - k, true) };
+                for j in jb..je {
+                    let mut a = self.cols[kk * ny + 2 * j];
+                    let mut b = if 2 * j + 1 < ny {
+                        self.cols[kk * ny + 2 * j + 1]
+                    } else {
+                        Complex::new(0.0, 0.0)
+                    };
+                    if conj {
+                        a = a.conj();
+                        b = b.conj();
+                    }
+                    self.rows[j * nx + k] = Complex::new(a.re - b.im, a.im + b.re);
+                }
+            }
+        }
+        self.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
+        for j in 0..pairs {
+            let row = &self.rows[j * nx..(j + 1) * nx];
+            let d0 = &mut dst[2 * j * nx..(2 * j + 1) * nx];
+            for c in 0..nx {
+                d0[c] = row[c].re;
+            }
+            if 2 * j + 1 < ny {
+                let d1 = &mut dst[(2 * j + 1) * nx..(2 * j + 2) * nx];
+                for c in 0..nx {
+                    d1[c] = row[c].im;
+                }
+            }
+        }
     }
 }
 
