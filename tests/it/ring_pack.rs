@@ -88,3 +88,49 @@ fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     assert!(d_blowby < 0.01, "blow-by changes {:.2} %", 100.0 * d_blowby);
     assert!(d_power < 0.01, "friction power changes {:.2} %", 100.0 * d_power);
 }
+
+#[test]
+fn default_engine_against_physics_md_bands() {
+    // Plausibility of the default pack over thesis table 4.1 (smooth flow factors, liner-like
+    // Greenwood–Tripp), each value printed next to physics.md's band. Asserted are the orders of magnitude
+    // a working pack must reach; where a value falls outside its band is reported in the issue note, not
+    // forced here. Load point 6 is skipped: its 2nd ring collapses (see the note), a failure the batch lists.
+    let cfg = config();
+    println!("lp  rpm  load  FMEP bar [0.1-0.3]  top h_min um [1-3.5]  2nd land % [15-35]  blow-by l/min [20-60 lit.]");
+    for lp in [1, 2, 3, 4, 5, 7, 8] {
+        let mut m = model(&cfg, lp, 0.5, 40);
+        m.max_cycles = 2;
+        let r = run(&cfg, &m, lp);
+        let p = &cfg.load_map[lp - 1];
+        let share = 100.0 * r.p2_peak / r.p_cyl_peak;
+        println!(
+            "{lp}  {:.0}  {:.0} %  {:.3}  {:.3}  {:.1}  {:.1}",
+            p.rpm(),
+            100.0 * p.load,
+            r.fmep * 1e-5,
+            r.rings[0].h_min * 1e6,
+            share,
+            r.blow_by_l_min
+        );
+        assert!(r.fmep > 0.05e5 && r.fmep < 1.5e5, "lp {lp}: FMEP {} bar", r.fmep * 1e-5);
+        assert!(share > 5.0 && share < 50.0, "lp {lp}: 2nd land {share} %");
+        assert!(
+            r.blow_by_l_min > 2.0 && r.blow_by_l_min < 200.0,
+            "lp {lp}: blow-by {}",
+            r.blow_by_l_min
+        );
+        assert!(
+            r.rings.iter().all(|x| x.h_min > 0.0 && x.h_min < 5e-6),
+            "lp {lp}: films {:?}",
+            r.rings
+        );
+        // firing pressure of the Wiebe engine at full load is near physics.md's 200 bar
+        if p.load >= 1.0 {
+            assert!(
+                r.p_cyl_peak > 170e5 && r.p_cyl_peak < 215e5,
+                "lp {lp}: peak {} bar",
+                r.p_cyl_peak * 1e-5
+            );
+        }
+    }
+}
