@@ -3,7 +3,7 @@
 //! the way an analyst reads it.
 use std::path::PathBuf;
 use topo::pipeline::simulate::batch::{
-    assemble_summary, case_summary_path, run_cases, traces_path, BatchInputs, Case, Shard,
+    assemble_summary, case_summary_path, run_cases, trace_plot_path, traces_path, BatchInputs, Case, Shard,
 };
 use topo::pipeline::simulate::config::ModelConfig;
 
@@ -63,6 +63,10 @@ fn cases_skip_when_up_to_date_and_failures_are_listed() {
     assert_eq!(r1.failures.len(), 1);
     assert!(r1.failures[0].1.contains("no_such_surface"), "{}", r1.failures[0].1);
     assert!(traces_path(&out, &ok).exists() && case_summary_path(&out, &ok).exists());
+    for what in ["film", "friction", "land_pressure"] {
+        let svg = std::fs::read_to_string(trace_plot_path(&out, &ok, what)).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("load point 3"), "{what}");
+    }
     // unchanged inputs: skipped; force: redone
     let r2 = run_cases(&cfg, &[ok.clone()], &inputs, &|_, _| {}).unwrap();
     assert_eq!((r2.done.len(), r2.skipped.len()), (0, 1));

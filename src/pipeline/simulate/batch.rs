@@ -229,12 +229,87 @@ fn run_one(
     let result = simulate_case(cfg, surface, lp)?;
     let traces = traces_batch(&result, &c.surface, lp, cfg)?;
     tables::write_parquet_atomic(&traces_path(&inp.out, c), &traces)?;
+    write_trace_plots(&inp.out, c, &result)?;
     let row = SummaryRow::new(&result, surface, lp);
     let batch = summary_batch(&[row], cfg)?;
     let batch = with_metadata(batch, META_INPUT_HASH, hash);
     // summary last: its presence with the hash marks the case as complete
     tables::write_parquet_atomic(&summary_path, &batch)?;
     Ok(false)
+}
+
+/// Path of a case's crank-angle plot `what` (`film`, `friction`, `land_pressure`).
+pub fn trace_plot_path(out: &Path, c: &Case, what: &str) -> PathBuf {
+    out.join("plots")
+        .join("traces")
+        .join(&c.surface)
+        .join(format!("lp{}_{what}.svg", c.load_point))
+}
+
+/// Crank-angle plots of a case: minimum film and friction per ring, inter-ring pressures.
+fn write_trace_plots(out: &Path, c: &Case, r: &crate::physics::ring_pack::RingPackResult) -> Result<()> {
+    use crate::plot::{LinePlot, Series};
+    let per_ring = |f: &dyn Fn(&crate::physics::ring_pack::RingTrace) -> f64| -> Vec<Series> {
+        r.rings
+            .iter()
+            .enumerate()
+            .map(|(i, ring)| Series {
+                label: format!("{} ring", ring.name),
+                points: r.trace.iter().map(|t| (t.crank_angle_deg, f(&t.rings[i]))).collect(),
+                markers: false,
+            })
+            .collect()
+    };
+    let lands = |k: usize, name: &str| Series {
+        label: name.to_string(),
+        points: r
+            .trace
+            .iter()
+            .map(|t| (t.crank_angle_deg, t.p_lands[k] * 1e-5))
+            .collect(),
+        markers: false,
+    };
+    let title = |what: &str| format!("{what}: surface {}, load point {}", c.surface, c.load_point);
+    let plots = [
+        (
+            "film",
+            LinePlot {
+                title: title("Minimum film"),
+                x_label: "crank angle [deg], 0 = firing TDC".into(),
+                y_label: "h_min [um]".into(),
+                series: per_ring(&|t| t.h_min * 1e6),
+                log_y: false,
+            },
+        ),
+        (
+            "friction",
+            LinePlot {
+                title: title("Friction force"),
+                x_label: "crank angle [deg], 0 = firing TDC".into(),
+                y_label: "friction on the ring [N], + toward the crank".into(),
+                series: per_ring(&|t| t.friction),
+                log_y: false,
+            },
+        ),
+        (
+            "land_pressure",
+            LinePlot {
+                title: title("Inter-ring pressures"),
+                x_label: "crank angle [deg], 0 = firing TDC".into(),
+                y_label: "absolute pressure [bar]".into(),
+                series: vec![lands(1, "2nd land"), lands(2, "3rd land")],
+                log_y: false,
+            },
+        ),
+    ];
+    for (what, plot) in plots {
+        let svg = plot.to_svg().map_err(|e| Error::Case {
+            case: c.label(),
+            detail: format!("plot {what}: {e}"),
+        })?;
+        tables::write_bytes_atomic(&trace_plot_path(out, c, what), svg.as_bytes())?;
+    }
+    Ok(())
 }
 
 fn with_metadata(batch: RecordBatch, key: &str, value: String) -> RecordBatch {
