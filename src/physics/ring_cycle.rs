@@ -243,6 +243,9 @@ pub struct RingFilm {
 /// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
 pub const MAX_SUBSTEPS: usize = 16;
 
+/// Minimum film of a collapsed ring (net radial load inward), m: the face is off the liner.
+pub const COLLAPSED_GAP: f64 = 10e-6;
+
 /// Conditions of one ring step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RingConditions {
@@ -434,6 +437,16 @@ impl RingFilm {
             self.n_last = 0;
             return Ok((self.solver.outputs(&inp), info.iterations, 1));
         };
+        // Radial collapse: when the gas below the ring's face exceeds what the groove gas and the tension
+        // push outward, no film load balances the ring and it leaves the liner; it is held at an open gap
+        // (no contact, the film only carries the gas pressure drop) until the load turns outward again.
+        if inp.load.is_some_and(|w| w <= 0.0) {
+            self.solver.set_offset(self.solver.offset().max(COLLAPSED_GAP));
+            let open = FilmInput { load: None, ..inp };
+            let info = self.solver.solve(&open, params)?;
+            self.n_last = 0;
+            return Ok((self.solver.outputs(&open), info.iterations, 1));
+        }
         // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
         let off0 = self.solver.offset();
         self.p_cur.copy_from_slice(self.solver.pressure());
@@ -457,7 +470,7 @@ impl RingFilm {
         std::mem::swap(&mut self.th_prev, &mut self.th_cur);
         let (out, iters, subs) = match first {
             Ok(info) => (self.solver.outputs(&inp), info.iterations, 1),
-            Err(err @ ReynoldsError::NotConverged { .. }) => {
+            Err(err @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. })) => {
                 self.solver.restore_start();
                 self.solver.set_offset(off0);
                 self.solver.set_state(&self.p_prev, &self.th_prev);
