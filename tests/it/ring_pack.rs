@@ -134,3 +134,71 @@ fn default_engine_against_physics_md_bands() {
         }
     }
 }
+
+#[test]
+fn a_ring_whose_radial_load_turns_inward_collapses_and_returns() {
+    use topo::physics::reynolds::{GapProfile, ReynoldsParams, Supply};
+    use topo::physics::ring_cycle::{RingConditions, RingFilm, COLLAPSED_GAP};
+    // Top-ring face and tension; the gas below the face above the groove gas by 10 bar gives a radial load
+    // (p_behind - p_below) b + 2F_t/D = -3900 + 460 N/m < 0: no film can hold the ring on the liner.
+    let b = 3.9e-3;
+    let profile = GapProfile::from_fn(60, b, |x| 8e-6 * ((x - 0.5 * b) / (0.5 * b)).powi(2)).unwrap();
+    let mut ring = RingFilm::new(profile, 460.0, 1e-6);
+    let gt = contact();
+    let cached = CachedContact::new(&gt, 0.4e-6);
+    let params = ReynoldsParams {
+        tol: 1e-8,
+        max_iter: 60,
+        ..Default::default()
+    };
+    let cond = |p_below: f64, p_behind: f64| RingConditions {
+        liner_speed: 5.0,
+        p_above: 20e5,
+        p_below,
+        p_behind,
+        mu: 0.01,
+        supply_top: Supply::Flooded,
+        supply_bottom: Supply::Flooded,
+        tilt: 0.0,
+        extra_load: 0.0,
+    };
+    let dt = 2e-5;
+    let seated = cond(10e5, 20e5);
+    ring.start(&seated, dt, 0.4e-6, &Smooth, &cached, &params).unwrap();
+    let (o, _) = ring
+        .step(&seated, Some(dt), 0.4e-6, 0.1, &Smooth, &cached, &params)
+        .unwrap();
+    assert!(o.h_min < 3e-6, "seated film {}", o.h_min);
+    let collapsed = cond(30e5, 20e5);
+    let (o, _) = ring
+        .step(&collapsed, Some(dt), 0.4e-6, 0.1, &Smooth, &cached, &params)
+        .unwrap();
+    assert!(o.h_min >= COLLAPSED_GAP * (1.0 - 1e-12), "collapsed film {}", o.h_min);
+    // Greenwood–Tripp at 25 sigma: the Gaussian tail, ~1e-137 N/m, i.e. no contact
+    assert!(
+        o.load_asperity < 1e-9,
+        "contact once collapsed: {} N/m",
+        o.load_asperity
+    );
+    // the load turns outward again: the ring comes back (squeeze, while the emptied gap refills) and ends
+    // on the film of an identical ring that never collapsed (same steady state, within 1 %)
+    let mut reference = RingFilm::new(
+        GapProfile::from_fn(60, b, |x| 8e-6 * ((x - 0.5 * b) / (0.5 * b)).powi(2)).unwrap(),
+        460.0,
+        1e-6,
+    );
+    reference.start(&seated, dt, 0.4e-6, &Smooth, &cached, &params).unwrap();
+    let steady = |r: &mut RingFilm| {
+        let mut h = 0.0;
+        for _ in 0..400 {
+            h = r
+                .step(&seated, Some(10.0 * dt), 0.4e-6, 0.1, &Smooth, &cached, &params)
+                .unwrap()
+                .0
+                .h_min;
+        }
+        h
+    };
+    let (h_back, h_ref) = (steady(&mut ring), steady(&mut reference));
+    assert!((h_back - h_ref).abs() <= 0.01 * h_ref, "{h_back} vs {h_ref}");
+}
