@@ -75,6 +75,27 @@ fn stamp(out: &Path, stage: &str, hash: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Run a stage unless its stamp matches `hash` and its outputs exist (or `--force`); stamp it on success.
+fn run_stage(
+    a: &Args,
+    stage: &str,
+    hash: &str,
+    outputs: &[&str],
+    run: impl FnOnce() -> anyhow::Result<ExitCode>,
+) -> anyhow::Result<ExitCode> {
+    if !a.force && up_to_date(&a.out, stage, hash, outputs) {
+        if !a.quiet {
+            println!("{stage}: up to date");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let code = run()?;
+    if code == ExitCode::SUCCESS {
+        stamp(&a.out, stage, hash)?;
+    }
+    Ok(code)
+}
+
 /// synth (if needed) -> ingest -> characterise, each skipped when its inputs are unchanged. Returns the
 /// worst exit code.
 fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
@@ -100,47 +121,33 @@ fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
     let mut scans = topo::pipeline::ingest::collect_inputs(std::slice::from_ref(&a.surfaces_dir))?;
     scans.sort();
     let ingest_cfg = PathBuf::from("pipelines/ingest.toml");
-    let ingest_hash = hash_files(&[scans.clone(), vec![ingest_cfg]].concat());
-    if a.force || !up_to_date(&a.out, "ingest", &ingest_hash, &["surfaces.parquet"]) {
-        let code = ingest::run(ingest::Args {
+    let ingest_hash = hash_files(&[scans, vec![ingest_cfg]].concat());
+    let code = run_stage(a, "ingest", &ingest_hash, &["surfaces.parquet"], || {
+        ingest::run(ingest::Args {
             inputs: vec![a.surfaces_dir.clone()],
             config: None,
             lc: None,
             spacing: None,
             out: a.out.clone(),
             quiet: a.quiet,
-        })?;
-        if code == ExitCode::SUCCESS {
-            stamp(&a.out, "ingest", &ingest_hash)?;
-        } else {
-            worst = code;
-        }
-    } else if !a.quiet {
-        println!("ingest: up to date");
+        })
+    })?;
+    if code != ExitCode::SUCCESS {
+        worst = code;
     }
     let char_cfg = PathBuf::from("pipelines/characterise.toml");
     let char_hash = hash_files(&[a.out.join(".stamps").join("ingest"), char_cfg.clone()]);
-    if a.force
-        || !up_to_date(
-            &a.out,
-            "characterise",
-            &char_hash,
-            &["flow_factors.parquet", "contact_curves.parquet"],
-        )
-    {
-        let code = characterise::run(characterise::Args {
-            config: char_cfg,
+    let outputs = ["flow_factors.parquet", "contact_curves.parquet"];
+    let code = run_stage(a, "characterise", &char_hash, &outputs, || {
+        characterise::run(characterise::Args {
+            config: char_cfg.clone(),
             surfaces: vec![],
             out: a.out.clone(),
             quiet: a.quiet,
-        })?;
-        if code == ExitCode::SUCCESS {
-            stamp(&a.out, "characterise", &char_hash)?;
-        } else {
-            worst = code;
-        }
-    } else if !a.quiet {
-        println!("characterise: up to date");
+        })
+    })?;
+    if code != ExitCode::SUCCESS {
+        worst = code;
     }
     Ok(worst)
 }

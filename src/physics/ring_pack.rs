@@ -539,7 +539,8 @@ pub fn run_ring_pack(
             let z = model.crank.position(phi);
             let v = model.crank.velocity(phi);
             let accel = model.crank.acceleration(phi);
-            let gstep = gas.step(dt, &gas_inputs(phi, lift, gaps_at(z))).map_err(gas_err(phi))?;
+            let gaps = gaps_at(z);
+            let gstep = gas.step(dt, &gas_inputs(phi, lift, gaps)).map_err(gas_err(phi))?;
             let p = gstep.pressures;
             let down = v > 0.0;
             let mut rt = [RingTrace {
@@ -738,7 +739,7 @@ pub fn run_ring_pack(
             // standing on the 2nd land.
             let blow = BlowUp {
                 factor: model.blow_up_factor,
-                gap_area: gaps_at(z)[0] * model.gas_geometry.end_gap_height[0],
+                gap_area: gaps[0] * model.gas_geometry.end_gap_height[0],
                 face_width: model.rings[0].height,
             };
             let mu_top = model.lubricant.mu(t_liner_ring(0, z), 0.0);
