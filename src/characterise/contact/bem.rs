@@ -83,7 +83,7 @@ struct Conv {
     col_inv: Arc<dyn Fft<f64>>,
     /// ceil(ny/2) packed rows of nx.
     rows: Vec<Complex<f64>>,
-    /// Half spectrum, transposed: nc columns of ny.
+    /// One block of the half spectrum's columns ([`COL_BLOCK`] columns of ny).
     cols: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
     /// 2/(E'|q|)/(nx ny) on the transposed half spectrum, 0 at q = 0.
@@ -125,7 +125,7 @@ impl Conv {
             col_fwd,
             col_inv,
             rows: vec![Complex::new(0.0, 0.0); pairs * nx],
-            cols: vec![Complex::new(0.0, 0.0); nc * ny],
+            cols: vec![Complex::new(0.0, 0.0); COL_BLOCK.min(nc) * ny],
             scratch: vec![Complex::new(0.0, 0.0); scratch_len],
             kernel,
         }
@@ -143,6 +143,12 @@ impl Conv {
     }
 
     /// dst = K ∗ src (row-major ny × nx real fields).
+    ///
+    /// Memory traffic, not arithmetic, bounds this on grids past the L2 cache, so each field is streamed
+    /// as few times as possible: a pair of real rows is packed and transformed while it is in cache; the
+    /// column transforms, the kernel product and the inverse column transforms run on blocks of
+    /// [`COL_BLOCK`] columns gathered from and scattered back to the row spectra in place; the inverse row
+    /// transform is unpacked into `dst` straight away.
     fn apply(&mut self, src: &[f64], dst: &mut [f64]) {
         let (nx, ny, nc) = (self.nx, self.ny, self.nc);
         let pairs = ny.div_ceil(2);
@@ -151,74 +157,198 @@ impl Conv {
             let row = &mut self.rows[j * nx..(j + 1) * nx];
             if 2 * j + 1 < ny {
                 let r1 = &src[(2 * j + 1) * nx..(2 * j + 2) * nx];
-                for c in 0..nx {
-                    row[c] = Complex::new(r0[c], r1[c]);
+                for ((x, &a), &b) in row.iter_mut().zip(r0).zip(r1) {
+                    *x = Complex::new(a, b);
                 }
             } else {
-                for c in 0..nx {
-                    row[c] = Complex::new(r0[c], 0.0);
+                for (x, &a) in row.iter_mut().zip(r0) {
+                    *x = Complex::new(a, 0.0);
                 }
             }
+            self.row_fwd.process_with_scratch(row, &mut self.scratch);
         }
-        self.row_fwd.process_with_scratch(&mut self.rows, &mut self.scratch);
-        // Unpack the two real rows' spectra: A_k = (X_k + X̄_{−k})/2, B_k = (X_k − X̄_{−k})/(2i), written
-        // transposed; blocks of BLOCK row pairs keep both the reads and the writes in cache.
-        const BLOCK: usize = 8;
-        for jb in (0..pairs).step_by(BLOCK) {
-            let je = (jb + BLOCK).min(pairs);
-            for k in 0..nc {
-                let km = (nx - k) % nx;
-                for j in jb..je {
-                    let xk = self.rows[j * nx + k];
-                    let xm = self.rows[j * nx + km].conj();
-                    self.cols[k * ny + 2 * j] = (xk + xm) * 0.5;
+        for k0 in (0..nc).step_by(COL_BLOCK) {
+            let k1 = (k0 + COL_BLOCK).min(nc);
+            let cols = &mut self.cols[..(k1 - k0) * ny];
+            // Unpack the two real rows' spectra, A_k = (X_k + X̄_{−k})/2 and B_k = (X_k − X̄_{−k})/(2i), as
+            // columns.
+            for j in 0..pairs {
+                let row = &self.rows[j * nx..(j + 1) * nx];
+                for k in k0..k1 {
+                    let xk = row[k];
+                    let xm = row[(nx - k) % nx].conj();
+                    let col = &mut cols[(k - k0) * ny..(k - k0 + 1) * ny];
+                    col[2 * j] = (xk + xm) * 0.5;
                     if 2 * j + 1 < ny {
                         let d = xk - xm;
-                        self.cols[k * ny + 2 * j + 1] = Complex::new(0.5 * d.im, -0.5 * d.re);
+                        col[2 * j + 1] = Complex::new(0.5 * d.im, -0.5 * d.re);
                     }
                 }
             }
-        }
-        self.col_fwd.process_with_scratch(&mut self.cols, &mut self.scratch);
-        for (c, &k) in self.cols.iter_mut().zip(&self.kernel) {
-            *c *= k;
-        }
-        self.col_inv.process_with_scratch(&mut self.cols, &mut self.scratch);
-        // Repack X_k = A_k + i B_k over the full row (A_{nx−k} = Ā_k for real rows).
-        for jb in (0..pairs).step_by(BLOCK) {
-            let je = (jb + BLOCK).min(pairs);
-            for k in 0..nx {
-                let (kk, conj) = if k < nc { (k, false) } else { (nx - k, true) };
-                for j in jb..je {
-                    let mut a = self.cols[kk * ny + 2 * j];
-                    let mut b = if 2 * j + 1 < ny {
-                        self.cols[kk * ny + 2 * j + 1]
+            self.col_fwd.process_with_scratch(cols, &mut self.scratch);
+            for (c, &kv) in cols.iter_mut().zip(&self.kernel[k0 * ny..k1 * ny]) {
+                *c *= kv;
+            }
+            self.col_inv.process_with_scratch(cols, &mut self.scratch);
+            // Repack X_k = A_k + i B_k, and X_{nx−k} from Ā_k, B̄_k (real rows).
+            for j in 0..pairs {
+                let row = &mut self.rows[j * nx..(j + 1) * nx];
+                for k in k0..k1 {
+                    let col = &cols[(k - k0) * ny..(k - k0 + 1) * ny];
+                    let a = col[2 * j];
+                    let b = if 2 * j + 1 < ny {
+                        col[2 * j + 1]
                     } else {
                         Complex::new(0.0, 0.0)
                     };
-                    if conj {
-                        a = a.conj();
-                        b = b.conj();
+                    row[k] = Complex::new(a.re - b.im, a.im + b.re);
+                    let km = (nx - k) % nx;
+                    if km != k {
+                        row[km] = Complex::new(a.re + b.im, b.re - a.im);
                     }
-                    self.rows[j * nx + k] = Complex::new(a.re - b.im, a.im + b.re);
                 }
             }
         }
-        self.row_inv.process_with_scratch(&mut self.rows, &mut self.scratch);
         for j in 0..pairs {
-            let row = &self.rows[j * nx..(j + 1) * nx];
+            let row = &mut self.rows[j * nx..(j + 1) * nx];
+            self.row_inv.process_with_scratch(row, &mut self.scratch);
             let d0 = &mut dst[2 * j * nx..(2 * j + 1) * nx];
-            for c in 0..nx {
-                d0[c] = row[c].re;
+            for (d, x) in d0.iter_mut().zip(row.iter()) {
+                *d = x.re;
             }
             if 2 * j + 1 < ny {
                 let d1 = &mut dst[(2 * j + 1) * nx..(2 * j + 2) * nx];
-                for c in 0..nx {
-                    d1[c] = row[c].im;
+                for (d, x) in d1.iter_mut().zip(row.iter()) {
+                    *d = x.im;
                 }
             }
         }
     }
+}
+
+/// Columns of the half spectrum transformed together: 8 columns of 512 are 64 KiB, inside the L2 cache.
+const COL_BLOCK: usize = 8;
+
+/// Independent partial sums per grid pass, so the compiler can keep them in SIMD lanes.
+const LANES: usize = 4;
+
+/// Run `body(i, lane)` over 0..n in blocks of [`LANES`] (the remainder on lane 0).
+#[inline(always)]
+fn for_lanes(n: usize, mut body: impl FnMut(usize, usize)) {
+    let full = n / LANES * LANES;
+    for b in (0..full).step_by(LANES) {
+        for l in 0..LANES {
+            body(b + l, l);
+        }
+    }
+    for i in full..n {
+        body(i, 0);
+    }
+}
+
+/// CG pass 1: p ← s p, and u ← s(u − τ r) when `DEFERRED` (the update of the last step, skipped after an
+/// exact convolution), then g = u − z + d_ref. Returns (number of free points, Σ_free g, Σ_free g²) over the
+/// free set 0 < p < H.
+#[allow(clippy::too_many_arguments)]
+fn pass_gap<const DEFERRED: bool>(
+    p: &mut [f64],
+    u: &mut [f64],
+    z: &[f64],
+    r: &[f64],
+    g: &mut [f64],
+    scale: f64,
+    tau: f64,
+    d_ref: f64,
+    cap: f64,
+) -> (f64, f64, f64) {
+    let n = p.len();
+    let (u, z, g) = (&mut u[..n], &z[..n], &mut g[..n]);
+    let r = if DEFERRED { &r[..n] } else { &r[..0] };
+    let (mut nf, mut s1, mut s2) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for_lanes(n, |i, l| {
+        let pv = p[i] * scale;
+        p[i] = pv;
+        let uv = if DEFERRED { scale * (u[i] - tau * r[i]) } else { u[i] };
+        u[i] = uv;
+        let gv = uv - z[i] + d_ref;
+        g[i] = gv;
+        let m = if pv > 0.0 && pv < cap { 1.0 } else { 0.0 };
+        nf[l] += m;
+        s1[l] += m * gv;
+        s2[l] += m * gv * gv;
+    });
+    (nf.iter().sum(), s1.iter().sum(), s2.iter().sum())
+}
+
+/// Σ_free (g + δ)², exactly (the fallback when the shifted-moment formula would cancel).
+fn free_square_sum(g: &[f64], p: &[f64], delta: f64, cap: f64) -> f64 {
+    let n = g.len();
+    let p = &p[..n];
+    let mut acc = [0.0; LANES];
+    for_lanes(n, |i, l| {
+        let gv = g[i] + delta;
+        acc[l] += if p[i] > 0.0 && p[i] < cap { gv * gv } else { 0.0 };
+    });
+    acc.iter().sum()
+}
+
+/// CG pass 2 with the gap g + δ: the conjugate direction t ← [free]·(g + δ + β t) and the squared KKT
+/// violations on the bounds (g + δ < 0 where p = 0, > 0 where p = H). Returns (Σ (g + δ) t, Σ t, Σ violation²).
+fn pass_direction(t: &mut [f64], g: &[f64], p: &[f64], delta: f64, beta: f64, cap: f64) -> (f64, f64, f64) {
+    let n = t.len();
+    let (g, p) = (&g[..n], &p[..n]);
+    let (mut gt, mut ts, mut rb) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for_lanes(n, |i, l| {
+        let (gv, pv) = (g[i] + delta, p[i]);
+        let free = pv > 0.0 && pv < cap;
+        let tv = if free { gv + beta * t[i] } else { 0.0 };
+        t[i] = tv;
+        gt[l] += gv * tv;
+        ts[l] += tv;
+        let bound = (pv <= 0.0 && gv < 0.0) || (pv >= cap && gv > 0.0);
+        rb[l] += if bound { gv * gv } else { 0.0 };
+    });
+    (gt.iter().sum(), ts.iter().sum(), rb.iter().sum())
+}
+
+/// CG pass 3: returns (Σ_free r, Σ r t); t vanishes off the free set.
+fn pass_products(r: &[f64], t: &[f64], p: &[f64], cap: f64) -> (f64, f64) {
+    let n = r.len();
+    let (t, p) = (&t[..n], &p[..n]);
+    let (mut rs, mut rt) = ([0.0; LANES], [0.0; LANES]);
+    for_lanes(n, |i, l| {
+        rs[l] += if p[i] > 0.0 && p[i] < cap { r[i] } else { 0.0 };
+        rt[l] += r[i] * t[i];
+    });
+    (rs.iter().sum(), rt.iter().sum())
+}
+
+/// CG pass 4: p ← clamp(p − τ t, 0, H), then re-activation of violated bounds (Polonsky & Keer step 7) with
+/// the gap g + δ: a point at p = 0 with a negative gap gets p = −τ g, one at p = H with a positive gap gets
+/// H − τ g. Off the free set t = 0 and p already lies in [0, H], so the projected step leaves it unchanged.
+/// Returns (Σ p, any point re-activated, any step clamped).
+fn pass_step(p: &mut [f64], t: &[f64], g: &[f64], delta: f64, tau: f64, cap: f64) -> (f64, bool, bool) {
+    let n = p.len();
+    let (t, g) = (&t[..n], &g[..n]);
+    let mut ps = [0.0; LANES];
+    let (mut reactivated, mut clamped) = (false, false);
+    for_lanes(n, |i, l| {
+        let q = p[i] - tau * t[i];
+        let mut pv = q.clamp(0.0, cap);
+        clamped |= pv != q;
+        let gv = g[i] + delta;
+        let open = pv <= 0.0 && gv < 0.0;
+        let release = pv >= cap && gv > 0.0;
+        if open {
+            pv = (-tau * gv).min(cap);
+        } else if release {
+            pv = (cap - tau * gv).max(0.0);
+        }
+        reactivated |= open | release;
+        p[i] = pv;
+        ps[l] += pv;
+    });
+    (ps.iter().sum(), reactivated, clamped)
 }
 
 /// What a level prescribes.
@@ -248,7 +378,6 @@ pub struct BemContact {
     g: Vec<f64>,
     t: Vec<f64>,
     r: Vec<f64>,
-    free: Vec<bool>,
     /// d of the last solved level
     last_d: f64,
 }
@@ -336,7 +465,6 @@ impl BemContact {
             g: vec![0.0; len],
             t: vec![0.0; len],
             r: vec![0.0; len],
-            free: vec![false; len],
             last_d: f64::NAN,
         })
     }
@@ -602,63 +730,86 @@ impl BemContact {
     }
 
     /// The constrained conjugate gradient (Polonsky & Keer 1999) with an optional upper bound.
+    ///
+    /// The loop is bound by memory traffic, so an iteration streams the fields four times besides its one
+    /// convolution: (1) the gap, fused with the deferred update of the last step, (2) the direction and
+    /// residual, (3) the inner products with K t, (4) the projected step. The gap is stored shifted by the
+    /// last d (d_ref), so the new multiplier is a small correction δ applied on the fly, and Σ_free(g + δ)²
+    /// follows from the shifted moments without a pass of its own.
     fn run(&mut self, target: Target) -> Result<BemLevel, ContactError> {
         let cap = self.opts.hardness.unwrap_or(f64::INFINITY);
-        let len = self.p.len();
-        let n = len as f64;
+        let n = self.p.len() as f64;
         let mut conjugate = false;
         let mut g_old = 1.0;
         self.t.iter_mut().for_each(|v| *v = 0.0);
         let mut it = 0usize;
-        // u = K p is updated in place (u ← s(u − τ K t)) after steps that changed no bound, saving one of the
-        // two convolutions per iteration; it is recomputed exactly after any other step and before accepting.
-        let mut u_valid = false;
-        let mut u_incremental = false;
+        // The last step's update of p ← s p (load rescaling) is deferred to the next gap pass, and so is
+        // u ← s(u − τ K t) after a step that changed no bound: that saves the second convolution of the
+        // iteration. u is recomputed exactly (K p) after any other step and before a level is accepted.
+        let mut scale = 1.0;
+        let mut step_u: Option<f64> = None;
+        let mut d_ref = match target {
+            Target::Separation(d) => d,
+            Target::Pressure(_) if self.last_d.is_finite() => self.last_d,
+            Target::Pressure(_) => 0.0,
+        };
         loop {
-            if !u_valid {
-                self.conv.apply(&self.p, &mut self.u);
-                u_incremental = false;
-            }
-            u_valid = false;
-            let mut nfree = 0usize;
-            let mut gfree = 0.0;
-            let mut min_open = f64::INFINITY;
-            for i in 0..len {
-                let g = self.u[i] - self.z[i];
-                self.g[i] = g;
-                let f = self.p[i] > 0.0 && self.p[i] < cap;
-                self.free[i] = f;
-                if f {
-                    nfree += 1;
-                    gfree += g;
+            let u_incremental = step_u.is_some();
+            let (nfree, s1, s2) = match step_u.take() {
+                Some(tau) => pass_gap::<true>(
+                    &mut self.p,
+                    &mut self.u,
+                    &self.z,
+                    &self.r,
+                    &mut self.g,
+                    scale,
+                    tau,
+                    d_ref,
+                    cap,
+                ),
+                None => {
+                    if scale != 1.0 {
+                        self.p.iter_mut().for_each(|v| *v *= scale);
+                    }
+                    self.conv.apply(&self.p, &mut self.u);
+                    pass_gap::<false>(
+                        &mut self.p,
+                        &mut self.u,
+                        &self.z,
+                        &self.r,
+                        &mut self.g,
+                        1.0,
+                        0.0,
+                        d_ref,
+                        cap,
+                    )
                 }
-                min_open = min_open.min(g);
-            }
-            let d = match target {
-                Target::Separation(d) => d,
-                // Lagrange multiplier of the load constraint: zero mean gap on the contact set.
-                Target::Pressure(_) if nfree > 0 => -gfree / nfree as f64,
-                Target::Pressure(_) => -min_open,
             };
-            let mut res2 = 0.0;
-            let mut gg = 0.0;
-            for i in 0..len {
-                let g = self.g[i] + d;
-                self.g[i] = g;
-                if self.free[i] {
-                    gg += g * g;
-                } else if (self.p[i] <= 0.0 && g < 0.0) || (self.p[i] >= cap && g > 0.0) {
-                    res2 += g * g;
-                }
+            scale = 1.0;
+            let delta = match target {
+                Target::Separation(_) => 0.0,
+                // Lagrange multiplier of the load constraint: zero mean gap on the contact set.
+                Target::Pressure(_) if nfree > 0.0 => -s1 / nfree,
+                Target::Pressure(_) => -self.g.iter().copied().fold(f64::INFINITY, f64::min),
+            };
+            // Σ_free (g + δ)² = S₂ + 2δS₁ + n_free δ²; recomputed exactly where that would lose more than
+            // six digits to cancellation.
+            let mut gg = (s2 + 2.0 * delta * s1 + nfree * delta * delta).max(0.0);
+            if gg < 1e-6 * s2 {
+                gg = free_square_sum(&self.g, &self.p, delta, cap);
             }
+            let beta = if conjugate { gg / g_old } else { 0.0 };
+            let (num, tsum, res2) = pass_direction(&mut self.t, &self.g, &self.p, delta, beta, cap);
+            let d = d_ref + delta;
             let residual = ((res2 + gg) / n).sqrt() / self.z_rms;
             if residual < self.opts.tol {
                 if u_incremental {
-                    self.conv.apply(&self.p, &mut self.u);
-                    u_valid = true;
-                    u_incremental = false;
+                    // Accept only on the exact u = K p; the direction just built is discarded.
+                    conjugate = false;
+                    d_ref = d;
                     continue;
                 }
+                self.g.iter_mut().for_each(|v| *v += delta);
                 self.last_d = d;
                 return Ok(self.level(d, cap, it, residual));
             }
@@ -673,87 +824,38 @@ impl BemContact {
                 });
             }
             it += 1;
-            // Conjugate direction on the free set.
-            let beta = if conjugate { gg / g_old } else { 0.0 };
             g_old = gg;
-            for i in 0..len {
-                self.t[i] = if self.free[i] {
-                    self.g[i] + beta * self.t[i]
-                } else {
-                    0.0
-                };
-            }
             self.conv.apply(&self.t, &mut self.r);
-            let mut rbar = 0.0;
-            if let Target::Pressure(_) = target {
-                if nfree > 0 {
-                    for i in 0..len {
-                        if self.free[i] {
-                            rbar += self.r[i];
-                        }
-                    }
-                    rbar /= nfree as f64;
-                    self.r.iter_mut().for_each(|v| *v -= rbar);
-                }
-            }
-            let (mut num, mut den) = (0.0, 0.0);
-            for i in 0..len {
-                if self.free[i] {
-                    num += self.g[i] * self.t[i];
-                    den += self.r[i] * self.t[i];
-                }
-            }
-            let tau = if den > 0.0 && nfree > 0 {
+            // For a prescribed load the direction is K t minus its mean over the free set (the multiplier's
+            // share), so the curvature is Σ r t − r̄ Σ t.
+            let (rsum, rt) = pass_products(&self.r, &self.t, &self.p, cap);
+            let rbar = match target {
+                Target::Pressure(_) if nfree > 0.0 => rsum / nfree,
+                _ => 0.0,
+            };
+            let den = rt - rbar * tsum;
+            let tau = if den > 0.0 && nfree > 0.0 {
                 num / den
             } else {
                 1.0 / self.kdiag
             };
-            // Step, projection onto [0, H], and re-activation of violated bounds (PK step 7).
-            let mut reactivated = false;
-            let mut clamped = false;
-            let mut psum = 0.0;
-            for i in 0..len {
-                let mut p = self.p[i];
-                if self.free[i] {
-                    let q = p - tau * self.t[i];
-                    p = q.clamp(0.0, cap);
-                    clamped |= p != q;
-                }
-                let g = self.g[i];
-                if p <= 0.0 && g < 0.0 {
-                    p = (-tau * g).min(cap);
-                    reactivated = true;
-                } else if p >= cap && g > 0.0 {
-                    p = (cap - tau * g).max(0.0);
-                    reactivated = true;
-                }
-                self.p[i] = p;
-                psum += p;
-            }
+            let (psum, reactivated, clamped) = pass_step(&mut self.p, &self.t, &self.g, delta, tau, cap);
+            d_ref = d;
             conjugate = !reactivated;
             let linear = !reactivated && !clamped;
             match target {
                 Target::Pressure(pm) if cap.is_infinite() => {
                     if psum > 0.0 {
-                        let s = pm * n / psum;
-                        self.p.iter_mut().for_each(|v| *v *= s);
+                        scale = pm * n / psum;
                         if linear {
-                            for i in 0..len {
-                                self.u[i] = s * (self.u[i] - tau * (self.r[i] + rbar));
-                            }
-                            u_valid = true;
-                            u_incremental = true;
+                            step_u = Some(tau);
                         }
                     }
                 }
                 Target::Pressure(pm) => self.rescale(pm, cap),
                 Target::Separation(_) => {
                     if linear {
-                        for i in 0..len {
-                            self.u[i] -= tau * self.r[i];
-                        }
-                        u_valid = true;
-                        u_incremental = true;
+                        step_u = Some(tau);
                     }
                 }
             }
@@ -782,6 +884,62 @@ impl BemContact {
             mean_gap: gap / n,
             iterations,
             residual,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed, blocked FFT convolution equals the direct sum u_i = Σ_j K(x_i − x_j) p_j with the kernel
+    /// taken by an O(N²) inverse DFT of the same K̂(q), on odd and even shapes and on more columns than one
+    /// block, so every packing and unpacking branch is exercised.
+    #[test]
+    fn convolution_matches_the_direct_periodic_sum() {
+        use std::f64::consts::PI;
+        for &(ny, nx) in &[(5usize, 7usize), (6, 4), (9, 20), (10, 33), (3, 2)] {
+            let (lx, ly, e) = (nx as f64 * 1e-6, ny as f64 * 1.3e-6, 2e11);
+            let mut conv = Conv::new(nx, ny, lx, ly, e);
+            let src: Vec<f64> = (0..nx * ny).map(|i| ((i * 7919) % 97) as f64 - 48.0).collect();
+            let mut dst = vec![0.0; nx * ny];
+            conv.apply(&src, &mut dst);
+            // Spatial kernel k(m, l) = (1/N) Σ_q K̂(q) e^{i q·x}, K̂ = 2/(E'|q|), K̂(0) = 0 (Stanley & Kato 1997).
+            let n = (nx * ny) as f64;
+            let mut kern = vec![0.0; nx * ny];
+            for l in 0..ny {
+                for m in 0..nx {
+                    let mut acc = 0.0;
+                    for b in 0..ny {
+                        for a in 0..nx {
+                            let fa = if a <= nx / 2 { a as f64 } else { a as f64 - nx as f64 };
+                            let fb = if b <= ny / 2 { b as f64 } else { b as f64 - ny as f64 };
+                            let (qx, qy) = (2.0 * PI * fa / lx, 2.0 * PI * fb / ly);
+                            let q = (qx * qx + qy * qy).sqrt();
+                            if q > 0.0 {
+                                let ph = 2.0 * PI * (a as f64 * m as f64 / nx as f64 + b as f64 * l as f64 / ny as f64);
+                                acc += 2.0 / (e * q) * ph.cos();
+                            }
+                        }
+                    }
+                    kern[l * nx + m] = acc / n;
+                }
+            }
+            let mut worst = 0.0f64;
+            let scale = dst.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            for i in 0..ny {
+                for j in 0..nx {
+                    let mut u = 0.0;
+                    for k in 0..ny {
+                        for l in 0..nx {
+                            u += kern[((i + ny - k) % ny) * nx + (j + nx - l) % nx] * src[k * nx + l];
+                        }
+                    }
+                    worst = worst.max((u - dst[i * nx + j]).abs() / scale);
+                }
+            }
+            // Round-off of an N-point FFT against an O(N²) sum: ~1e-15 relative.
+            assert!(worst < 1e-12, "{ny}×{nx}: worst relative difference {worst:e}");
         }
     }
 }
