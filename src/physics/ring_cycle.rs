@@ -238,6 +238,8 @@ pub struct RingFilm {
     th_prev: Vec<f64>,
     p_cur: Vec<f64>,
     th_cur: Vec<f64>,
+    /// The ring is radially collapsed (off the liner, see [`RingFilm::step`]).
+    collapsed: bool,
 }
 
 /// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
@@ -377,6 +379,7 @@ impl RingFilm {
             th_prev: vec![1.0; n],
             p_cur: vec![0.0; n],
             th_cur: vec![1.0; n],
+            collapsed: false,
         }
     }
 
@@ -437,15 +440,20 @@ impl RingFilm {
             self.n_last = 0;
             return Ok((self.solver.outputs(&inp), info.iterations, 1));
         };
-        // Radial collapse: when the gas below the ring's face exceeds what the groove gas and the tension
-        // push outward, no film load balances the ring and it leaves the liner; it is held at an open gap
-        // (no contact, the film only carries the gas pressure drop) until the load turns outward again.
-        if inp.load.is_some_and(|w| w <= 0.0) {
-            self.solver.set_offset(self.solver.offset().max(COLLAPSED_GAP));
-            let open = FilmInput { load: None, ..inp };
-            let info = self.solver.solve(&open, params)?;
+        // Radial collapse: the ring leaves the liner when what pushes it out (groove gas and tension, w) is
+        // no more than what the face film carries with the face off the liner, which is then mostly the gas
+        // pressure drop across the face: w <= 0 (gas below above the groove gas), or the gas above the face
+        // at a ring held on its upper flank (groove open to the land below) outweighing the groove gas and
+        // the tension (Tian 2002, second-ring collapse at low load). The face is held at an open gap with no
+        // load balance until the load at that gap no longer holds the ring off.
+        let w = inp.load.unwrap_or(0.0);
+        if w <= 0.0 || self.collapsed {
+            if let Some((out, iters)) = self.open_gap(&inp, w, params)? {
+                self.collapsed = true;
+                return Ok((out, iters, 1));
+            }
+            self.collapsed = false;
             self.n_last = 0;
-            return Ok((self.solver.outputs(&open), info.iterations, 1));
         }
         // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
         let off0 = self.solver.offset();
@@ -474,7 +482,18 @@ impl RingFilm {
                 self.solver.restore_start();
                 self.solver.set_offset(off0);
                 self.solver.set_state(&self.p_prev, &self.th_prev);
-                self.substeps(&inp, dt_full, params).map_err(|_| err)?
+                match self.substeps(&inp, dt_full, params) {
+                    Ok(r) => r,
+                    // No balance at any gap: the ring collapses if the open face holds it off the liner.
+                    Err(_) => match self.open_gap(&inp, w, params) {
+                        Ok(Some((out, iters))) => {
+                            self.collapsed = true;
+                            self.n_last = 0;
+                            return Ok((out, iters, 1));
+                        }
+                        _ => return Err(err),
+                    },
+                }
             }
             Err(e) => return Err(e),
         };
@@ -487,6 +506,36 @@ impl RingFilm {
             self.n_last = 2;
         }
         Ok((out, iters, subs))
+    }
+
+    /// The collapsed ring: the film at an open gap of at least [`COLLAPSED_GAP`] without a load balance.
+    /// Returns its outputs if the ring stays off the liner there (w <= 0, or the face load at the open gap
+    /// is at least w), else restores the state and returns None.
+    fn open_gap(
+        &mut self,
+        inp: &FilmInput,
+        w: f64,
+        params: &ReynoldsParams,
+    ) -> Result<Option<(FilmOutputs, usize)>, ReynoldsError> {
+        // a rare path: the copy is allowed to allocate
+        let start = self.solver.clone();
+        self.solver.set_offset(self.solver.offset().max(COLLAPSED_GAP));
+        let open = FilmInput { load: None, ..*inp };
+        match self.solver.solve(&open, params) {
+            Ok(info) => {
+                let out = self.solver.outputs(&open);
+                if w <= 0.0 || out.load_hydro + out.load_asperity >= w {
+                    Ok(Some((out, info.iterations)))
+                } else {
+                    self.solver.clone_from(&start);
+                    Ok(None)
+                }
+            }
+            Err(e) => {
+                self.solver.clone_from(&start);
+                Err(e)
+            }
+        }
     }
 
     /// The sub-step retry of [`RingFilm::step`]: m = 2, 4, ... implicit-Euler steps of dt/m from the state

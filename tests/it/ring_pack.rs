@@ -135,6 +135,65 @@ fn default_engine_against_physics_md_bands() {
     }
 }
 
+/// Second-ring collapse (Tian 2002): a ring held on its upper flank has the groove open to the land below,
+/// so only the tension pushes it out, while the gas above pushes the face in. At a large gap the face
+/// pressure falls from p_above to p_below across the face, a load of about (p_above − p_below) b / 2: a
+/// tension below that cannot hold the ring on the liner, one well above it can.
+#[test]
+fn a_ring_whose_face_gas_outweighs_the_tension_collapses() {
+    use topo::physics::reynolds::{GapProfile, ReynoldsParams, Supply};
+    use topo::physics::ring_cycle::{RingConditions, RingFilm, COLLAPSED_GAP};
+    let b = 3.9e-3;
+    let (p_above, p_below) = (30e5, 1e5);
+    let face_gas = 0.5 * (p_above - p_below) * b; // 5655 N/m
+    let gt = contact();
+    let cached = CachedContact::new(&gt, 0.4e-6);
+    let params = ReynoldsParams {
+        tol: 1e-8,
+        max_iter: 60,
+        ..Default::default()
+    };
+    let cond = |p_behind: f64| RingConditions {
+        liner_speed: 1.0,
+        p_above,
+        p_below,
+        p_behind,
+        mu: 0.01,
+        supply_top: Supply::Flooded,
+        supply_bottom: Supply::Flooded,
+        tilt: 0.0,
+        extra_load: 0.0,
+    };
+    let dt = 2e-5;
+    let run = |tension: f64| {
+        let profile = GapProfile::from_fn(60, b, |x| 4e-6 * ((x - 0.5 * b) / (0.5 * b)).powi(2)).unwrap();
+        let mut ring = RingFilm::new(profile, tension, 1e-6);
+        // seated on the lower flank first (groove at the gas above), then lifted: groove at the gas below
+        ring.start(&cond(p_above), dt, 0.4e-6, &Smooth, &cached, &params)
+            .unwrap();
+        ring.step(&cond(p_above), Some(dt), 0.4e-6, 0.1, &Smooth, &cached, &params)
+            .unwrap();
+        let mut h = Vec::new();
+        for _ in 0..20 {
+            let (o, _) = ring
+                .step(&cond(p_below), Some(dt), 0.4e-6, 0.1, &Smooth, &cached, &params)
+                .unwrap();
+            h.push(o.h_min);
+        }
+        h
+    };
+    let weak = run(0.3 * face_gas);
+    assert!(
+        weak.iter().all(|&h| h >= COLLAPSED_GAP * (1.0 - 1e-12)),
+        "tension 0.3 x face gas load: film {weak:?}"
+    );
+    let strong = run(1.6 * face_gas);
+    assert!(
+        strong.iter().all(|&h| h < 3e-6),
+        "tension 1.6 x face gas load: film {strong:?}"
+    );
+}
+
 #[test]
 fn a_ring_whose_radial_load_turns_inward_collapses_and_returns() {
     use topo::physics::reynolds::{GapProfile, ReynoldsParams, Supply};
