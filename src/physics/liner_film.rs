@@ -92,6 +92,18 @@ impl LinerFilm {
         k + 1
     }
 
+    /// Replace the whole record by `cells.len()` equal cells holding the given films (m; negative read as 0).
+    pub fn set_cells(&mut self, cells: &[f64]) {
+        if cells.is_empty() {
+            return;
+        }
+        let (l, n) = (self.length(), cells.len());
+        self.x = (0..=n)
+            .map(|k| if k == n { l } else { l * k as f64 / n as f64 })
+            .collect();
+        self.h = cells.iter().map(|h| h.max(0.0)).collect();
+    }
+
     /// Lay a film `h` (m) over [a, b], replacing what was there.
     pub fn deposit(&mut self, a: f64, b: f64, h: f64) {
         let (a, b) = self.clamp(a, b);

@@ -177,8 +177,62 @@ pub struct RingPackModel {
     pub max_cycles: usize,
     /// Periodicity tolerance on the minimum films.
     pub periodic_tolerance: f64,
+    /// Accelerate the slow drift of the liner oil film between cycles (see [`LinerExtrapolation`]).
+    pub film_extrapolation: bool,
     /// Film solver controls.
     pub params: ReynoldsParams,
+}
+
+/// Acceleration of the liner film's approach to its periodic state.
+///
+/// The oil on the liner is the pack's slow memory: the film where only the top ring runs drains or fills
+/// by a small fraction of itself per cycle, so the cycle figures creep for tens of cycles while everything
+/// else is periodic after two. Sampled once per cycle on the record's cells, that drift is close to one
+/// geometric mode, v_k = v* + r^k e; from three cycles its ratio r = <Δ_k, Δ_{k−1}> / |Δ_{k−1}|² gives the
+/// limit v* ≈ v_k + r/(1 − r) Δ_k (Aitken's Δ² process on the dominant mode, vector form). The jump is
+/// applied between cycles only, so each cycle's own oil balance still closes; the next cycles relax any
+/// error of the estimate, and periodicity is judged on cycles run after the last jump.
+#[derive(Debug, Clone, Default)]
+struct LinerExtrapolation {
+    samples: Vec<Vec<f64>>,
+}
+
+impl LinerExtrapolation {
+    /// Record the film at the end of a cycle; returns true if the film was moved to the estimated limit.
+    fn after_cycle(&mut self, liner: &mut LinerFilm) -> bool {
+        let (dz, cells) = (liner.dz(), (liner.length() / liner.dz()).round() as usize);
+        let v: Vec<f64> = (0..cells)
+            .map(|c| liner.read(c as f64 * dz, (c + 1) as f64 * dz))
+            .collect();
+        self.samples.push(v);
+        if self.samples.len() < 3 {
+            return false;
+        }
+        let [a, b, c] = [&self.samples[0], &self.samples[1], &self.samples[2]];
+        let (mut num, mut den) = (0.0, 0.0);
+        for k in 0..c.len() {
+            let (d0, d1) = (b[k] - a[k], c[k] - b[k]);
+            num += d1 * d0;
+            den += d0 * d0;
+        }
+        let r = if den > 0.0 { num / den } else { 0.0 };
+        // Only a clean slow mode is extrapolated (a fast or oscillating drift settles by itself); the factor
+        // r/(1 − r) is capped at 10 (r ≤ 10/11).
+        let moved = (0.2..=10.0 / 11.0).contains(&r);
+        if moved {
+            let f = r / (1.0 - r);
+            let limit: Vec<f64> = c
+                .iter()
+                .zip(b)
+                .map(|(&now, &before)| now + f * (now - before))
+                .collect();
+            liner.set_cells(&limit);
+            self.samples.clear();
+        } else {
+            self.samples.remove(0);
+        }
+        moved
+    }
 }
 
 /// A failed ring-pack run.
@@ -510,6 +564,9 @@ pub fn run_ring_pack(
     let mut inventory_start = 0.0;
     let mut iterations = 0usize;
     let mut contact_p: Vec<f64> = Vec::new();
+    let mut extrapolation = LinerExtrapolation::default();
+    let mut jumped = false;
+    let mut jumps = 0usize;
     for cycle in 0..model.max_cycles.max(1) {
         cycles = cycle + 1;
         trace.clear();
@@ -787,12 +844,21 @@ pub fn run_ring_pack(
                 .zip(&prev_hmin)
                 .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(1e-300))
                 .fold(0.0, f64::max);
-            if periodic_change <= model.periodic_tolerance {
+            if periodic_change <= model.periodic_tolerance && !jumped {
                 periodic = true;
                 break;
             }
         }
         prev_hmin = hm;
+        // A jump of the liner film makes the next cycle's change a step, not the drift: judge from the one
+        // after. At most two jumps, and only while the drift is well above the tolerance: closer in, the drift
+        // is no longer one clean mode and a jump would only restart the approach.
+        jumped = model.film_extrapolation
+            && cycle + 1 < model.max_cycles
+            && jumps < 2
+            && !(periodic_change <= 4.0 * model.periodic_tolerance)
+            && extrapolation.after_cycle(&mut liner);
+        jumps += usize::from(jumped);
     }
     let period = 4.0 * PI / omega;
     let vd = 0.25 * PI * model.bore * model.bore * stroke;
@@ -870,4 +936,41 @@ fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64)
     (liner.volume(0.0, liner.length()) + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
         + books.top_land
         + books.land2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On a drift that is exactly one geometric mode, v_k = v* + r^k e (with r inside the accepted range),
+    /// three cycles give v* to round-off; a drift with r outside it (here an alternating one) is left alone.
+    #[test]
+    fn liner_extrapolation_recovers_the_limit_of_a_geometric_drift() {
+        let (cells, len) = (50usize, 0.1);
+        let dz = len / cells as f64;
+        let limit = |k: usize| 0.4e-6 + 0.3e-6 * (k as f64 / cells as f64);
+        let error = |k: usize| 0.5e-6 * (1.0 + (k as f64 * 0.7).sin());
+        for &(r, expect_move) in &[(0.8, true), (0.5, true), (-0.6, false)] {
+            let mut liner = LinerFilm::new(len, cells, 0.0);
+            let mut ex = LinerExtrapolation::default();
+            let mut moved = false;
+            for cycle in 0..3 {
+                let film: Vec<f64> = (0..cells).map(|k| limit(k) + f64::powi(r, cycle) * error(k)).collect();
+                liner.set_cells(&film);
+                moved = ex.after_cycle(&mut liner);
+            }
+            assert_eq!(moved, expect_move, "r = {r}");
+            if expect_move {
+                for k in 0..cells {
+                    let h = liner.read(k as f64 * dz, (k + 1) as f64 * dz);
+                    // three samples of an exact mode: the estimate is exact up to round-off
+                    assert!(
+                        (h - limit(k)).abs() < 1e-15,
+                        "r = {r}, cell {k}: {h:e} vs {:e}",
+                        limit(k)
+                    );
+                }
+            }
+        }
+    }
 }

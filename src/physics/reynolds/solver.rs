@@ -55,6 +55,10 @@ pub struct ReynoldsParams {
     pub cavitation: Cavitation,
     /// Time discretisation of the squeeze term.
     pub scheme: TimeScheme,
+    /// A solve whose projected Newton step can no longer move the iterate (the direction points out of the
+    /// bounds p >= 0, 0 <= theta <= 1 where the iterate sits, e.g. at a cell on the edge of a cavity at a
+    /// stroke reversal) is accepted if its residual is at most this; above it, it is not converged.
+    pub stall_tol: f64,
 }
 
 impl Default for ReynoldsParams {
@@ -64,6 +68,7 @@ impl Default for ReynoldsParams {
             max_iter: 60,
             cavitation: Cavitation::Jfo,
             scheme: TimeScheme::ImplicitEuler,
+            stall_tol: 1e-6,
         }
     }
 }
@@ -979,7 +984,8 @@ impl FilmSolver {
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
-        while norm > params.tol {
+        let mut stalled = false;
+        while norm > params.tol && !stalled {
             if it >= params.max_iter {
                 return Err(ReynoldsError::NotConverged {
                     iterations: it,
@@ -1020,6 +1026,11 @@ impl FilmSolver {
                 }
                 let (nn, mm) = self.residual(inp, inv_dt, mode);
                 if mm <= merit * (1.0 - 1e-4 * lambda) || lambda < 1.0 / 64.0 {
+                    // stalled: the projected step left the iterate exactly where it was
+                    stalled = nn <= params.stall_tol
+                        && self.offset == off0
+                        && self.p == self.ws.p_save
+                        && self.theta == self.ws.th_save;
                     norm = nn;
                     merit = mm;
                     break;

@@ -232,6 +232,8 @@ pub struct SimulateSettings {
     pub max_cycles: usize,
     /// Periodicity tolerance (relative change of the cycle figures between cycles).
     pub periodic_tolerance: f64,
+    /// Extrapolate the liner film's slow drift between cycles (`liner_film_extrapolation`).
+    pub film_extrapolation: bool,
     /// Optional effects.
     pub effects: Effects,
     /// Wear and friction constants.
@@ -573,6 +575,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         liner_cells: int(&n, "liner_cells", 100.0, 1e6)?,
         max_cycles: int(&n, "max_cycles", 1.0, 100.0)?,
         periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
+        film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
         effects: Effects {
             ring_lift: e.flag_or("ring_lift", true)?,
             twist: e.flag_or("twist", true)?,

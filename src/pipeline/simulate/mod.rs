@@ -299,6 +299,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         liner_cells: s.liner_cells,
         max_cycles: s.max_cycles,
         periodic_tolerance: s.periodic_tolerance,
+        film_extrapolation: s.film_extrapolation,
         params: ReynoldsParams {
             // 1e-8 of the largest flux: the cycle's oil balance closes to ~1e-7, far below the LOC terms
             tol: 1e-8,
