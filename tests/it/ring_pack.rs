@@ -89,15 +89,86 @@ fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     assert!(d_power < 0.01, "friction power changes {:.2} %", 100.0 * d_power);
 }
 
+/// A cylinder held at one pressure and temperature (a pressurised rig, no combustion).
+struct SteadyCylinder(f64);
+
+impl topo::physics::cylinder::CylinderPressure for SteadyCylinder {
+    fn pressure(&self, _phi: f64) -> f64 {
+        self.0
+    }
+    fn temperature(&self, _phi: f64) -> f64 {
+        600.0
+    }
+}
+
+/// Issue 5's rigid-ring limit: with the cylinder held at 80 bar the top ring is pressed onto its lower
+/// flank at every crank angle (by ~80 bar over its radial width, ~3e4 N/m, against an inertia of ~1e2 N/m),
+/// so its groove dynamics can only keep it there, and the run with the top ring's axial dynamics on gives
+/// the rigid-ring run's friction, films and blow-by, to the film solver's tolerance. The other two rings are
+/// held rigid in both runs: while the 2nd land fills in the first cycle the 2nd ring does lift (3.6 % of its
+/// clearance at −254°), and the oil ring's gas load (3rd land over crankcase) is of the order of its
+/// friction; a lift anywhere changes the liner oil film, which the pack remembers for tens of cycles.
+/// One cycle from the same start, so the two runs differ only in the top ring's axial model.
+#[test]
+fn rigid_ring_limit_matches_the_dynamic_ring_where_no_ring_can_lift() {
+    use topo::physics::ring_pack::AxialModel;
+    let cfg = config();
+    let mut dynamic = model(&cfg, 1, 0.5, 40);
+    dynamic.max_cycles = 1;
+    let held = |r: &mut topo::physics::ring_pack::RingModel| {
+        r.axial = match &r.axial {
+            AxialModel::Groove(s) | AxialModel::Rigid(s) => AxialModel::Rigid(s.clone()),
+        };
+    };
+    dynamic.rings[1..].iter_mut().for_each(held);
+    let mut rigid = dynamic.clone();
+    rigid.rings.iter_mut().for_each(held);
+    assert!(matches!(dynamic.rings[0].axial, AxialModel::Groove(_)));
+    let cyl = SteadyCylinder(80e5);
+    let gt = contact();
+    let cc = CachedContact::new(&gt, 0.4e-6);
+    let a = run_ring_pack(&dynamic, &cyl, &Smooth, &cc).unwrap();
+    let b = run_ring_pack(&rigid, &cyl, &Smooth, &cc).unwrap();
+    let lowest = a.trace.iter().map(|t| t.rings[0].lift).fold(f64::INFINITY, f64::min);
+    let highest = a
+        .trace
+        .iter()
+        .map(|t| t.rings[0].lift)
+        .fold(f64::NEG_INFINITY, f64::max);
+    println!("top ring lift over the cycle: {lowest:e} .. {highest:e}");
+    assert!(
+        lowest >= 0.0 && highest < 1e-9,
+        "the top ring moves: {lowest:e} .. {highest:e}"
+    );
+    for (x, y) in a.rings.iter().zip(&b.rings) {
+        let (dw, dh) = (
+            crate::common::rel(x.friction_work, y.friction_work),
+            crate::common::rel(x.h_min, y.h_min),
+        );
+        println!(
+            "{}: friction work {:.6} / {:.6} J ({dw:.1e}), h_min {:.5} / {:.5} um ({dh:.1e})",
+            x.name,
+            x.friction_work,
+            y.friction_work,
+            x.h_min * 1e6,
+            y.h_min * 1e6
+        );
+        // same model once seated: the differences are the film solver's residuals (1e-8 of the flux scale)
+        assert!(dw < 1e-6 && dh < 1e-6, "{}", x.name);
+    }
+    println!("blow-by {:.6e} / {:.6e} kg/s", a.blow_by, b.blow_by);
+    assert!(crate::common::rel(a.blow_by, b.blow_by) < 1e-6);
+}
+
 #[test]
 fn default_engine_against_physics_md_bands() {
     // Plausibility of the default pack over thesis table 4.1 (smooth flow factors, liner-like
     // Greenwood–Tripp), each value printed next to physics.md's band. Asserted are the orders of magnitude
     // a working pack must reach; where a value falls outside its band is reported in the issue note, not
-    // forced here. Load point 6 is skipped: its 2nd ring collapses (see the note), a failure the batch lists.
+    // forced here.
     let cfg = config();
     println!("lp  rpm  load  FMEP bar [0.1-0.3]  top h_min um [1-3.5]  2nd land % [15-35]  blow-by l/min [20-60 lit.]");
-    for lp in [1, 2, 3, 4, 5, 7, 8] {
+    for lp in 1..=8 {
         let mut m = model(&cfg, lp, 0.5, 40);
         m.max_cycles = 2;
         let r = run(&cfg, &m, lp);

@@ -55,10 +55,6 @@ pub struct ReynoldsParams {
     pub cavitation: Cavitation,
     /// Time discretisation of the squeeze term.
     pub scheme: TimeScheme,
-    /// A solve whose projected Newton step can no longer move the iterate (the direction points out of the
-    /// bounds p >= 0, 0 <= theta <= 1 where the iterate sits, e.g. at a cell on the edge of a cavity at a
-    /// stroke reversal) is accepted if its residual is at most this; above it, it is not converged.
-    pub stall_tol: f64,
 }
 
 impl Default for ReynoldsParams {
@@ -68,7 +64,6 @@ impl Default for ReynoldsParams {
             max_iter: 60,
             cavitation: Cavitation::Jfo,
             scheme: TimeScheme::ImplicitEuler,
-            stall_tol: 1e-6,
         }
     }
 }
@@ -940,7 +935,16 @@ impl FilmSolver {
         self.ws.p_start.copy_from_slice(&self.p);
         self.ws.th_start.copy_from_slice(&self.theta);
         self.offset_start = self.offset;
-        let bdf2 = params.scheme == TimeScheme::Bdf2 && self.history && inp.dt.is_some();
+        // BDF2's extrapolated content (4cⁿ − cⁿ⁻¹)/3 is negative in a cell that emptied in the last step;
+        // no θ ≥ 0 meets it (the projected Newton stalls), so such a step is taken by implicit Euler.
+        let bdf2 = params.scheme == TimeScheme::Bdf2
+            && self.history
+            && inp.dt.is_some()
+            && self
+                .content_old
+                .iter()
+                .zip(&self.content_old2)
+                .all(|(&c1, &c0)| 4.0 * c1 >= c0);
         // BDF2 as kc (c - cbar)/dt with kc = 3/2, cbar = (4 c^n - c^{n-1})/3
         let kc = if bdf2 { 1.5 } else { 1.0 };
         let inv_dt = kc * inp.dt.map_or(0.0, |dt| 1.0 / dt);
@@ -984,8 +988,7 @@ impl FilmSolver {
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
-        let mut stalled = false;
-        while norm > params.tol && !stalled {
+        while norm > params.tol {
             if it >= params.max_iter {
                 return Err(ReynoldsError::NotConverged {
                     iterations: it,
@@ -1026,11 +1029,6 @@ impl FilmSolver {
                 }
                 let (nn, mm) = self.residual(inp, inv_dt, mode);
                 if mm <= merit * (1.0 - 1e-4 * lambda) || lambda < 1.0 / 64.0 {
-                    // stalled: the projected step left the iterate exactly where it was
-                    stalled = nn <= params.stall_tol
-                        && self.offset == off0
-                        && self.p == self.ws.p_save
-                        && self.theta == self.ws.th_save;
                     norm = nn;
                     merit = mm;
                     break;
