@@ -24,7 +24,7 @@ use crate::physics::oil_consumption::{BlowUp, Evaporation, ThrowOff};
 use crate::physics::reynolds::{GapProfile, ReynoldsError, ReynoldsParams, Supply};
 use crate::physics::ring_cycle::{RingConditions, RingFilm};
 use crate::physics::ring_dynamics::{AxialForces, AxialState, RingGeometry, TwistLoads};
-use crate::physics::wear::{ArchardLaw, LinerWear, RingWear};
+use crate::physics::wear::{ArchardLaw, LinerProfile, LinerWear, RingWear};
 use crate::physics::{ContactCurve, FlowFactors};
 use std::f64::consts::PI;
 
@@ -179,6 +179,8 @@ pub struct RingPackModel {
     pub periodic_tolerance: f64,
     /// Accelerate the slow drift of the liner oil film between cycles (see [`LinerExtrapolation`]).
     pub film_extrapolation: bool,
+    /// The worn liner the rings run on (wear depth along the liner, added to the gap), or a new liner.
+    pub worn_liner: Option<LinerProfile>,
     /// Film solver controls.
     pub params: ReynoldsParams,
 }
@@ -373,6 +375,11 @@ pub struct RingPackResult {
     pub liner_wear_rate: f64,
     /// Liner worn volume rate, m³/s.
     pub liner_wear_volume_rate: f64,
+    /// Liner wear depth per second of running along the liner (thesis 2.19 with t_acc = 1 s), m/s: scaled by
+    /// a running time it is the worn liner of [`RingPackModel::worn_liner`].
+    pub liner_wear_profile: LinerProfile,
+    /// Cycle period, s (two crank revolutions).
+    pub period: f64,
     /// Oil mass balance of the last cycle: |Δ inventory − (in − out)| / (in + out).
     pub oil_balance: f64,
     /// Oil entering the pack from the crankcase per cycle, kg.
@@ -612,6 +619,7 @@ pub fn run_ring_pack(
                 let (pa, pb, pbh) = land_gas(&p, f);
                 let (top_old, bot_old) = edges(f, z_old);
                 let (top, bot) = edges(f, z);
+                let l_len = bot - top;
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
                 // Inflow edge reads (and takes) the liner film it sweeps; the lowest land's downstroke
                 // inflow is the crankcase supply. The film solver turns a supply film into the flux |U| h
@@ -648,7 +656,7 @@ pub fn run_ring_pack(
                     supply_top,
                     supply_bottom,
                     // rotation about the ring's centre: the land's constant part goes into its offset
-                    tilt: tilt[i],
+                    tilt: tilt[i] - worn_slope(model.worn_liner.as_ref(), top, l_len),
                     extra_load: 0.0,
                 };
                 let (o, it) = films[f]
@@ -703,7 +711,7 @@ pub fn run_ring_pack(
                 contact_p.extend(
                     prof.iter()
                         .enumerate()
-                        .map(|(j, &h)| contact.pressure(off + h - tilt[i] * ((j as f64 + 0.5) * dx - xc))),
+                        .map(|(j, &h)| contact.pressure(off + h - c.tilt * ((j as f64 + 0.5) * dx - xc))),
                 );
                 ring_wear[f].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
                 liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
@@ -918,12 +926,37 @@ pub fn run_ring_pack(
         oil_throw_off: books.thrown * rho_ref / t_sim,
         oil_blow_up: books.blown_up * rho_ref / t_sim,
         liner_wear_rate: liner_depth.depth.iter().cloned().fold(0.0, f64::max),
+        liner_wear_profile: liner_depth.clone(),
+        period,
         liner_wear_volume_rate: liner_wear.volume(1.0, model.bore),
         oil_balance,
         oil_in: books.inflow * rho_ref,
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         trace,
     })
+}
+
+/// Slope (dimensionless, + = the worn depth grows downward) of the worn liner under a land whose top edge is
+/// at liner position `top` (m) and which is `len` long: the least-squares line through the wear depth at
+/// eight points across the land.
+///
+/// The film solver's gap is offset + profile(x) − tilt (x − len/2), so a worn liner enters as its depth's
+/// line across the land: the mean goes into the offset the load balance finds, the slope s into the tilt
+/// (tilt − s). Curvature of the wear under one land (a ridge narrower than the face) is left out.
+fn worn_slope(worn: Option<&LinerProfile>, top: f64, len: f64) -> f64 {
+    let Some(w) = worn else { return 0.0 };
+    const K: usize = 8;
+    let centre = top + 0.5 * len;
+    // points in mirrored pairs ±x about the centre: Σ x (y(x) − y(−x)) / (2 Σ x²) is the least-squares
+    // slope, exactly 0 on a constant depth
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for k in 0..K / 2 {
+        let x = (K / 2 - k) as f64 - 0.5;
+        let x = x / K as f64 * len;
+        sxy += x * (w.extra_gap(centre + x) - w.extra_gap(centre - x));
+        sxx += 2.0 * x * x;
+    }
+    sxy / sxx
 }
 
 fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingPackError> {
@@ -941,6 +974,34 @@ fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The worn liner's line under a land: a linear wear depth (exact under the profile's linear
+    /// interpolation) gives its slope, a constant depth none, and a quadratic one its derivative at the
+    /// land centre (the least-squares line through points symmetric about the centre) up to the bins'
+    /// interpolation error.
+    #[test]
+    fn worn_slope_is_the_wear_depth_line_under_the_land() {
+        let bins = 400;
+        let ds = 0.2e-3;
+        let make = |f: &dyn Fn(f64) -> f64| LinerProfile {
+            s0: 0.0,
+            ds,
+            depth: (0..bins).map(|k| f((k as f64 + 0.5) * ds)).collect(),
+        };
+        let (top, len) = (30e-3, 3.9e-3);
+        let linear = make(&|s| 2e-6 + 1.5e-4 * s);
+        assert!((worn_slope(Some(&linear), top, len) - 1.5e-4).abs() < 1e-12);
+        let flat = make(&|_| 5e-6);
+        assert!(worn_slope(Some(&flat), top, len).abs() < 1e-15);
+        assert_eq!(worn_slope(None, top, len), 0.0);
+        let c = 0.8;
+        let quad = make(&|s| c * (s - 20e-3).powi(2));
+        let centre = top + 0.5 * len;
+        let expect = 2.0 * c * (centre - 20e-3);
+        let got = worn_slope(Some(&quad), top, len);
+        // linear interpolation of c s² between centres ds apart: slope error below c ds
+        assert!((got - expect).abs() < c * ds, "{got:e} vs {expect:e}");
+    }
 
     /// On a drift that is exactly one geometric mode, v_k = v* + r^k e (with r inside the accepted range),
     /// three cycles give v* to round-off; a drift with r outside it (here an alternating one) is left alone.

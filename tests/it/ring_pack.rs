@@ -160,6 +160,43 @@ fn rigid_ring_limit_matches_the_dynamic_ring_where_no_ring_can_lift() {
     assert!(crate::common::rel(a.blow_by, b.blow_by) < 1e-6);
 }
 
+/// The worn liner fed back (issue 5): a liner worn uniformly (the same depth everywhere) leaves the pack
+/// exactly as on the new liner (the load balance takes the depth into the offset), while the liner worn by
+/// the new liner's own wear over 20 h runs in: the wear concentrated at the reversals tilts the gap there
+/// and the peak liner wear rate falls (Archard wear is self-limiting).
+#[test]
+fn a_worn_liner_runs_in() {
+    let cfg = config();
+    let mut m = model(&cfg, 5, 0.5, 40);
+    m.max_cycles = 2;
+    let new_liner = run(&cfg, &m, 5);
+    let mut uniform = new_liner.liner_wear_profile.clone();
+    uniform.depth.iter_mut().for_each(|d| *d = 3e-6);
+    let mut mu = m.clone();
+    mu.worn_liner = Some(uniform);
+    let same = run(&cfg, &mu, 5);
+    for (a, b) in new_liner.rings.iter().zip(&same.rings) {
+        assert_eq!(a.friction_work, b.friction_work, "{}", a.name);
+    }
+    let hours = 20.0 * 3600.0;
+    let mut worn = new_liner.liner_wear_profile.clone();
+    worn.depth.iter_mut().for_each(|d| *d *= hours);
+    let deepest = worn.depth.iter().cloned().fold(0.0, f64::max);
+    let mut mw = m.clone();
+    mw.worn_liner = Some(worn);
+    let run_in = run(&cfg, &mw, 5);
+    println!(
+        "liner wear: deepest {:.3} um after 20 h; peak rate {:.4e} -> {:.4e} um/h; pack FMEP {:.4} -> {:.4} bar",
+        deepest * 1e6,
+        new_liner.liner_wear_rate * 3.6e9,
+        run_in.liner_wear_rate * 3.6e9,
+        new_liner.fmep * 1e-5,
+        run_in.fmep * 1e-5
+    );
+    assert!(deepest > 0.1e-6, "the test must wear the liner measurably");
+    assert!(run_in.liner_wear_rate < new_liner.liner_wear_rate);
+}
+
 #[test]
 fn default_engine_against_physics_md_bands() {
     // Plausibility of the default pack over thesis table 4.1 (smooth flow factors, liner-like

@@ -200,8 +200,9 @@ pub struct Effects {
     pub liner_temperature_gradient: bool,
     /// Starved oil-ring supply (`Some(film)`), else the lubricant's supply.
     pub starvation: Option<f64>,
-    /// Wear time-acceleration factor t_acc (thesis 2.19).
-    pub wear_time_acceleration: f64,
+    /// Running time t_acc (s) over which the new liner's wear is extrapolated (thesis 2.19) and fed back
+    /// as the worn liner the pack then runs on; 0 = a new liner.
+    pub worn_liner_time: f64,
 }
 
 /// Archard wear and boundary friction settings.
@@ -583,7 +584,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             ring_temperature_z: e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 2.0)?,
             liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
             starvation: starved.then_some(starved_supply),
-            wear_time_acceleration: e.quantity_in("wear_time_acceleration", Dimensionless, 1.0, 1e9)?,
+            worn_liner_time: e.quantity_in("worn_liner_running_time", Time, 0.0, 1e8)?,
         },
         wear: WearSettings {
             ring_coefficient: w.quantity_in("ring_coefficient", Dimensionless, 0.0, 1.0)?,

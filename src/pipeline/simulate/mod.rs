@@ -300,6 +300,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         max_cycles: s.max_cycles,
         periodic_tolerance: s.periodic_tolerance,
         film_extrapolation: s.film_extrapolation,
+        worn_liner: None,
         params: ReynoldsParams {
             // 1e-8 of the largest flux: the cycle's oil balance closes to ~1e-7, far below the LOC terms
             tol: 1e-8,
@@ -381,7 +382,21 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
     let cyl = cylinder_model(cfg, lp).map_err(|e| case_err(&case, e))?;
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
     let contact = CachedContact::new(surface.contact.as_ref(), surface.sigma);
-    run_ring_pack(&model, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
+    let run = |m: &RingPackModel| {
+        run_ring_pack(m, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
+    };
+    let t_worn = cfg.settings.effects.worn_liner_time;
+    if t_worn <= 0.0 {
+        return run(&model);
+    }
+    // Worn liner (thesis 2.19): the new liner's wear rate over the running time, then the pack on it.
+    let new_liner = run(&model)?;
+    let mut worn = new_liner.liner_wear_profile.clone();
+    worn.depth.iter_mut().for_each(|d| *d *= t_worn);
+    run(&RingPackModel {
+        worn_liner: Some(worn),
+        ..model
+    })
 }
 
 /// Crank-angle traces of one case (one row per crank step of the last cycle).
@@ -521,6 +536,15 @@ fn provenance(cfg: &ModelConfig, r: &RingPackResult) -> Vec<(&'static str, Strin
         ("topo:config_hash", cfg.hash.clone()),
         ("topo:cycles", format!("{} ({})", r.cycles, if r.periodic { "periodic" } else { "not periodic: max_cycles reached" })),
         ("topo:model", "2D ring pack: averaged Reynolds + JFO (FBNS), Greenwood-Tripp/BEM contact, gas network 2.20-2.21, axial dynamics 2.25/2.29, static twist 2.30-2.31, Archard 2.18-2.19, LOC 2.22-2.24".to_string()),
+        ("topo:liner", {
+            let t = cfg.settings.effects.worn_liner_time;
+            if t > 0.0 {
+                // thesis 2.19: the simulated cycle's wear counts t / t_cycle times
+                format!("worn over {:.1} h of running (wear time-acceleration factor {:.3e})", t / 3600.0, t / r.period)
+            } else {
+                "new (no wear fed back)".to_string()
+            }
+        }),
     ]
 }
 
