@@ -370,6 +370,7 @@ struct Workspace {
     rhs: Vec<f64>,
     col: Vec<f64>,
     cp: Vec<f64>,
+    cq: Vec<f64>,
     dp: Vec<f64>,
     dth: Vec<f64>,
     p_save: Vec<f64>,
@@ -408,6 +409,7 @@ impl Workspace {
             rhs: v(n),
             col: v(n),
             cp: v(n),
+            cq: v(n),
             dp: v(n),
             dth: v(n),
             p_save: v(n),
@@ -423,6 +425,81 @@ impl Workspace {
 }
 
 use crate::special::erfc;
+
+/// Solve the tridiagonal system (lo, di, up) for two right-hand sides in place (`y` and `z` become the
+/// solutions) by a twisted factorisation (elimination from both ends meeting at the middle row; e.g.
+/// Meurant, SIAM J. Matrix Anal. Appl. 13, 1992): the same arithmetic as the Thomas algorithm per row, but
+/// two independent recurrences, so the division latency of the serial chain is paid over n/2 rows only.
+/// `cp`, `cq`: scratch of length n. A zero or non-finite pivot is [`ReynoldsError::Singular`].
+fn twisted_solve(
+    lo: &[f64],
+    di: &[f64],
+    up: &[f64],
+    y: &mut [f64],
+    z: &mut [f64],
+    cp: &mut [f64],
+    cq: &mut [f64],
+) -> Result<(), ReynoldsError> {
+    let n = di.len();
+    let ok = |m: f64| m.abs() > 1e-300 && m.is_finite();
+    // rows 0..k from the top, rows k+1..n from the bottom, row k last
+    let k = n / 2;
+    let (mut ya, mut za, mut ca) = (0.0, 0.0, 0.0); // top recurrence: previous row's y, z, cp
+    let (mut yb, mut zb, mut cb) = (0.0, 0.0, 0.0); // bottom recurrence: next row's y, z, cq
+    for t in 0..k {
+        // top: row t
+        let i = t;
+        let m = di[i] - lo[i] * ca;
+        if !ok(m) {
+            return Err(ReynoldsError::Singular { cell: i });
+        }
+        let inv = 1.0 / m;
+        ca = up[i] * inv;
+        cp[i] = ca;
+        ya = (y[i] - lo[i] * ya) * inv;
+        za = (z[i] - lo[i] * za) * inv;
+        y[i] = ya;
+        z[i] = za;
+        // bottom: row n-1-t (only rows above k)
+        let j = n - 1 - t;
+        if j > k {
+            let m = di[j] - up[j] * cb;
+            if !ok(m) {
+                return Err(ReynoldsError::Singular { cell: j });
+            }
+            let inv = 1.0 / m;
+            cb = lo[j] * inv;
+            cq[j] = cb;
+            yb = (y[j] - up[j] * yb) * inv;
+            zb = (z[j] - up[j] * zb) * inv;
+            y[j] = yb;
+            z[j] = zb;
+        }
+    }
+    // middle row k: x_{k-1} = y_{k-1} - cp_{k-1} x_k, x_{k+1} = y_{k+1} - cq_{k+1} x_k
+    let (l, u) = (if k > 0 { lo[k] } else { 0.0 }, if k + 1 < n { up[k] } else { 0.0 });
+    let m = di[k] - l * ca - u * cb;
+    if !ok(m) {
+        return Err(ReynoldsError::Singular { cell: k });
+    }
+    let inv = 1.0 / m;
+    y[k] = (y[k] - l * ya - u * yb) * inv;
+    z[k] = (z[k] - l * za - u * zb) * inv;
+    // back substitution outward from the middle, both halves together
+    for t in 1..=k.max(n - 1 - k) {
+        if t <= k {
+            let i = k - t;
+            y[i] -= cp[i] * y[i + 1];
+            z[i] -= cp[i] * z[i + 1];
+        }
+        if k + t < n {
+            let j = k + t;
+            y[j] -= cq[j] * y[j - 1];
+            z[j] -= cq[j] * z[j - 1];
+        }
+    }
+    Ok(())
+}
 
 /// Exact mean true gap for Gaussian roughness, h_T/sigma = H Phi(H) + phi(H) (Patir & Cheng 1978), and
 /// Phi(H) = d(h_T)/dh, from the erfc fit.
@@ -516,6 +593,11 @@ pub struct FilmSolver {
     // (offset, sigma, contact curve address) at which the cell arrays (c, dc, pc, dpc) were filled: they
     // depend on nothing else, so a new step at an unchanged offset skips them
     cell_key: Option<(f64, f64, f64, usize)>,
+    // the key at which ws.dpc (contact slopes) was filled: only a Newton direction needs it, so it is
+    // evaluated lazily (a converged step's last residual evaluation skips it)
+    slope_key: Option<(f64, f64, f64, usize)>,
+    // (tilt, smallest gap without the offset, crown cell): geometry that only changes with the tilt
+    geom: (f64, f64, usize),
     ws: Workspace,
 }
 
@@ -540,8 +622,11 @@ impl FilmSolver {
             f_scale: 1.0,
             w_scale: 1.0,
             cell_key: None,
+            slope_key: None,
+            geom: (f64::NAN, 0.0, 0),
             ws: Workspace::new(n),
         };
+        s.update_geometry();
         for i in 0..n {
             // a closed smooth gap holds no oil (rough gaps: set_uniform_state with the roughness)
             s.content_old[i] = (s.offset + s.profile.cell[i]).max(0.0) * dx;
@@ -578,7 +663,16 @@ impl FilmSolver {
     /// Set the face tilt angle, rad (see [`FilmSolver::tilt`]); the next solve uses it. The change of the gap
     /// between steps enters the squeeze term, so the mass balance still closes.
     pub fn set_tilt(&mut self, tilt: f64) {
-        self.tilt = tilt;
+        if tilt.to_bits() != self.tilt.to_bits() {
+            self.tilt = tilt;
+            self.update_geometry();
+        }
+    }
+    /// Refresh the cached smallest relative gap and crown cell for the current tilt.
+    fn update_geometry(&mut self) {
+        let m = self.rel_min_scan();
+        let crown = (0..self.n).fold(0, |k, i| if self.rel_cell(i) < self.rel_cell(k) { i } else { k });
+        self.geom = (self.tilt, m, crown);
     }
     /// Gap at cell centre i without the offset, m: profile + tilt term.
     #[inline]
@@ -594,10 +688,14 @@ impl FilmSolver {
     /// The crown: the first cell with the smallest gap (profile + tilt term). A ring's cavities above it are
     /// open to the gas above, those below it to the gas below ([`FilmInput::cav_split`]).
     pub fn crown_cell(&self) -> usize {
-        (0..self.n).fold(0, |k, i| if self.rel_cell(i) < self.rel_cell(k) { i } else { k })
+        self.geom.2
     }
-    /// Smallest gap without the offset (cells and face limits), m.
+    /// Smallest gap without the offset (cells and face limits), m (cached per tilt).
+    #[inline]
     fn rel_min(&self) -> f64 {
+        self.geom.1
+    }
+    fn rel_min_scan(&self) -> f64 {
         if self.tilt == 0.0 {
             return self.profile.min();
         }
@@ -681,7 +779,7 @@ impl FilmSolver {
             self.theta[i] = (1.0 - w) * other.theta[k] + w * other.theta[k + 1];
         }
         self.offset = other.offset;
-        self.tilt = other.tilt;
+        self.set_tilt(other.tilt);
     }
 
     fn validate(&self, inp: &FilmInput, params: &ReynoldsParams) -> Result<(), ReynoldsError> {
@@ -809,8 +907,19 @@ impl FilmSolver {
             ws.dc[i] = dht * self.dx;
             if inp.load.is_some() {
                 ws.pc[i] = inp.contact.pressure(h);
-                ws.dpc[i] = inp.contact.pressure_slope(h);
             }
+        }
+    }
+
+    /// Contact slopes dp_c/dh at the cells for the current cell arrays (only the Newton direction needs
+    /// them; filled once per cell-array key).
+    fn contact_slopes(&mut self, inp: &FilmInput) {
+        if self.slope_key.is_some() && self.slope_key == self.cell_key {
+            return;
+        }
+        self.slope_key = self.cell_key;
+        for i in 0..self.n {
+            self.ws.dpc[i] = inp.contact.pressure_slope(self.ws.hc[i]);
         }
     }
 
@@ -1058,6 +1167,9 @@ impl FilmSolver {
         let pr = inp.p_right - inp.p_cav;
         let jfo = mode == Cavitation::Jfo;
         let full = !jfo;
+        if inp.load.is_some() {
+            self.contact_slopes(inp);
+        }
         let dpc = inp.p_cav_left - inp.p_cav;
         let split = inp.cav_split;
         let abs = |p: &[f64], i: usize| if i < split { p[i] + dpc } else { p[i] };
@@ -1196,30 +1308,15 @@ impl FilmSolver {
                 ws.col[i] = 0.0;
             }
         }
-        // Thomas algorithm, two right-hand sides (rhs -> y in rhs, col -> z in col).
-        for i in 0..n {
-            let m = if i == 0 {
-                ws.di[0]
-            } else {
-                ws.di[i] - ws.lo[i] * ws.cp[i - 1]
-            };
-            if !(m.abs() > 1e-300) || !m.is_finite() {
-                return Err(ReynoldsError::Singular { cell: i });
-            }
-            let inv = 1.0 / m;
-            ws.cp[i] = ws.up[i] * inv;
-            if i == 0 {
-                ws.rhs[0] *= inv;
-                ws.col[0] *= inv;
-            } else {
-                ws.rhs[i] = (ws.rhs[i] - ws.lo[i] * ws.rhs[i - 1]) * inv;
-                ws.col[i] = (ws.col[i] - ws.lo[i] * ws.col[i - 1]) * inv;
-            }
-        }
-        for i in (0..n - 1).rev() {
-            ws.rhs[i] -= ws.cp[i] * ws.rhs[i + 1];
-            ws.col[i] -= ws.cp[i] * ws.col[i + 1];
-        }
+        twisted_solve(
+            &ws.lo,
+            &ws.di,
+            &ws.up,
+            &mut ws.rhs,
+            &mut ws.col,
+            &mut ws.cp,
+            &mut ws.cq,
+        )?;
         let mut dh = 0.0;
         if let Some(w) = inp.load {
             // Border: load row  sum dx (p_i + pc_i) - W = 0, linearised in s and the offset.
