@@ -540,11 +540,15 @@ fn mean_gap(h: f64, sigma: f64) -> (f64, f64) {
     if sigma <= 0.0 {
         return (h, 1.0);
     }
-    let hh = h / sigma;
+    mean_gap_at(gap_table(), h, h / sigma, sigma)
+}
+
+/// [`mean_gap`] at H = h/sigma (sigma > 0) with the table already fetched (the Newton loop's form).
+#[inline(always)]
+fn mean_gap_at(tab: &GapTable, h: f64, hh: f64, sigma: f64) -> (f64, f64) {
     if hh >= 8.0 {
         return (h, 1.0);
     }
-    let tab = gap_table();
     let s = ((hh - GAP_H0) * GAP_PER_UNIT).max(0.0);
     let k = (s as usize).min(tab.ht.len() - 2);
     let t = s - k as f64;
@@ -557,20 +561,48 @@ fn mean_gap(h: f64, sigma: f64) -> (f64, f64) {
     (sigma * y.max(0.0), dy)
 }
 
-/// Per-side face coefficients: conductance g = phi_x h_T³/(12 mu), Couette a = u_m h_T + phi_s sigma u_s/2,
-/// and their slopes with respect to h (flow-factor slopes neglected: exact for smooth surfaces).
-#[inline]
-fn side(h: f64, inp: &FilmInput) -> (f64, f64, f64, f64) {
-    let (ht, dht) = mean_gap(h, inp.sigma);
-    let hh = if inp.sigma > 0.0 { h / inp.sigma } else { f64::INFINITY };
-    let phx = inp.flow.phi_x(hh);
-    let k = phx / (12.0 * inp.mu);
-    let g = k * ht * ht * ht;
-    let dg = 3.0 * k * ht * ht * dht;
-    let phs = if inp.sigma > 0.0 { inp.flow.phi_s(hh) } else { 0.0 };
-    let a = inp.u_mean * ht + 0.5 * phs * inp.sigma * inp.u_slide;
-    let da = inp.u_mean * dht;
-    (g, a, dg, da)
+/// What the face coefficients of one solve share: roughness, its inverse, 1/(12 mu), speeds, the table.
+struct SideCtx<'t, 'a> {
+    tab: &'t GapTable,
+    sigma: f64,
+    inv_sigma: f64,
+    k_mu: f64,
+    u_mean: f64,
+    u_slide: f64,
+    flow: &'a dyn FlowFactors,
+}
+
+impl<'t, 'a> SideCtx<'t, 'a> {
+    fn new(inp: &FilmInput<'a>) -> Self {
+        SideCtx {
+            tab: gap_table(),
+            sigma: inp.sigma,
+            inv_sigma: if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 },
+            k_mu: 1.0 / (12.0 * inp.mu),
+            u_mean: inp.u_mean,
+            u_slide: inp.u_slide,
+            flow: inp.flow,
+        }
+    }
+
+    /// Per-side face coefficients: conductance g = phi_x h_T³/(12 mu), Couette a = u_m h_T + phi_s sigma
+    /// u_s/2, and their slopes with respect to h (flow-factor slopes neglected: exact for smooth surfaces).
+    #[inline(always)]
+    fn side(&self, h: f64) -> (f64, f64, f64, f64) {
+        let (ht, dht, phx, phs) = if self.sigma > 0.0 {
+            let hh = h * self.inv_sigma;
+            let (ht, dht) = mean_gap_at(self.tab, h, hh, self.sigma);
+            (ht, dht, self.flow.phi_x(hh), self.flow.phi_s(hh))
+        } else {
+            (h, 1.0, self.flow.phi_x(f64::INFINITY), 0.0)
+        };
+        let k = phx * self.k_mu;
+        let g = k * ht * ht * ht;
+        let dg = 3.0 * k * ht * ht * dht;
+        let a = self.u_mean * ht + 0.5 * phs * self.sigma * self.u_slide;
+        let da = self.u_mean * dht;
+        (g, a, dg, da)
+    }
 }
 
 /// The film solver for one ring face: state (p, theta, offset) plus the workspace. See the module doc.
@@ -854,26 +886,28 @@ impl FilmSolver {
         let (dx, tilt, xc) = (self.dx, self.tilt, 0.5 * self.profile.length);
         let prof = &self.profile;
         let ws = &mut self.ws;
+        let ctx = SideCtx::new(inp);
+        let side = |h: f64| ctx.side(h);
         for j in 0..=n {
             let t = self.offset - tilt * (j as f64 * dx - xc);
             let (hl, hr) = (prof.face_l[j] + t, prof.face_r[j] + t);
             if j == 0 || j == n {
                 // Boundary faces: the gap of the single adjacent cell, over half a cell.
-                let (g, a, dg, da) = side(if j == 0 { hr } else { hl }, inp);
+                let (g, a, dg, da) = side(if j == 0 { hr } else { hl });
                 ws.g[j] = g / half;
                 ws.dg[j] = dg / half;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else if hl == hr {
-                let (g, a, dg, da) = side(hl, inp);
+                let (g, a, dg, da) = side(hl);
                 ws.g[j] = g / self.dx;
                 ws.dg[j] = dg / self.dx;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else {
                 // Step on the face: two half cells in series, flux continuous (exact for piecewise-constant h).
-                let (gl, al, dgl, dal) = side(hl, inp);
-                let (gr, ar, dgr, dar) = side(hr, inp);
+                let (gl, al, dgl, dal) = side(hl);
+                let (gr, ar, dgr, dar) = side(hr);
                 let (rl, rr) = (half / gl, half / gr);
                 let (drl, drr) = (-half * dgl / (gl * gl), -half * dgr / (gr * gr));
                 let gg = 1.0 / (rl + rr);
@@ -901,7 +935,11 @@ impl FilmSolver {
         self.cell_key = Some(key);
         for i in 0..n {
             let h = self.offset + prof.cell[i] - tilt * ((i as f64 + 0.5) * dx - xc);
-            let (ht, dht) = mean_gap(h, inp.sigma);
+            let (ht, dht) = if inp.sigma > 0.0 {
+                mean_gap_at(ctx.tab, h, h * ctx.inv_sigma, inp.sigma)
+            } else {
+                (h, 1.0)
+            };
             ws.hc[i] = h;
             ws.c[i] = ht * self.dx;
             ws.dc[i] = dht * self.dx;
@@ -1001,7 +1039,12 @@ impl FilmSolver {
                 Cavitation::Jfo => {
                     let a = self.p[i] / self.p_scale;
                     let b = 1.0 - self.theta[i];
-                    a + b - (a * a + b * b).sqrt()
+                    // a pure state (a > 0 = b or a = 0 < b) is exactly complementary
+                    if (b == 0.0 && a >= 0.0) || (a == 0.0 && b >= 0.0) {
+                        0.0
+                    } else {
+                        a + b - (a * a + b * b).sqrt()
+                    }
                 }
                 Cavitation::SwiftStieber => {
                     let a = self.p[i] / self.p_scale;
@@ -1179,6 +1222,22 @@ impl FilmSolver {
             if jfo {
                 let a = self.p[i] / ps;
                 let b = 1.0 - self.theta[i];
+                // The two pure states in closed form (no sqrt/division): a full film (theta = 1, p > 0)
+                // has gradient (0, -1), a cavity (p = 0, theta < 1) has (1, 0); both have C = 0.
+                if b == 0.0 && a > 0.0 {
+                    ws.ca[i] = 0.0;
+                    ws.ct[i] = 0.0;
+                    ws.sa[i] = 1.0;
+                    ws.st[i] = 0.0;
+                    continue;
+                }
+                if a == 0.0 && b > 0.0 {
+                    ws.ca[i] = 0.0;
+                    ws.ct[i] = 0.0;
+                    ws.sa[i] = 0.0;
+                    ws.st[i] = 1.0;
+                    continue;
+                }
                 let r = (a * a + b * b).sqrt();
                 let (da, db) = if r > 1e-14 {
                     let ir = 1.0 / r;
@@ -1274,38 +1333,36 @@ impl FilmSolver {
             ws.up[i] = up * inv_f;
             ws.rhs[i] = rhs * inv_f;
             if load {
-                // d R_i / d offset
-                let dfl = {
-                    let j = i;
-                    let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
-                    let pb = abs(&self.p, j);
-                    let dcou = if fwd {
-                        if j == 0 {
-                            Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).1
-                        } else {
-                            ws.da[j] * th(j - 1)
-                        }
-                    } else {
-                        ws.da[j] * th(j)
-                    };
-                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
-                };
-                let dfr = {
-                    let j = i + 1;
-                    let pa = abs(&self.p, j - 1);
-                    let pb = if j == n { pr } else { abs(&self.p, j) };
-                    let dcou = if fwd {
-                        ws.da[j] * th(j - 1)
-                    } else if j == n {
-                        Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).1
-                    } else {
-                        ws.da[j] * th(j)
-                    };
-                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
-                };
-                ws.col[i] = (th(i) * ws.dc[i] * inv_dt + dfr - dfl) * inv_f;
+                // d R_i / d offset: squeeze term and the two face-flux slopes (filled below, once per face)
+                ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_f;
             } else {
                 ws.col[i] = 0.0;
+            }
+        }
+        if load {
+            // d(face flux)/d offset, once per face: Poiseuille part with the face weight and the upwind
+            // Couette part (inflow faces through the supply law)
+            let th = |k: usize| if full { 1.0 } else { self.theta[k] };
+            let mut prev = 0.0;
+            for j in 0..=n {
+                let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
+                let pb = if j == n { pr } else { abs(&self.p, j) };
+                let dcou = if fwd {
+                    if j == 0 {
+                        Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).1
+                    } else {
+                        ws.da[j] * th(j - 1)
+                    }
+                } else if j == n {
+                    Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).1
+                } else {
+                    ws.da[j] * th(j)
+                };
+                let dq = (-ws.dg[j] * ws.wt[j] * (pb - pa) + dcou) * inv_f;
+                if j > 0 {
+                    ws.col[j - 1] += dq - prev;
+                }
+                prev = dq;
             }
         }
         twisted_solve(
