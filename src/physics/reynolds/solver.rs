@@ -887,27 +887,26 @@ impl FilmSolver {
         let prof = &self.profile;
         let ws = &mut self.ws;
         let ctx = SideCtx::new(inp);
-        let side = |h: f64| ctx.side(h);
         for j in 0..=n {
             let t = self.offset - tilt * (j as f64 * dx - xc);
             let (hl, hr) = (prof.face_l[j] + t, prof.face_r[j] + t);
             if j == 0 || j == n {
                 // Boundary faces: the gap of the single adjacent cell, over half a cell.
-                let (g, a, dg, da) = side(if j == 0 { hr } else { hl });
+                let (g, a, dg, da) = ctx.side(if j == 0 { hr } else { hl });
                 ws.g[j] = g / half;
                 ws.dg[j] = dg / half;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else if hl == hr {
-                let (g, a, dg, da) = side(hl);
+                let (g, a, dg, da) = ctx.side(hl);
                 ws.g[j] = g / self.dx;
                 ws.dg[j] = dg / self.dx;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else {
                 // Step on the face: two half cells in series, flux continuous (exact for piecewise-constant h).
-                let (gl, al, dgl, dal) = side(hl);
-                let (gr, ar, dgr, dar) = side(hr);
+                let (gl, al, dgl, dal) = ctx.side(hl);
+                let (gr, ar, dgr, dar) = ctx.side(hr);
                 let (rl, rr) = (half / gl, half / gr);
                 let (drl, drr) = (-half * dgl / (gl * gl), -half * dgr / (gr * gr));
                 let gg = 1.0 / (rl + rr);
@@ -1059,7 +1058,10 @@ impl FilmSolver {
             } else {
                 r * inv_f
             };
-            norm = norm.max(rs.abs()).max(c.abs());
+            let x = if rs.abs() < c.abs() { c.abs() } else { rs.abs() };
+            if x > norm {
+                norm = x;
+            }
             merit += rs * rs + c * c;
             if inp.load.is_some() {
                 load += (abs(&self.p, i) + ws.pc[i]) * self.dx;
@@ -1067,8 +1069,14 @@ impl FilmSolver {
         }
         if let Some(w) = inp.load {
             let gr = (load - w) / self.w_scale;
-            norm = norm.max(gr.abs());
+            if gr.abs() > norm {
+                norm = gr.abs();
+            }
             merit += gr * gr;
+        }
+        // a NaN anywhere makes the merit NaN: report it as the norm, so it is never taken for convergence
+        if !merit.is_finite() {
+            norm = f64::NAN;
         }
         (norm, merit)
     }
@@ -1131,7 +1139,8 @@ impl FilmSolver {
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
-        while norm > params.tol {
+        // `!(<=)`: a NaN residual iterates to max_iter and is reported, never accepted
+        while !(norm <= params.tol) {
             if it >= params.max_iter {
                 return Err(ReynoldsError::NotConverged {
                     iterations: it,
@@ -1414,7 +1423,7 @@ impl FilmSolver {
         let mut o = FilmOutputs::default();
         let mut moment = 0.0;
         let mut moment_a = 0.0;
-        let mut hmin = f64::INFINITY;
+        let hmin;
         let mut cav = 0usize;
         let pl = inp.p_left - inp.p_cav;
         let pr = inp.p_right - inp.p_cav;
@@ -1426,10 +1435,13 @@ impl FilmSolver {
             && self
                 .cell_key
                 .is_some_and(|k| k.3 == inp.contact as *const dyn ContactCurve as *const () as usize);
+        let inv_dx = 1.0 / dx;
+        let inv_sigma = if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 };
+        let mu_u = inp.mu * inp.u_slide;
+        let (inv_edge, inv_mid) = (1.0 / (1.5 * dx), 1.0 / (2.0 * dx));
         for i in 0..n {
             let x = self.x(i);
             let h = self.offset + self.rel_cell(i);
-            hmin = hmin.min(h);
             let pi = abs(i);
             o.load_hydro += pi * dx;
             moment += pi * x * dx;
@@ -1443,27 +1455,24 @@ impl FilmSolver {
                 cav += 1;
             }
             // shear on the moving surface (thesis 2.26), Couette part carried by the film fraction theta
-            let ht = ws.c[i] / dx;
-            let hh = if inp.sigma > 0.0 { h / inp.sigma } else { f64::INFINITY };
+            let ht = ws.c[i] * inv_dx;
             let (phf, phfs, phfp) = if inp.sigma > 0.0 {
+                let hh = h * inv_sigma;
                 (inp.flow.phi_f(hh), inp.flow.phi_fs(hh), inp.flow.phi_fp(hh))
             } else {
                 (1.0, 0.0, 1.0)
             };
             let pa = if i == 0 { pl } else { abs(i - 1) };
             let pb = if i + 1 == n { pr } else { abs(i + 1) };
-            let span = if i == 0 || i + 1 == n { 1.5 * dx } else { 2.0 * dx };
-            let dpdx = (pb - pa) / span;
-            let tau_h = inp.mu * inp.u_slide / ht * (phf + phfs) * self.theta[i] + phfp * 0.5 * ht * dpdx;
+            let dpdx = (pb - pa) * if i == 0 || i + 1 == n { inv_edge } else { inv_mid };
+            let tau_h = mu_u / ht * (phf + phfs) * self.theta[i] + phfp * 0.5 * ht * dpdx;
             // thesis 2.27: asperity shear opposes sliding
             let tau_a = inp.boundary_friction * pc * sgn;
             o.friction += (tau_h + tau_a) * dx;
             o.friction_asperity += tau_a * dx;
         }
-        for j in 0..=n {
-            let (a, b) = self.rel_face(j);
-            hmin = hmin.min(self.offset + a.min(b));
-        }
+        // the smallest gap: cells and face limits (cached per tilt; adding the offset keeps the order)
+        hmin = self.offset + self.rel_min();
         o.h_min = hmin;
         o.p_max += inp.p_cav;
         o.load_centre = if o.load_hydro > 0.0 {
