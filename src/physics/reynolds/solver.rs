@@ -512,8 +512,8 @@ fn mean_gap_exact(hh: f64) -> (f64, f64) {
 /// Table of h_T/sigma and its slope on H in [-8, 8], step 1/64, for cubic Hermite interpolation (error
 /// < 1e-9 sigma; the slope used in Newton is the interpolant's own, so the Jacobian stays consistent).
 struct GapTable {
-    ht: Vec<f64>,
-    cdf: Vec<f64>,
+    /// Per interval k the cubic's coefficients in t in [0, 1]: y = ((c3 t + c2) t + c1) t + c0.
+    coef: Vec<[f64; 4]>,
 }
 
 const GAP_H0: f64 = -8.0;
@@ -523,13 +523,17 @@ fn gap_table() -> &'static GapTable {
     static T: std::sync::OnceLock<GapTable> = std::sync::OnceLock::new();
     T.get_or_init(|| {
         let m = (16.0 * GAP_PER_UNIT) as usize;
-        let (mut ht, mut cdf) = (Vec::with_capacity(m + 1), Vec::with_capacity(m + 1));
-        for k in 0..=m {
-            let (a, b) = mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT);
-            ht.push(a);
-            cdf.push(b);
-        }
-        GapTable { ht, cdf }
+        let nodes: Vec<(f64, f64)> = (0..=m).map(|k| mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT)).collect();
+        let d = 1.0 / GAP_PER_UNIT;
+        // cubic Hermite through (y0, m0), (y1, m1) in power form (slopes per unit t)
+        let coef = nodes
+            .windows(2)
+            .map(|w| {
+                let (y0, y1, m0, m1) = (w[0].0, w[1].0, w[0].1 * d, w[1].1 * d);
+                [y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1, 2.0 * (y0 - y1) + m0 + m1]
+            })
+            .collect();
+        GapTable { coef }
     })
 }
 
@@ -550,14 +554,11 @@ fn mean_gap_at(tab: &GapTable, h: f64, hh: f64, sigma: f64) -> (f64, f64) {
         return (h, 1.0);
     }
     let s = ((hh - GAP_H0) * GAP_PER_UNIT).max(0.0);
-    let k = (s as usize).min(tab.ht.len() - 2);
+    let k = (s as usize).min(tab.coef.len() - 1);
     let t = s - k as f64;
-    let d = 1.0 / GAP_PER_UNIT;
-    let (y0, y1, m0, m1) = (tab.ht[k], tab.ht[k + 1], tab.cdf[k] * d, tab.cdf[k + 1] * d);
-    let (t2, t3) = (t * t, t * t * t);
-    let y = (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (3.0 * t2 - 2.0 * t3) * y1 + (t3 - t2) * m1;
-    let dy =
-        ((6.0 * t2 - 6.0 * t) * (y0 - y1) + (3.0 * t2 - 4.0 * t + 1.0) * m0 + (3.0 * t2 - 2.0 * t) * m1) * GAP_PER_UNIT;
+    let [c0, c1, c2, c3] = tab.coef[k];
+    let y = ((c3 * t + c2) * t + c1) * t + c0;
+    let dy = ((3.0 * c3 * t + 2.0 * c2) * t + c1) * GAP_PER_UNIT;
     (sigma * y.max(0.0), dy)
 }
 
@@ -887,20 +888,21 @@ impl FilmSolver {
         let prof = &self.profile;
         let ws = &mut self.ws;
         let ctx = SideCtx::new(inp);
+        let (inv_dx, inv_half) = (1.0 / dx, 1.0 / half);
         for j in 0..=n {
             let t = self.offset - tilt * (j as f64 * dx - xc);
             let (hl, hr) = (prof.face_l[j] + t, prof.face_r[j] + t);
             if j == 0 || j == n {
                 // Boundary faces: the gap of the single adjacent cell, over half a cell.
                 let (g, a, dg, da) = ctx.side(if j == 0 { hr } else { hl });
-                ws.g[j] = g / half;
-                ws.dg[j] = dg / half;
+                ws.g[j] = g * inv_half;
+                ws.dg[j] = dg * inv_half;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else if hl == hr {
                 let (g, a, dg, da) = ctx.side(hl);
-                ws.g[j] = g / self.dx;
-                ws.dg[j] = dg / self.dx;
+                ws.g[j] = g * inv_dx;
+                ws.dg[j] = dg * inv_dx;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else {
@@ -1099,12 +1101,14 @@ impl FilmSolver {
         // BDF2 as kc (c - cbar)/dt with kc = 3/2, cbar = (4 c^n - c^{n-1})/3
         let kc = if bdf2 { 1.5 } else { 1.0 };
         let inv_dt = kc * inp.dt.map_or(0.0, |dt| 1.0 / dt);
-        for i in 0..n {
-            self.ws.cbar[i] = if bdf2 {
-                (4.0 * self.content_old[i] - self.content_old2[i]) / 3.0
-            } else {
-                self.content_old[i]
-            };
+        if bdf2 {
+            // one reciprocal: the divisions by 3 per cell were a measurable part of a step
+            let third = 1.0 / 3.0;
+            for i in 0..n {
+                self.ws.cbar[i] = (4.0 * self.content_old[i] - self.content_old2[i]) * third;
+            }
+        } else {
+            self.ws.cbar.copy_from_slice(&self.content_old);
         }
         let length = self.profile.length();
         if mode != Cavitation::Jfo {
