@@ -541,7 +541,8 @@ impl RingFilm {
                 }
             }
             if ok {
-                // the next BDF2 step needs c^{n-1} = the content at the start of this step
+                // the next BDF2 step needs c^{n-1} = the content at the start of this step (the conserved
+                // content is kept: the sub-steps changed it by exactly dt x mean net inflow)
                 self.solver.set_previous_contents(start.cell_contents());
                 self.solver.set_history(true);
                 return Ok((mean, iters, m));

@@ -1029,3 +1029,130 @@ fn cached_contact_matches_the_exact_curve() {
     // outside the table the exact curve answers
     assert_eq!(cached.pressure(-8.0 * sigma), gt.pressure(-8.0 * sigma));
 }
+
+#[test]
+fn bdf2_squeeze_with_substepped_steps_conserves_every_step() {
+    // The squeeze case of `transient_squeeze_cavity_grows_and_collapses` marched with BDF2, every 7th step
+    // replaced by 4 implicit-Euler sub-steps of dt/4 followed by the constant-step history reset that the
+    // ring's retry does (RingFilm::substeps). Every step, BDF2 or sub-stepped, must change the conserved
+    // content by dt x the (sub-step mean) net edge inflow.
+    use topo::physics::reynolds::TimeScheme;
+    let length = 0.01;
+    let n = 200;
+    let (h_m, amp, omega) = (2e-6, 0.5e-6, 2.0 * std::f64::consts::PI * 50.0);
+    let hgap = |t: f64| h_m + amp * (omega * t).sin();
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), hgap(0.0));
+    s.set_uniform_state(1.0, 0.0);
+    let steps = 400;
+    let dt = 1.0 / 50.0 / steps as f64;
+    let mut inp = steady_input(0.01, 0.0);
+    inp.p_left = 0.1e6;
+    inp.p_right = 0.1e6;
+    // converge to round-off: the per-step balance is then the scheme's bookkeeping alone
+    let bdf2 = ReynoldsParams {
+        tol: 1e-13,
+        max_iter: 80,
+        scheme: TimeScheme::Bdf2,
+        ..Default::default()
+    };
+    let ie = ReynoldsParams {
+        scheme: TimeScheme::ImplicitEuler,
+        ..bdf2
+    };
+    let (mut worst, mut worst_bracket, mut max_cav, mut substepped) = (0.0f64, 0.0f64, 0.0f64, 0);
+    // the plain BDF2 bracket sum(3/2 c^n - 1/2 c^{n-1}) with the history c^{n-1} the next step uses
+    let bracket = |c: &[f64], c_prev: &[f64]| -> f64 { c.iter().zip(c_prev).map(|(a, b)| 1.5 * a - 0.5 * b).sum() };
+    let mut hist = s.cell_contents().to_vec();
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let q0 = s.bdf2_content();
+        let c_start = s.cell_contents().to_vec();
+        let b0 = bracket(&c_start, &hist);
+        let mut net = 0.0;
+        if k % 7 == 0 && k > 2 {
+            let m = 4;
+            let h0 = s.offset();
+            for j in 1..=m {
+                s.set_offset(h0 + (hgap(t) - h0) * j as f64 / m as f64);
+                s.solve(
+                    &FilmInput {
+                        dt: Some(dt / m as f64),
+                        ..inp
+                    },
+                    &ie,
+                )
+                .unwrap_or_else(|e| panic!("step {k}.{j}: {e}"));
+                let (fl, fr) = s.edge_fluxes();
+                net += dt / m as f64 * (fl - fr);
+            }
+            s.set_previous_contents(&c_start);
+            s.set_history(true);
+            substepped += 1;
+            // what the bracket alone would book for this step
+            let b = (bracket(s.cell_contents(), &c_start) - b0 - net).abs() / net.abs().max(1e-4 * q0);
+            worst_bracket = worst_bracket.max(b);
+        } else {
+            s.set_offset(hgap(t));
+            s.solve(&FilmInput { dt: Some(dt), ..inp }, &bdf2)
+                .unwrap_or_else(|e| panic!("step {k}: {e}"));
+            let (fl, fr) = s.edge_fluxes();
+            net = dt * (fl - fr);
+        }
+        hist = c_start;
+        let dq = s.bdf2_content() - q0;
+        // relative to the step's flow, floored at 1e-4 of the content at the turning points (as in the
+        // implicit-Euler squeeze test)
+        let b = (dq - net).abs() / dq.abs().max(net.abs()).max(1e-4 * q0);
+        worst = worst.max(b);
+        max_cav = max_cav.max(s.outputs(&FilmInput { dt: Some(dt), ..inp }).cavitated_fraction);
+    }
+    println!(
+        "BDF2 squeeze with {substepped} sub-stepped steps: worst step balance {worst:.2e} (the bare BDF2 bracket after a sub-stepped step: {worst_bracket:.2e}), max cavitated fraction {max_cav:.3}"
+    );
+    // 1e-10 relative per step (issue 4); Newton converged to 1e-13 of the flux scale
+    assert!(worst < 1e-10, "{worst}");
+    // the test can see the defect the offset removes: 1/2 (c^{n+1} - 2 c^n + c^{n-1}) is not round-off
+    assert!(worst_bracket > 1e-6, "{worst_bracket}");
+    assert!(max_cav > 0.3);
+}
+
+#[test]
+fn ring_bdf2_balance_across_a_substepped_step() {
+    // A ring march (BDF2) meets a 150 bar jump that only halved steps solve (max_iter 10): the sub-stepped
+    // step and the BDF2 steps after it change the conserved content by dt x net inflow.
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = TestGt::new(cfg.sigma);
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let mu = cfg.lubricant.mu(420.0, 0.0);
+    let a = ring_conditions(-5.0, 5e5, mu);
+    let b = ring_conditions(-5.0, 150e5, mu);
+    let dt = 2e-4;
+    // tight Newton tolerance so the balance is the bookkeeping, not the residual; after the jump 12
+    // iterations are too few for the full step, so it is retried in sub-steps
+    let easy = ReynoldsParams {
+        tol: 1e-12,
+        max_iter: 60,
+        ..cfg.params
+    };
+    let tight = ReynoldsParams { max_iter: 12, ..easy };
+    let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+    ring.start(&a, dt, cfg.sigma, &Smooth, &gt, &easy).unwrap();
+    let mut worst = 0.0f64;
+    let mut subs_seen = 0;
+    for k in 0..12 {
+        let (c, params) = if k < 4 { (&a, &easy) } else { (&b, &tight) };
+        let q0 = ring.solver().bdf2_content();
+        let (o, _, subs) = ring
+            .step_counted(c, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, params)
+            .unwrap();
+        subs_seen = subs_seen.max(subs);
+        let dq = ring.solver().bdf2_content() - q0;
+        let net = dt * (o.flux_left - o.flux_right);
+        let b = (dq - net).abs() / (dt * (o.flux_left.abs() + o.flux_right.abs()));
+        println!("step {k}: {subs} sub-steps, balance {b:.2e}");
+        worst = worst.max(b);
+    }
+    assert!(subs_seen > 1, "the jump should need sub-steps");
+    // Newton tolerance 1e-12 of the flux scale (largest Couette flux, ~10-100x the edge fluxes)
+    assert!(worst < 1e-9, "{worst}");
+}

@@ -28,8 +28,8 @@ pub enum TimeScheme {
     #[default]
     ImplicitEuler,
     /// BDF2 (second order, constant dt): (3 c^{n+1} - 4 c^n + c^{n-1})/(2 dt); the first step after a steady
-    /// solve or a reset is implicit Euler. The conserved quantity is 3/2 c^n - 1/2 c^{n-1}
-    /// ([`FilmSolver::bdf2_content`]).
+    /// solve or a reset is implicit Euler. The conserved quantity is 3/2 c^n - 1/2 c^{n-1} plus a
+    /// bookkeeping offset set by implicit-Euler steps in the march ([`FilmSolver::bdf2_content`]).
     Bdf2,
 }
 
@@ -523,7 +523,9 @@ fn gap_table() -> &'static GapTable {
     static T: std::sync::OnceLock<GapTable> = std::sync::OnceLock::new();
     T.get_or_init(|| {
         let m = (16.0 * GAP_PER_UNIT) as usize;
-        let nodes: Vec<(f64, f64)> = (0..=m).map(|k| mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT)).collect();
+        let nodes: Vec<(f64, f64)> = (0..=m)
+            .map(|k| mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT))
+            .collect();
         let d = 1.0 / GAP_PER_UNIT;
         // cubic Hermite through (y0, m0), (y1, m1) in power form (slopes per unit t)
         let coef = nodes
@@ -619,6 +621,10 @@ pub struct FilmSolver {
     theta: Vec<f64>, // fill fraction
     content_old: Vec<f64>,
     content_old2: Vec<f64>,
+    // Bookkeeping offset D of the conserved content Q = sum(3/2 c^n - 1/2 c^{n-1}) + D, m²: BDF2 steps keep
+    // D (they conserve the bracket), an implicit-Euler step inside a march (first step, sub-steps) moves it
+    // so that its Q change is its content change c^{n+1} - c^n = dt x net inflow as well
+    q_offset: f64,
     history: bool,
     p_scale: f64,
     f_scale: f64,
@@ -650,6 +656,7 @@ impl FilmSolver {
             theta: vec![1.0; n],
             content_old: vec![0.0; n],
             content_old2: vec![0.0; n],
+            q_offset: 0.0,
             history: false,
             p_scale: 1.0,
             f_scale: 1.0,
@@ -765,10 +772,13 @@ impl FilmSolver {
     }
     /// Replace the contents of the time level before the last one (the BDF2 history c^{n-1}), m² per cell;
     /// used after a step was split into sub-steps so the next BDF2 step sees the constant-step history.
-    /// Slices of another length are ignored.
+    /// The conserved content ([`FilmSolver::bdf2_content`]) is kept: only the history changes. Slices of
+    /// another length are ignored.
     pub fn set_previous_contents(&mut self, c: &[f64]) {
         if c.len() == self.n {
+            let q = self.bdf2_content();
             self.content_old2.copy_from_slice(c);
+            self.q_offset += q - self.bdf2_content();
         }
     }
     /// Whether the next transient solve may use BDF2 (a previous time level exists); `false` makes the next
@@ -797,6 +807,7 @@ impl FilmSolver {
             self.content_old[i] = theta * mean_gap(self.offset + self.rel_cell(i), sigma).0 * self.dx;
         }
         self.content_old2.copy_from_slice(&self.content_old);
+        self.q_offset = 0.0;
         self.history = false;
     }
 
@@ -1197,13 +1208,27 @@ impl FilmSolver {
                 *p = p.max(0.0);
             }
         }
+        // an implicit-Euler step conserves c itself: Q must change by sum(c^{n+1} - c^n), whatever history
+        // the previous steps left (after BDF2 steps Q differs from c; BDF2 history after an IE step)
+        let q_before = if !bdf2 && inp.dt.is_some() {
+            self.bdf2_content()
+        } else {
+            0.0
+        };
+        let mut dc_sum = 0.0;
         self.content_old2.copy_from_slice(&self.content_old);
         for i in 0..n {
             let th = if mode == Cavitation::Jfo { self.theta[i] } else { 1.0 };
-            self.content_old[i] = th * self.ws.c[i];
+            let c_new = th * self.ws.c[i];
+            dc_sum += c_new - self.content_old[i];
+            self.content_old[i] = c_new;
         }
         if inp.dt.is_none() {
             self.content_old2.copy_from_slice(&self.content_old);
+            self.q_offset = 0.0;
+        } else if !bdf2 {
+            self.q_offset = 0.0;
+            self.q_offset = q_before + dc_sum - self.bdf2_content();
         }
         self.history = inp.dt.is_some();
         Ok(ReynoldsInfo {
@@ -1378,15 +1403,7 @@ impl FilmSolver {
                 prev = dq;
             }
         }
-        twisted_solve(
-            &ws.lo,
-            &ws.di,
-            &ws.up,
-            &mut ws.rhs,
-            &mut ws.col,
-            &mut ws.cp,
-            &mut ws.cq,
-        )?;
+        twisted_solve(&ws.lo, &ws.di, &ws.up, &mut ws.rhs, &mut ws.col, &mut ws.cp, &mut ws.cq)?;
         let mut dh = 0.0;
         if let Some(w) = inp.load {
             // Border: load row  sum dx (p_i + pc_i) - W = 0, linearised in s and the offset.
@@ -1522,14 +1539,20 @@ impl FilmSolver {
         self.content_old.iter().sum()
     }
 
-    /// The quantity BDF2 conserves exactly, 3/2 c^n - 1/2 c^{n-1} summed over cells, m² (equals
-    /// [`FilmSolver::content`] after a steady solve): its change over a step is dt x net inflow.
+    /// The content the time scheme conserves, m²: Q = sum(3/2 c^n - 1/2 c^{n-1}) + D. Its change over every
+    /// successful step is dt x net inflow (to the Newton residual), for BDF2 steps (which conserve the
+    /// sum) and for implicit-Euler steps inside a BDF2 march (the first step, the sub-steps of a retried
+    /// step), which set the bookkeeping offset D so that Q changes by their content change c^{n+1} - c^n.
+    /// Equals [`FilmSolver::content`] after a steady solve, after [`FilmSolver::set_uniform_state`] and
+    /// throughout an implicit-Euler-only march from either; in a BDF2 march it differs from the content by
+    /// O(dt dc/dt).
     pub fn bdf2_content(&self) -> f64 {
         self.content_old
             .iter()
             .zip(&self.content_old2)
             .map(|(a, b)| 1.5 * a - 0.5 * b)
-            .sum()
+            .sum::<f64>()
+            + self.q_offset
     }
 }
 
