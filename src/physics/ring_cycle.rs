@@ -431,8 +431,15 @@ impl RingFilm {
         let Some(dt_full) = dt else {
             // Steady start: pseudo-time continuation (implicit Euler with growing steps) from the initial
             // guess (full film), so the load balance never has to jump far in one Newton solve.
+            // If the march itself fails (a flat face against a stiff contact curve: the film has no wedge to
+            // carry the jump of the start), start again from the full film: the steady solve falls back to
+            // continuation in the gap (FilmSolver::solve).
+            let off_init = self.solver.offset();
             self.solver.set_uniform_state(1.0, sigma);
-            self.ramp(&inp, 1.0, params)?;
+            if self.ramp(&inp, 1.0, params).is_err() {
+                self.solver.set_offset(off_init);
+                self.solver.set_uniform_state(1.0, sigma);
+            }
             let info = self.solver.solve(&inp, params)?;
             self.n_last = 0;
             return Ok((self.solver.outputs(&inp), info.iterations, 1));

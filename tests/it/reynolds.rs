@@ -1156,3 +1156,126 @@ fn ring_bdf2_balance_across_a_substepped_step() {
     // Newton tolerance 1e-12 of the flux scale (largest Couette flux, ~10-100x the edge fluxes)
     assert!(worst < 1e-9, "{worst}");
 }
+
+#[test]
+fn flat_face_steady_from_scratch_with_library_gt_matches_the_march() {
+    // A flat face (no wedge) at tilt 0 against the bundled liners' stiff Greenwood–Tripp curve: the steady
+    // solve from scratch used to stall (the film only carries the gas drop, p = p_cav with theta = 1 in
+    // most cells: a degenerate complementarity point where the FB Newton converges linearly at best).
+    // The steady solution must be the state a march at the same constant conditions settles on; and
+    // with the film at the cavitation pressure below the first cell, the asperities carry the ring load
+    // less the first cell's gas pressure: L p_c(h) = W - (p_above - p_below) dx, solved here by bisection.
+    use topo::characterise::contact::GreenwoodTripp;
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = GreenwoodTripp::new(0.1, 0.04, cfg.sigma, 82.6e9).unwrap();
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let (b, n) = (3.9e-3, 100);
+    let flat = GapProfile::from_fn(n, b, |_| 0.0).unwrap();
+    let mu = cfg.lubricant.mu(400.0, 0.0);
+    for (u, p_above) in [(6.0, 20e5), (0.5, 5e5), (-8.0, 5e5)] {
+        let c = ring_conditions(u, p_above, mu);
+        let mut steady = RingFilm::new(flat.clone(), elastic, 2e-6);
+        let (os, it) = steady
+            .step(&c, None, cfg.sigma, cfg.boundary_friction, &Smooth, &gt, &cfg.params)
+            .unwrap_or_else(|e| panic!("U = {u}: {e}"));
+        let mut march = RingFilm::new(flat.clone(), elastic, 3e-6);
+        let dt = 5e-3;
+        march.start(&c, dt, cfg.sigma, &Smooth, &gt, &cfg.params).unwrap();
+        let mut om = os;
+        for _ in 0..600 {
+            om = march
+                .step(
+                    &c,
+                    Some(dt),
+                    cfg.sigma,
+                    cfg.boundary_friction,
+                    &Smooth,
+                    &gt,
+                    &cfg.params,
+                )
+                .unwrap()
+                .0;
+        }
+        let w = (p_above - 1.5e5) * b + elastic;
+        // the contact-only prediction of the gap (film at p_cav except the first cell, which is open to
+        // the gas above)
+        let target = w - (p_above - 1.5e5) * b / n as f64;
+        let h_pred = {
+            let (mut lo, mut hi) = (-2.0 * cfg.sigma, 10.0 * cfg.sigma);
+            for _ in 0..200 {
+                let m = 0.5 * (lo + hi);
+                if gt.pressure(m) * b > target {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        println!(
+            "flat face U = {u}, {:.0} bar: steady h {:.6} um ({it} iterations), marched {:.6} um, contact-only {:.6} um; friction {:.5} vs {:.5} N/m; asperity share of the load {:.4}",
+            p_above / 1e5,
+            os.h_min * 1e6,
+            om.h_min * 1e6,
+            h_pred * 1e6,
+            os.friction,
+            om.friction,
+            os.load_asperity / w
+        );
+        // the flat face approaches by squeeze until the asperities hold it (dh/dt ~ W h³/(mu L³) ~ 0.1
+        // mm/s at 1.7 um); the last approach decays by ~4x per 50 ms at U = 6 m/s and slower at 0.5 m/s
+        // (measured: 4e-5 left after 0.8 s), so after 3 s the transient is below 1e-6 relative
+        assert!(rel(om.h_min, os.h_min) < 1e-6, "{} vs {}", om.h_min, os.h_min);
+        assert!(rel(om.friction, os.friction) < 1e-6);
+        // load balance to the Newton tolerance 1e-9 of the load
+        assert!(rel(os.load_hydro + os.load_asperity, w) < 1e-8);
+        if u > 0.0 {
+            // upstroke: flooded top edge, the film below the first cell sits at p_cav (1e-9 of the load)
+            assert!(rel(os.h_min, h_pred) < 1e-6, "{} vs {h_pred}", os.h_min);
+        }
+    }
+    // The film solver alone, from scratch at 200 cells (its Fischer–Burmeister Newton stalls here and
+    // the active-set retry finishes): the same contact-only gap.
+    let n = 200;
+    let (u, p_above) = (6.0, 20e5);
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, b, |_| 0.0).unwrap(), 2e-6);
+    s.set_uniform_state(1.0, cfg.sigma);
+    let w = (p_above - 1.5e5) * b + elastic;
+    let inp = FilmInput {
+        mu,
+        u_mean: 0.5 * u,
+        u_slide: u,
+        sigma: cfg.sigma,
+        p_left: p_above,
+        p_right: 1.5e5,
+        p_cav: 1.5e5,
+        cav_split: 1,
+        p_cav_left: p_above,
+        supply_left: Supply::Film(2e-6),
+        supply_right: Supply::Film(2e-6),
+        dt: None,
+        flow: &Smooth,
+        contact: &gt,
+        boundary_friction: 0.1,
+        load: Some(w),
+    };
+    let info = s.solve(&inp, &cfg.params).unwrap();
+    let target = w - (p_above - 1.5e5) * b / n as f64;
+    let (mut lo, mut hi) = (-2.0 * cfg.sigma, 10.0 * cfg.sigma);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if gt.pressure(m) * b > target {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    let h = s.outputs(&inp).h_min;
+    println!(
+        "flat face, solver alone at 200 cells: h {:.6} um in {} iterations, contact-only {:.6} um",
+        h * 1e6,
+        info.iterations,
+        0.5 * (lo + hi) * 1e6
+    );
+    assert!(rel(h, 0.5 * (lo + hi)) < 1e-6);
+}

@@ -625,6 +625,9 @@ pub struct FilmSolver {
     // D (they conserve the bracket), an implicit-Euler step inside a march (first step, sub-steps) moves it
     // so that its Q change is its content change c^{n+1} - c^n = dt x net inflow as well
     q_offset: f64,
+    // complementarity function of the Newton iteration: Fischer–Burmeister (false) or min (the gap
+    // continuation's inner solves)
+    min_mode: bool,
     history: bool,
     p_scale: f64,
     f_scale: f64,
@@ -657,6 +660,7 @@ impl FilmSolver {
             content_old: vec![0.0; n],
             content_old2: vec![0.0; n],
             q_offset: 0.0,
+            min_mode: false,
             history: false,
             p_scale: 1.0,
             f_scale: 1.0,
@@ -1052,7 +1056,12 @@ impl FilmSolver {
                     let a = self.p[i] / self.p_scale;
                     let b = 1.0 - self.theta[i];
                     // a pure state (a > 0 = b or a = 0 < b) is exactly complementary
-                    if (b == 0.0 && a >= 0.0) || (a == 0.0 && b >= 0.0) {
+                    if self.min_mode {
+                        // the min function: a piecewise-linear complementarity function, so its Newton
+                        // method is an active-set method (finite steps where FB converges only linearly,
+                        // at degenerate points p = p_cav with theta = 1)
+                        a.min(b)
+                    } else if (b == 0.0 && a >= 0.0) || (a == 0.0 && b >= 0.0) {
                         0.0
                     } else {
                         a + b - (a * a + b * b).sqrt()
@@ -1101,13 +1110,66 @@ impl FilmSolver {
     /// # Errors
     /// [`ReynoldsError::InvalidInput`] / [`ReynoldsError::InvalidProfile`] for bad data,
     /// [`ReynoldsError::NotConverged`] with the residual reached, [`ReynoldsError::Singular`].
+    ///
+    /// A steady JFO solve whose Fischer–Burmeister Newton fails is retried from the same start with the
+    /// min complementarity function (an active-set Newton: it converges where FB stalls at degenerate
+    /// points, p = p_cav with theta = 1, as on a flat face whose film only carries the gas drop; the load
+    /// balance, if any, stays in the system). The usual convergence test (FB residual) applies to the
+    /// result; the iterations reported include the failed attempt.
     pub fn solve(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
         self.validate(inp, params)?;
-        let mode = params.cavitation;
-        let n = self.n;
         self.ws.p_start.copy_from_slice(&self.p);
         self.ws.th_start.copy_from_slice(&self.theta);
         self.offset_start = self.offset;
+        self.min_mode = false;
+        match self.newton(inp, params) {
+            Err(e @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. }))
+                if inp.dt.is_none() && params.cavitation == Cavitation::Jfo =>
+            {
+                // rare path: the copies may allocate
+                let saved = (self.content_old.clone(), self.content_old2.clone(), self.q_offset);
+                self.restore_start();
+                let r = self.solve_active_set(inp, params);
+                self.min_mode = false;
+                r.map(|mut info| {
+                    info.iterations += params.max_iter;
+                    info
+                })
+                .map_err(|_| {
+                    self.restore_start();
+                    self.content_old.copy_from_slice(&saved.0);
+                    self.content_old2.copy_from_slice(&saved.1);
+                    self.q_offset = saved.2;
+                    e
+                })
+            }
+            r => r,
+        }
+    }
+
+    /// Newton with the min complementarity function (an active-set method) to a quarter of the tolerance,
+    /// so that the Fischer–Burmeister residual (|FB| <= (2 + sqrt 2) |min|) meets the tolerance; then the
+    /// usual convergence test (a Fischer–Burmeister Newton from there if it is not met).
+    fn solve_active_set(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
+        let inner = ReynoldsParams {
+            tol: 0.25 * params.tol,
+            ..*params
+        };
+        self.min_mode = true;
+        let first = self.newton(inp, &inner);
+        self.min_mode = false;
+        let first = first?;
+        let info = self.newton(inp, params)?;
+        Ok(ReynoldsInfo {
+            iterations: first.iterations + info.iterations,
+            residual: info.residual,
+        })
+    }
+
+    /// The Newton iteration of [`FilmSolver::solve`] from the current state (input already validated).
+    fn newton(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
+        let mode = params.cavitation;
+        let n = self.n;
         let bdf2 = params.scheme == TimeScheme::Bdf2 && self.history && inp.dt.is_some();
         // BDF2 as kc (c - cbar)/dt with kc = 3/2, cbar = (4 c^n - c^{n-1})/3
         let kc = if bdf2 { 1.5 } else { 1.0 };
@@ -1262,6 +1324,22 @@ impl FilmSolver {
                 let b = 1.0 - self.theta[i];
                 // The two pure states in closed form (no sqrt/division): a full film (theta = 1, p > 0)
                 // has gradient (0, -1), a cavity (p = 0, theta < 1) has (1, 0); both have C = 0.
+                if self.min_mode {
+                    // C = min(a, b): gradient (1, 0) on the p branch, (0, -1) on the theta branch
+                    let c = ws.fb[i];
+                    if a <= b {
+                        ws.ca[i] = -c;
+                        ws.ct[i] = 0.0;
+                        ws.sa[i] = 0.0;
+                        ws.st[i] = 1.0;
+                    } else {
+                        ws.ca[i] = 0.0;
+                        ws.ct[i] = c;
+                        ws.sa[i] = 1.0;
+                        ws.st[i] = 0.0;
+                    }
+                    continue;
+                }
                 if b == 0.0 && a > 0.0 {
                     ws.ca[i] = 0.0;
                     ws.ct[i] = 0.0;
