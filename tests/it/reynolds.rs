@@ -1279,3 +1279,45 @@ fn flat_face_steady_from_scratch_with_library_gt_matches_the_march() {
     );
     assert!(rel(h, 0.5 * (lo + hi)) < 1e-6);
 }
+
+#[test]
+fn asperity_load_is_the_sum_of_the_contact_curve_over_the_face() {
+    // The solver skips contact evaluations where the (non-increasing) curve is below 1e-20 of the mean
+    // load pressure; the asperity load and its centre must still be the curve summed over the face at the
+    // solved gap, evaluated here cell by cell.
+    use topo::characterise::contact::GreenwoodTripp;
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = GreenwoodTripp::new(0.1, 0.04, cfg.sigma, 82.6e9).unwrap();
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let mu = cfg.lubricant.mu(400.0, 0.0);
+    for (u, p_gas) in [(-8.0, 5e5), (0.3, 150e5), (2.0, 60e5)] {
+        let c = ring_conditions(u, p_gas, mu);
+        let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+        let (o, _) = ring.step(&c, None, cfg.sigma, 0.1, &Smooth, &gt, &cfg.params).unwrap();
+        let s = ring.solver();
+        let (dx, w) = (s.dx(), (p_gas - 1.5e5) * 3.9e-3 + elastic);
+        let (mut load, mut moment, mut negligible) = (0.0, 0.0, 0);
+        for (i, z) in s.profile().at_cells().iter().enumerate() {
+            let pc = gt.pressure(s.offset() + z);
+            load += pc * dx;
+            moment += pc * s.x(i) * dx;
+            if pc < 1e-20 * w / 3.9e-3 {
+                negligible += 1;
+            }
+        }
+        println!(
+            "U = {u}: asperity load {:.6e} vs {load:.6e} N/m, centre {:.6e} vs {:.6e} m, {negligible} cells below 1e-20 of the mean pressure",
+            o.load_asperity,
+            o.asperity_centre,
+            moment / load
+        );
+        // the dropped cells carry < 1e-20 of the load in total; the rest is summation round-off (1e-15)
+        assert!((o.load_asperity - load).abs() <= 1e-15 * w.max(load));
+        if load > 1e-6 * w {
+            // mixed lubrication: the asperity load and its centre to round-off
+            assert!(rel(o.load_asperity, load) < 1e-12);
+            assert!(rel(o.asperity_centre, moment / load) < 1e-12);
+        }
+        assert!(negligible > 0, "the case should have cells with negligible contact");
+    }
+}

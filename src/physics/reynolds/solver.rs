@@ -640,6 +640,8 @@ pub struct FilmSolver {
     slope_key: Option<(f64, f64, f64, usize)>,
     // (tilt, smallest gap without the offset, crown cell): geometry that only changes with the tilt
     geom: (f64, f64, usize),
+    // (contact curve address, pressure threshold, gap beyond which p_c <= threshold): see `coefficients`
+    pc_cut: (usize, f64, f64),
     ws: Workspace,
 }
 
@@ -668,6 +670,7 @@ impl FilmSolver {
             cell_key: None,
             slope_key: None,
             geom: (f64::NAN, 0.0, 0),
+            pc_cut: (0, 0.0, f64::INFINITY),
             ws: Workspace::new(n),
         };
         s.update_geometry();
@@ -949,6 +952,21 @@ impl FilmSolver {
             return;
         }
         self.cell_key = Some(key);
+        // Negligible contact: a contact curve is non-increasing in h (the ContactCurve contract), so once
+        // p_c(h) is below 1e-20 of the load's mean pressure at some gap, it is below it at every larger gap:
+        // those cells get p_c = 0 without an evaluation (their sum is < 1e-20 of the load).
+        let (thr, cut) = match inp.load {
+            Some(w) => {
+                let thr = 1e-20 * (w.abs() / prof.length).max(1.0);
+                let addr = key.3;
+                if self.pc_cut.0 != addr || thr < self.pc_cut.1 {
+                    self.pc_cut = (addr, thr, f64::INFINITY);
+                }
+                (thr, self.pc_cut.2)
+            }
+            None => (0.0, f64::INFINITY),
+        };
+        let mut new_cut = cut;
         for i in 0..n {
             let h = self.offset + prof.cell[i] - tilt * ((i as f64 + 0.5) * dx - xc);
             let (ht, dht) = if inp.sigma > 0.0 {
@@ -960,8 +978,19 @@ impl FilmSolver {
             ws.c[i] = ht * self.dx;
             ws.dc[i] = dht * self.dx;
             if inp.load.is_some() {
-                ws.pc[i] = inp.contact.pressure(h);
+                ws.pc[i] = if h >= cut {
+                    0.0
+                } else {
+                    let pc = inp.contact.pressure(h);
+                    if pc <= thr && h < new_cut {
+                        new_cut = h;
+                    }
+                    pc
+                };
             }
+        }
+        if inp.load.is_some() {
+            self.pc_cut.2 = new_cut;
         }
     }
 
@@ -972,6 +1001,8 @@ impl FilmSolver {
             return;
         }
         self.slope_key = self.cell_key;
+        // all cells, also beyond the negligible-contact gap: a ring off the liner keeps its (tiny) load
+        // slope, which is the only offset dependence of the load balance when the film carries nothing
         for i in 0..self.n {
             self.ws.dpc[i] = inp.contact.pressure_slope(self.ws.hc[i]);
         }
