@@ -1670,6 +1670,42 @@ mod tests {
     use super::*;
 
     #[test]
+    fn twisted_solve_satisfies_the_system() {
+        // diagonally dominant tridiagonal systems of several sizes (odd, even, the 2-row minimum): the
+        // residual |A x - b| of both right-hand sides must be round-off (1e-13 of |b|)
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for n in [2usize, 3, 4, 7, 200, 201] {
+            let mut r = || rng.random_range(-1.0..1.0f64);
+            let lo: Vec<f64> = (0..n).map(|i| if i > 0 { r() } else { 0.0 }).collect();
+            let up: Vec<f64> = (0..n).map(|i| if i + 1 < n { r() } else { 0.0 }).collect();
+            let di: Vec<f64> = (0..n).map(|i| 2.5 + lo[i].abs() + up[i].abs() + r()).collect();
+            let b1: Vec<f64> = (0..n).map(|_| r()).collect();
+            let b2: Vec<f64> = (0..n).map(|_| 1e3 * r()).collect();
+            let (mut y, mut z) = (b1.clone(), b2.clone());
+            let (mut cp, mut cq) = (vec![0.0; n], vec![0.0; n]);
+            twisted_solve(&lo, &di, &up, &mut y, &mut z, &mut cp, &mut cq).unwrap();
+            for (x, b) in [(&y, &b1), (&z, &b2)] {
+                let bmax = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    let mut ax = di[i] * x[i];
+                    if i > 0 {
+                        ax += lo[i] * x[i - 1];
+                    }
+                    if i + 1 < n {
+                        ax += up[i] * x[i + 1];
+                    }
+                    assert!((ax - b[i]).abs() < 1e-13 * bmax, "n = {n}, row {i}");
+                }
+            }
+        }
+        // a zero pivot is an error, not a NaN
+        let (mut y, mut z) = (vec![1.0, 1.0], vec![1.0, 1.0]);
+        let (mut cp, mut cq) = (vec![0.0; 2], vec![0.0; 2]);
+        assert!(twisted_solve(&[0.0, 1.0], &[0.0, 1.0], &[1.0, 0.0], &mut y, &mut z, &mut cp, &mut cq).is_err());
+    }
+
+    #[test]
     fn mean_gap_table_matches_closed_form() {
         for k in 0..1000 {
             let hh = -6.0 + 14.0 * k as f64 / 1000.0 + 0.0013;
