@@ -1320,4 +1320,23 @@ fn asperity_load_is_the_sum_of_the_contact_curve_over_the_face() {
         }
         assert!(negligible > 0, "the case should have cells with negligible contact");
     }
+    // The same solver, next with a rougher curve (sigma 1.2 um: contact far out on the face, where the first
+    // curve was negligible): the skipped region must not carry over.
+    let rough = GreenwoodTripp::new(0.1, 0.04, 1.2e-6, 82.6e9).unwrap();
+    let c = ring_conditions(2.0, 60e5, mu);
+    let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+    ring.step(&c, None, cfg.sigma, 0.1, &Smooth, &gt, &cfg.params).unwrap();
+    let (o, _) = ring.step(&c, None, 1.2e-6, 0.1, &Smooth, &rough, &cfg.params).unwrap();
+    let s = ring.solver();
+    let load: f64 = s
+        .profile()
+        .at_cells()
+        .iter()
+        .map(|z| rough.pressure(s.offset() + z) * s.dx())
+        .sum();
+    println!(
+        "rough curve after the smooth one: asperity load {:.6e} vs {load:.6e} N/m",
+        o.load_asperity
+    );
+    assert!(rel(o.load_asperity, load) < 1e-12);
 }

@@ -640,8 +640,9 @@ pub struct FilmSolver {
     slope_key: Option<(f64, f64, f64, usize)>,
     // (tilt, smallest gap without the offset, crown cell): geometry that only changes with the tilt
     geom: (f64, f64, usize),
-    // (contact curve address, pressure threshold, gap beyond which p_c <= threshold): see `coefficients`
-    pc_cut: (usize, f64, f64),
+    // a gap at which the contact pressure was found negligible (see `coefficients`); checked against the
+    // curve and threshold of every solve, so it never outlives the curve it was found for
+    pc_cut: f64,
     ws: Workspace,
 }
 
@@ -670,7 +671,7 @@ impl FilmSolver {
             cell_key: None,
             slope_key: None,
             geom: (f64::NAN, 0.0, 0),
-            pc_cut: (0, 0.0, f64::INFINITY),
+            pc_cut: f64::INFINITY,
             ws: Workspace::new(n),
         };
         s.update_geometry();
@@ -956,14 +957,7 @@ impl FilmSolver {
         // p_c(h) is below 1e-20 of the load's mean pressure at some gap, it is below it at every larger gap:
         // those cells get p_c = 0 without an evaluation (their sum is < 1e-20 of the load).
         let (thr, cut) = match inp.load {
-            Some(w) => {
-                let thr = 1e-20 * (w.abs() / prof.length).max(1.0);
-                let addr = key.3;
-                if self.pc_cut.0 != addr || thr < self.pc_cut.1 {
-                    self.pc_cut = (addr, thr, f64::INFINITY);
-                }
-                (thr, self.pc_cut.2)
-            }
+            Some(w) => (Self::negligible_contact(prof.length, w), self.pc_cut),
             None => (0.0, f64::INFINITY),
         };
         let mut new_cut = cut;
@@ -990,8 +984,15 @@ impl FilmSolver {
             }
         }
         if inp.load.is_some() {
-            self.pc_cut.2 = new_cut;
+            self.pc_cut = new_cut;
         }
+    }
+
+    /// The contact pressure below which a cell's asperity load is dropped: 1e-20 of the mean load
+    /// pressure (at least 1e-20 Pa), Pa.
+    #[inline]
+    fn negligible_contact(length: f64, w: f64) -> f64 {
+        1e-20 * (w.abs() / length).max(1.0)
     }
 
     /// Contact slopes dp_c/dh at the cells for the current cell arrays (only the Newton direction needs
@@ -1153,6 +1154,15 @@ impl FilmSolver {
         self.ws.th_start.copy_from_slice(&self.theta);
         self.offset_start = self.offset;
         self.min_mode = false;
+        // the negligible-contact gap holds for this solve only if this curve is below this threshold there
+        // (then, the curve being non-increasing, at every larger gap too): one evaluation per solve
+        if let Some(w) = inp.load {
+            let thr = Self::negligible_contact(self.profile.length, w);
+            if self.pc_cut.is_finite() && !(inp.contact.pressure(self.pc_cut) <= thr) {
+                self.pc_cut = f64::INFINITY;
+                self.cell_key = None;
+            }
+        }
         match self.newton(inp, params) {
             Err(e @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. }))
                 if inp.dt.is_none() && params.cavitation == Cavitation::Jfo =>
