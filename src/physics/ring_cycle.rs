@@ -432,8 +432,8 @@ impl RingFilm {
             // Steady start: pseudo-time continuation (implicit Euler with growing steps) from the initial
             // guess (full film), so the load balance never has to jump far in one Newton solve.
             // If the march itself fails (a flat face against a stiff contact curve: the film has no wedge to
-            // carry the jump of the start), start again from the full film: the steady solve falls back to
-            // continuation in the gap (FilmSolver::solve).
+            // carry the jump of the start), start again from the full film and solve the steady problem
+            // directly (FilmSolver::solve retries a stalled Newton as an active-set Newton).
             let off_init = self.solver.offset();
             self.solver.set_uniform_state(1.0, sigma);
             if self.ramp(&inp, 1.0, params).is_err() {

@@ -427,8 +427,8 @@ impl Workspace {
 use crate::special::erfc;
 
 /// Solve the tridiagonal system (lo, di, up) for two right-hand sides in place (`y` and `z` become the
-/// solutions) by a twisted factorisation (elimination from both ends meeting at the middle row; e.g.
-/// Meurant, SIAM J. Matrix Anal. Appl. 13, 1992): the same arithmetic as the Thomas algorithm per row, but
+/// solutions) by a twisted ("burn at both ends") factorisation, elimination from both ends meeting at the
+/// middle row: the same arithmetic as the Thomas algorithm per row, but
 /// two independent recurrences, so the division latency of the serial chain is paid over n/2 rows only.
 /// `cp`, `cq`: scratch of length n. A zero or non-finite pivot is [`ReynoldsError::Singular`].
 fn twisted_solve(
