@@ -1029,3 +1029,314 @@ fn cached_contact_matches_the_exact_curve() {
     // outside the table the exact curve answers
     assert_eq!(cached.pressure(-8.0 * sigma), gt.pressure(-8.0 * sigma));
 }
+
+#[test]
+fn bdf2_squeeze_with_substepped_steps_conserves_every_step() {
+    // The squeeze case of `transient_squeeze_cavity_grows_and_collapses` marched with BDF2, every 7th step
+    // replaced by 4 implicit-Euler sub-steps of dt/4 followed by the constant-step history reset that the
+    // ring's retry does (RingFilm::substeps). Every step, BDF2 or sub-stepped, must change the conserved
+    // content by dt x the (sub-step mean) net edge inflow.
+    use topo::physics::reynolds::TimeScheme;
+    let length = 0.01;
+    let n = 200;
+    let (h_m, amp, omega) = (2e-6, 0.5e-6, 2.0 * std::f64::consts::PI * 50.0);
+    let hgap = |t: f64| h_m + amp * (omega * t).sin();
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), hgap(0.0));
+    s.set_uniform_state(1.0, 0.0);
+    let steps = 400;
+    let dt = 1.0 / 50.0 / steps as f64;
+    let mut inp = steady_input(0.01, 0.0);
+    inp.p_left = 0.1e6;
+    inp.p_right = 0.1e6;
+    // converge to round-off: the per-step balance is then the scheme's bookkeeping alone
+    let bdf2 = ReynoldsParams {
+        tol: 1e-13,
+        max_iter: 80,
+        scheme: TimeScheme::Bdf2,
+        ..Default::default()
+    };
+    let ie = ReynoldsParams {
+        scheme: TimeScheme::ImplicitEuler,
+        ..bdf2
+    };
+    let (mut worst, mut worst_bracket, mut max_cav, mut substepped) = (0.0f64, 0.0f64, 0.0f64, 0);
+    // the plain BDF2 bracket sum(3/2 c^n - 1/2 c^{n-1}) with the history c^{n-1} the next step uses
+    let bracket = |c: &[f64], c_prev: &[f64]| -> f64 { c.iter().zip(c_prev).map(|(a, b)| 1.5 * a - 0.5 * b).sum() };
+    let mut hist = s.cell_contents().to_vec();
+    for k in 1..=steps {
+        let t = k as f64 * dt;
+        let q0 = s.bdf2_content();
+        let c_start = s.cell_contents().to_vec();
+        let b0 = bracket(&c_start, &hist);
+        let mut net = 0.0;
+        if k % 7 == 0 && k > 2 {
+            let m = 4;
+            let h0 = s.offset();
+            for j in 1..=m {
+                s.set_offset(h0 + (hgap(t) - h0) * j as f64 / m as f64);
+                s.solve(
+                    &FilmInput {
+                        dt: Some(dt / m as f64),
+                        ..inp
+                    },
+                    &ie,
+                )
+                .unwrap_or_else(|e| panic!("step {k}.{j}: {e}"));
+                let (fl, fr) = s.edge_fluxes();
+                net += dt / m as f64 * (fl - fr);
+            }
+            s.set_previous_contents(&c_start);
+            s.set_history(true);
+            substepped += 1;
+            // what the bracket alone would book for this step
+            let b = (bracket(s.cell_contents(), &c_start) - b0 - net).abs() / net.abs().max(1e-4 * q0);
+            worst_bracket = worst_bracket.max(b);
+        } else {
+            s.set_offset(hgap(t));
+            s.solve(&FilmInput { dt: Some(dt), ..inp }, &bdf2)
+                .unwrap_or_else(|e| panic!("step {k}: {e}"));
+            let (fl, fr) = s.edge_fluxes();
+            net = dt * (fl - fr);
+        }
+        hist = c_start;
+        let dq = s.bdf2_content() - q0;
+        // relative to the step's flow, floored at 1e-4 of the content at the turning points (as in the
+        // implicit-Euler squeeze test)
+        let b = (dq - net).abs() / dq.abs().max(net.abs()).max(1e-4 * q0);
+        worst = worst.max(b);
+        max_cav = max_cav.max(s.outputs(&FilmInput { dt: Some(dt), ..inp }).cavitated_fraction);
+    }
+    println!(
+        "BDF2 squeeze with {substepped} sub-stepped steps: worst step balance {worst:.2e} (the bare BDF2 bracket after a sub-stepped step: {worst_bracket:.2e}), max cavitated fraction {max_cav:.3}"
+    );
+    // 1e-10 relative per step (issue 4); Newton converged to 1e-13 of the flux scale
+    assert!(worst < 1e-10, "{worst}");
+    // the test can see the defect the offset removes: 1/2 (c^{n+1} - 2 c^n + c^{n-1}) is not round-off
+    assert!(worst_bracket > 1e-6, "{worst_bracket}");
+    assert!(max_cav > 0.3);
+}
+
+#[test]
+fn ring_bdf2_balance_across_a_substepped_step() {
+    // A ring march (BDF2) meets a 150 bar jump that only halved steps solve (max_iter 10): the sub-stepped
+    // step and the BDF2 steps after it change the conserved content by dt x net inflow.
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = TestGt::new(cfg.sigma);
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let mu = cfg.lubricant.mu(420.0, 0.0);
+    let a = ring_conditions(-5.0, 5e5, mu);
+    let b = ring_conditions(-5.0, 150e5, mu);
+    let dt = 2e-4;
+    // tight Newton tolerance so the balance is the bookkeeping, not the residual; after the jump 12
+    // iterations are too few for the full step, so it is retried in sub-steps
+    let easy = ReynoldsParams {
+        tol: 1e-12,
+        max_iter: 60,
+        ..cfg.params
+    };
+    let tight = ReynoldsParams { max_iter: 12, ..easy };
+    let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+    ring.start(&a, dt, cfg.sigma, &Smooth, &gt, &easy).unwrap();
+    let mut worst = 0.0f64;
+    let mut subs_seen = 0;
+    for k in 0..12 {
+        let (c, params) = if k < 4 { (&a, &easy) } else { (&b, &tight) };
+        let q0 = ring.solver().bdf2_content();
+        let (o, _, subs) = ring
+            .step_counted(c, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, params)
+            .unwrap();
+        subs_seen = subs_seen.max(subs);
+        let dq = ring.solver().bdf2_content() - q0;
+        let net = dt * (o.flux_left - o.flux_right);
+        let b = (dq - net).abs() / (dt * (o.flux_left.abs() + o.flux_right.abs()));
+        println!("step {k}: {subs} sub-steps, balance {b:.2e}");
+        worst = worst.max(b);
+    }
+    assert!(subs_seen > 1, "the jump should need sub-steps");
+    // Newton tolerance 1e-12 of the flux scale (largest Couette flux, ~10-100x the edge fluxes)
+    assert!(worst < 1e-9, "{worst}");
+}
+
+#[test]
+fn flat_face_steady_from_scratch_with_library_gt_matches_the_march() {
+    // A flat face (no wedge) at tilt 0 against the bundled liners' stiff Greenwood–Tripp curve: the steady
+    // solve from scratch used to stall (the film only carries the gas drop, p = p_cav with theta = 1 in
+    // most cells: a degenerate complementarity point where the FB Newton converges linearly at best).
+    // The steady solution must be the state a march at the same constant conditions settles on; and
+    // with the film at the cavitation pressure below the first cell, the asperities carry the ring load
+    // less the first cell's gas pressure: L p_c(h) = W - (p_above - p_below) dx, solved here by bisection.
+    use topo::characterise::contact::GreenwoodTripp;
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = GreenwoodTripp::new(0.1, 0.04, cfg.sigma, 82.6e9).unwrap();
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let (b, n) = (3.9e-3, 100);
+    let flat = GapProfile::from_fn(n, b, |_| 0.0).unwrap();
+    let mu = cfg.lubricant.mu(400.0, 0.0);
+    for (u, p_above) in [(6.0, 20e5), (0.5, 5e5), (-8.0, 5e5)] {
+        let c = ring_conditions(u, p_above, mu);
+        let mut steady = RingFilm::new(flat.clone(), elastic, 2e-6);
+        let (os, it) = steady
+            .step(&c, None, cfg.sigma, cfg.boundary_friction, &Smooth, &gt, &cfg.params)
+            .unwrap_or_else(|e| panic!("U = {u}: {e}"));
+        let mut march = RingFilm::new(flat.clone(), elastic, 3e-6);
+        let dt = 5e-3;
+        march.start(&c, dt, cfg.sigma, &Smooth, &gt, &cfg.params).unwrap();
+        let mut om = os;
+        for _ in 0..600 {
+            om = march
+                .step(
+                    &c,
+                    Some(dt),
+                    cfg.sigma,
+                    cfg.boundary_friction,
+                    &Smooth,
+                    &gt,
+                    &cfg.params,
+                )
+                .unwrap()
+                .0;
+        }
+        let w = (p_above - 1.5e5) * b + elastic;
+        // the contact-only prediction of the gap (film at p_cav except the first cell, which is open to
+        // the gas above)
+        let target = w - (p_above - 1.5e5) * b / n as f64;
+        let h_pred = {
+            let (mut lo, mut hi) = (-2.0 * cfg.sigma, 10.0 * cfg.sigma);
+            for _ in 0..200 {
+                let m = 0.5 * (lo + hi);
+                if gt.pressure(m) * b > target {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        println!(
+            "flat face U = {u}, {:.0} bar: steady h {:.6} um ({it} iterations), marched {:.6} um, contact-only {:.6} um; friction {:.5} vs {:.5} N/m; asperity share of the load {:.4}",
+            p_above / 1e5,
+            os.h_min * 1e6,
+            om.h_min * 1e6,
+            h_pred * 1e6,
+            os.friction,
+            om.friction,
+            os.load_asperity / w
+        );
+        // the flat face approaches by squeeze until the asperities hold it (dh/dt ~ W h³/(mu L³) ~ 0.1
+        // mm/s at 1.7 um); the last approach decays by ~4x per 50 ms at U = 6 m/s and slower at 0.5 m/s
+        // (measured: 4e-5 left after 0.8 s), so after 3 s the transient is below 1e-6 relative
+        assert!(rel(om.h_min, os.h_min) < 1e-6, "{} vs {}", om.h_min, os.h_min);
+        assert!(rel(om.friction, os.friction) < 1e-6);
+        // load balance to the Newton tolerance 1e-9 of the load
+        assert!(rel(os.load_hydro + os.load_asperity, w) < 1e-8);
+        if u > 0.0 {
+            // upstroke: flooded top edge, the film below the first cell sits at p_cav (1e-9 of the load)
+            assert!(rel(os.h_min, h_pred) < 1e-6, "{} vs {h_pred}", os.h_min);
+        }
+    }
+    // The film solver alone, from scratch at 200 cells (its Fischer–Burmeister Newton stalls here and
+    // the active-set retry finishes): the same contact-only gap.
+    let n = 200;
+    let (u, p_above) = (6.0, 20e5);
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, b, |_| 0.0).unwrap(), 2e-6);
+    s.set_uniform_state(1.0, cfg.sigma);
+    let w = (p_above - 1.5e5) * b + elastic;
+    let inp = FilmInput {
+        mu,
+        u_mean: 0.5 * u,
+        u_slide: u,
+        sigma: cfg.sigma,
+        p_left: p_above,
+        p_right: 1.5e5,
+        p_cav: 1.5e5,
+        cav_split: 1,
+        p_cav_left: p_above,
+        supply_left: Supply::Film(2e-6),
+        supply_right: Supply::Film(2e-6),
+        dt: None,
+        flow: &Smooth,
+        contact: &gt,
+        boundary_friction: 0.1,
+        load: Some(w),
+    };
+    let info = s.solve(&inp, &cfg.params).unwrap();
+    let target = w - (p_above - 1.5e5) * b / n as f64;
+    let (mut lo, mut hi) = (-2.0 * cfg.sigma, 10.0 * cfg.sigma);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if gt.pressure(m) * b > target {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    let h = s.outputs(&inp).h_min;
+    println!(
+        "flat face, solver alone at 200 cells: h {:.6} um in {} iterations, contact-only {:.6} um",
+        h * 1e6,
+        info.iterations,
+        0.5 * (lo + hi) * 1e6
+    );
+    assert!(rel(h, 0.5 * (lo + hi)) < 1e-6);
+}
+
+#[test]
+fn asperity_load_is_the_sum_of_the_contact_curve_over_the_face() {
+    // The solver skips contact evaluations where the (non-increasing) curve is below 1e-20 of the mean
+    // load pressure; the asperity load and its centre must still be the curve summed over the face at the
+    // solved gap, evaluated here cell by cell.
+    use topo::characterise::contact::GreenwoodTripp;
+    let cfg = RingCycleConfig::default_top_ring(100, 0.25);
+    let gt = GreenwoodTripp::new(0.1, 0.04, cfg.sigma, 82.6e9).unwrap();
+    let elastic = 2.0 * cfg.tangential_tension / cfg.bore;
+    let mu = cfg.lubricant.mu(400.0, 0.0);
+    for (u, p_gas) in [(-8.0, 5e5), (0.3, 150e5), (2.0, 60e5)] {
+        let c = ring_conditions(u, p_gas, mu);
+        let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+        let (o, _) = ring.step(&c, None, cfg.sigma, 0.1, &Smooth, &gt, &cfg.params).unwrap();
+        let s = ring.solver();
+        let (dx, w) = (s.dx(), (p_gas - 1.5e5) * 3.9e-3 + elastic);
+        let (mut load, mut moment, mut negligible) = (0.0, 0.0, 0);
+        for (i, z) in s.profile().at_cells().iter().enumerate() {
+            let pc = gt.pressure(s.offset() + z);
+            load += pc * dx;
+            moment += pc * s.x(i) * dx;
+            if pc < 1e-20 * w / 3.9e-3 {
+                negligible += 1;
+            }
+        }
+        println!(
+            "U = {u}: asperity load {:.6e} vs {load:.6e} N/m, centre {:.6e} vs {:.6e} m, {negligible} cells below 1e-20 of the mean pressure",
+            o.load_asperity,
+            o.asperity_centre,
+            moment / load
+        );
+        // the dropped cells carry < 1e-20 of the load in total; the rest is summation round-off (1e-15)
+        assert!((o.load_asperity - load).abs() <= 1e-15 * w.max(load));
+        if load > 1e-6 * w {
+            // mixed lubrication: the asperity load and its centre to round-off
+            assert!(rel(o.load_asperity, load) < 1e-12);
+            assert!(rel(o.asperity_centre, moment / load) < 1e-12);
+        }
+        assert!(negligible > 0, "the case should have cells with negligible contact");
+    }
+    // The same solver, next with a rougher curve (sigma 1.2 um: contact far out on the face, where the first
+    // curve was negligible): the skipped region must not carry over.
+    let rough = GreenwoodTripp::new(0.1, 0.04, 1.2e-6, 82.6e9).unwrap();
+    let c = ring_conditions(2.0, 60e5, mu);
+    let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
+    ring.step(&c, None, cfg.sigma, 0.1, &Smooth, &gt, &cfg.params).unwrap();
+    let (o, _) = ring.step(&c, None, 1.2e-6, 0.1, &Smooth, &rough, &cfg.params).unwrap();
+    let s = ring.solver();
+    let load: f64 = s
+        .profile()
+        .at_cells()
+        .iter()
+        .map(|z| rough.pressure(s.offset() + z) * s.dx())
+        .sum();
+    println!(
+        "rough curve after the smooth one: asperity load {:.6e} vs {load:.6e} N/m",
+        o.load_asperity
+    );
+    assert!(rel(o.load_asperity, load) < 1e-12);
+}

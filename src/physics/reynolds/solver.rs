@@ -28,8 +28,8 @@ pub enum TimeScheme {
     #[default]
     ImplicitEuler,
     /// BDF2 (second order, constant dt): (3 c^{n+1} - 4 c^n + c^{n-1})/(2 dt); the first step after a steady
-    /// solve or a reset is implicit Euler. The conserved quantity is 3/2 c^n - 1/2 c^{n-1}
-    /// ([`FilmSolver::bdf2_content`]).
+    /// solve or a reset is implicit Euler. The conserved quantity is 3/2 c^n - 1/2 c^{n-1} plus a
+    /// bookkeeping offset set by implicit-Euler steps in the march ([`FilmSolver::bdf2_content`]).
     Bdf2,
 }
 
@@ -370,6 +370,7 @@ struct Workspace {
     rhs: Vec<f64>,
     col: Vec<f64>,
     cp: Vec<f64>,
+    cq: Vec<f64>,
     dp: Vec<f64>,
     dth: Vec<f64>,
     p_save: Vec<f64>,
@@ -408,6 +409,7 @@ impl Workspace {
             rhs: v(n),
             col: v(n),
             cp: v(n),
+            cq: v(n),
             dp: v(n),
             dth: v(n),
             p_save: v(n),
@@ -424,6 +426,81 @@ impl Workspace {
 
 use crate::special::erfc;
 
+/// Solve the tridiagonal system (lo, di, up) for two right-hand sides in place (`y` and `z` become the
+/// solutions) by a twisted ("burn at both ends") factorisation, elimination from both ends meeting at the
+/// middle row: the same arithmetic as the Thomas algorithm per row, but
+/// two independent recurrences, so the division latency of the serial chain is paid over n/2 rows only.
+/// `cp`, `cq`: scratch of length n. A zero or non-finite pivot is [`ReynoldsError::Singular`].
+fn twisted_solve(
+    lo: &[f64],
+    di: &[f64],
+    up: &[f64],
+    y: &mut [f64],
+    z: &mut [f64],
+    cp: &mut [f64],
+    cq: &mut [f64],
+) -> Result<(), ReynoldsError> {
+    let n = di.len();
+    let ok = |m: f64| m.abs() > 1e-300 && m.is_finite();
+    // rows 0..k from the top, rows k+1..n from the bottom, row k last
+    let k = n / 2;
+    let (mut ya, mut za, mut ca) = (0.0, 0.0, 0.0); // top recurrence: previous row's y, z, cp
+    let (mut yb, mut zb, mut cb) = (0.0, 0.0, 0.0); // bottom recurrence: next row's y, z, cq
+    for t in 0..k {
+        // top: row t
+        let i = t;
+        let m = di[i] - lo[i] * ca;
+        if !ok(m) {
+            return Err(ReynoldsError::Singular { cell: i });
+        }
+        let inv = 1.0 / m;
+        ca = up[i] * inv;
+        cp[i] = ca;
+        ya = (y[i] - lo[i] * ya) * inv;
+        za = (z[i] - lo[i] * za) * inv;
+        y[i] = ya;
+        z[i] = za;
+        // bottom: row n-1-t (only rows above k)
+        let j = n - 1 - t;
+        if j > k {
+            let m = di[j] - up[j] * cb;
+            if !ok(m) {
+                return Err(ReynoldsError::Singular { cell: j });
+            }
+            let inv = 1.0 / m;
+            cb = lo[j] * inv;
+            cq[j] = cb;
+            yb = (y[j] - up[j] * yb) * inv;
+            zb = (z[j] - up[j] * zb) * inv;
+            y[j] = yb;
+            z[j] = zb;
+        }
+    }
+    // middle row k: x_{k-1} = y_{k-1} - cp_{k-1} x_k, x_{k+1} = y_{k+1} - cq_{k+1} x_k
+    let (l, u) = (if k > 0 { lo[k] } else { 0.0 }, if k + 1 < n { up[k] } else { 0.0 });
+    let m = di[k] - l * ca - u * cb;
+    if !ok(m) {
+        return Err(ReynoldsError::Singular { cell: k });
+    }
+    let inv = 1.0 / m;
+    y[k] = (y[k] - l * ya - u * yb) * inv;
+    z[k] = (z[k] - l * za - u * zb) * inv;
+    // back substitution outward from the middle, both halves together
+    for t in 1..=k.max(n - 1 - k) {
+        if t <= k {
+            let i = k - t;
+            y[i] -= cp[i] * y[i + 1];
+            z[i] -= cp[i] * z[i + 1];
+        }
+        if k + t < n {
+            let j = k + t;
+            y[j] -= cq[j] * y[j - 1];
+            z[j] -= cq[j] * z[j - 1];
+        }
+    }
+    Ok(())
+}
+
 /// Exact mean true gap for Gaussian roughness, h_T/sigma = H Phi(H) + phi(H) (Patir & Cheng 1978), and
 /// Phi(H) = d(h_T)/dh, from the erfc fit.
 fn mean_gap_exact(hh: f64) -> (f64, f64) {
@@ -435,8 +512,8 @@ fn mean_gap_exact(hh: f64) -> (f64, f64) {
 /// Table of h_T/sigma and its slope on H in [-8, 8], step 1/64, for cubic Hermite interpolation (error
 /// < 1e-9 sigma; the slope used in Newton is the interpolant's own, so the Jacobian stays consistent).
 struct GapTable {
-    ht: Vec<f64>,
-    cdf: Vec<f64>,
+    /// Per interval k the cubic's coefficients in t in [0, 1]: y = ((c3 t + c2) t + c1) t + c0.
+    coef: Vec<[f64; 4]>,
 }
 
 const GAP_H0: f64 = -8.0;
@@ -446,13 +523,19 @@ fn gap_table() -> &'static GapTable {
     static T: std::sync::OnceLock<GapTable> = std::sync::OnceLock::new();
     T.get_or_init(|| {
         let m = (16.0 * GAP_PER_UNIT) as usize;
-        let (mut ht, mut cdf) = (Vec::with_capacity(m + 1), Vec::with_capacity(m + 1));
-        for k in 0..=m {
-            let (a, b) = mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT);
-            ht.push(a);
-            cdf.push(b);
-        }
-        GapTable { ht, cdf }
+        let nodes: Vec<(f64, f64)> = (0..=m)
+            .map(|k| mean_gap_exact(GAP_H0 + k as f64 / GAP_PER_UNIT))
+            .collect();
+        let d = 1.0 / GAP_PER_UNIT;
+        // cubic Hermite through (y0, m0), (y1, m1) in power form (slopes per unit t)
+        let coef = nodes
+            .windows(2)
+            .map(|w| {
+                let (y0, y1, m0, m1) = (w[0].0, w[1].0, w[0].1 * d, w[1].1 * d);
+                [y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1, 2.0 * (y0 - y1) + m0 + m1]
+            })
+            .collect();
+        GapTable { coef }
     })
 }
 
@@ -463,37 +546,66 @@ fn mean_gap(h: f64, sigma: f64) -> (f64, f64) {
     if sigma <= 0.0 {
         return (h, 1.0);
     }
-    let hh = h / sigma;
+    mean_gap_at(gap_table(), h, h / sigma, sigma)
+}
+
+/// [`mean_gap`] at H = h/sigma (sigma > 0) with the table already fetched (the Newton loop's form).
+#[inline(always)]
+fn mean_gap_at(tab: &GapTable, h: f64, hh: f64, sigma: f64) -> (f64, f64) {
     if hh >= 8.0 {
         return (h, 1.0);
     }
-    let tab = gap_table();
     let s = ((hh - GAP_H0) * GAP_PER_UNIT).max(0.0);
-    let k = (s as usize).min(tab.ht.len() - 2);
+    let k = (s as usize).min(tab.coef.len() - 1);
     let t = s - k as f64;
-    let d = 1.0 / GAP_PER_UNIT;
-    let (y0, y1, m0, m1) = (tab.ht[k], tab.ht[k + 1], tab.cdf[k] * d, tab.cdf[k + 1] * d);
-    let (t2, t3) = (t * t, t * t * t);
-    let y = (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (3.0 * t2 - 2.0 * t3) * y1 + (t3 - t2) * m1;
-    let dy =
-        ((6.0 * t2 - 6.0 * t) * (y0 - y1) + (3.0 * t2 - 4.0 * t + 1.0) * m0 + (3.0 * t2 - 2.0 * t) * m1) * GAP_PER_UNIT;
+    let [c0, c1, c2, c3] = tab.coef[k];
+    let y = ((c3 * t + c2) * t + c1) * t + c0;
+    let dy = ((3.0 * c3 * t + 2.0 * c2) * t + c1) * GAP_PER_UNIT;
     (sigma * y.max(0.0), dy)
 }
 
-/// Per-side face coefficients: conductance g = phi_x h_T³/(12 mu), Couette a = u_m h_T + phi_s sigma u_s/2,
-/// and their slopes with respect to h (flow-factor slopes neglected: exact for smooth surfaces).
-#[inline]
-fn side(h: f64, inp: &FilmInput) -> (f64, f64, f64, f64) {
-    let (ht, dht) = mean_gap(h, inp.sigma);
-    let hh = if inp.sigma > 0.0 { h / inp.sigma } else { f64::INFINITY };
-    let phx = inp.flow.phi_x(hh);
-    let k = phx / (12.0 * inp.mu);
-    let g = k * ht * ht * ht;
-    let dg = 3.0 * k * ht * ht * dht;
-    let phs = if inp.sigma > 0.0 { inp.flow.phi_s(hh) } else { 0.0 };
-    let a = inp.u_mean * ht + 0.5 * phs * inp.sigma * inp.u_slide;
-    let da = inp.u_mean * dht;
-    (g, a, dg, da)
+/// What the face coefficients of one solve share: roughness, its inverse, 1/(12 mu), speeds, the table.
+struct SideCtx<'t, 'a> {
+    tab: &'t GapTable,
+    sigma: f64,
+    inv_sigma: f64,
+    k_mu: f64,
+    u_mean: f64,
+    u_slide: f64,
+    flow: &'a dyn FlowFactors,
+}
+
+impl<'t, 'a> SideCtx<'t, 'a> {
+    fn new(inp: &FilmInput<'a>) -> Self {
+        SideCtx {
+            tab: gap_table(),
+            sigma: inp.sigma,
+            inv_sigma: if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 },
+            k_mu: 1.0 / (12.0 * inp.mu),
+            u_mean: inp.u_mean,
+            u_slide: inp.u_slide,
+            flow: inp.flow,
+        }
+    }
+
+    /// Per-side face coefficients: conductance g = phi_x h_T³/(12 mu), Couette a = u_m h_T + phi_s sigma
+    /// u_s/2, and their slopes with respect to h (flow-factor slopes neglected: exact for smooth surfaces).
+    #[inline(always)]
+    fn side(&self, h: f64) -> (f64, f64, f64, f64) {
+        let (ht, dht, phx, phs) = if self.sigma > 0.0 {
+            let hh = h * self.inv_sigma;
+            let (ht, dht) = mean_gap_at(self.tab, h, hh, self.sigma);
+            (ht, dht, self.flow.phi_x(hh), self.flow.phi_s(hh))
+        } else {
+            (h, 1.0, self.flow.phi_x(f64::INFINITY), 0.0)
+        };
+        let k = phx * self.k_mu;
+        let g = k * ht * ht * ht;
+        let dg = 3.0 * k * ht * ht * dht;
+        let a = self.u_mean * ht + 0.5 * phs * self.sigma * self.u_slide;
+        let da = self.u_mean * dht;
+        (g, a, dg, da)
+    }
 }
 
 /// The film solver for one ring face: state (p, theta, offset) plus the workspace. See the module doc.
@@ -509,6 +621,13 @@ pub struct FilmSolver {
     theta: Vec<f64>, // fill fraction
     content_old: Vec<f64>,
     content_old2: Vec<f64>,
+    // Bookkeeping offset D of the conserved content Q = sum(3/2 c^n - 1/2 c^{n-1}) + D, m²: BDF2 steps keep
+    // D (they conserve the bracket), an implicit-Euler step inside a march (first step, sub-steps) moves it
+    // so that its Q change is its content change c^{n+1} - c^n = dt x net inflow as well
+    q_offset: f64,
+    // complementarity function of the Newton iteration: Fischer–Burmeister (false) or min (the gap
+    // continuation's inner solves)
+    min_mode: bool,
     history: bool,
     p_scale: f64,
     f_scale: f64,
@@ -516,6 +635,14 @@ pub struct FilmSolver {
     // (offset, sigma, contact curve address) at which the cell arrays (c, dc, pc, dpc) were filled: they
     // depend on nothing else, so a new step at an unchanged offset skips them
     cell_key: Option<(f64, f64, f64, usize)>,
+    // the key at which ws.dpc (contact slopes) was filled: only a Newton direction needs it, so it is
+    // evaluated lazily (a converged step's last residual evaluation skips it)
+    slope_key: Option<(f64, f64, f64, usize)>,
+    // (tilt, smallest gap without the offset, crown cell): geometry that only changes with the tilt
+    geom: (f64, f64, usize),
+    // a gap at which the contact pressure was found negligible (see `coefficients`); checked against the
+    // curve and threshold of every solve, so it never outlives the curve it was found for
+    pc_cut: f64,
     ws: Workspace,
 }
 
@@ -535,13 +662,19 @@ impl FilmSolver {
             theta: vec![1.0; n],
             content_old: vec![0.0; n],
             content_old2: vec![0.0; n],
+            q_offset: 0.0,
+            min_mode: false,
             history: false,
             p_scale: 1.0,
             f_scale: 1.0,
             w_scale: 1.0,
             cell_key: None,
+            slope_key: None,
+            geom: (f64::NAN, 0.0, 0),
+            pc_cut: f64::INFINITY,
             ws: Workspace::new(n),
         };
+        s.update_geometry();
         for i in 0..n {
             // a closed smooth gap holds no oil (rough gaps: set_uniform_state with the roughness)
             s.content_old[i] = (s.offset + s.profile.cell[i]).max(0.0) * dx;
@@ -578,7 +711,16 @@ impl FilmSolver {
     /// Set the face tilt angle, rad (see [`FilmSolver::tilt`]); the next solve uses it. The change of the gap
     /// between steps enters the squeeze term, so the mass balance still closes.
     pub fn set_tilt(&mut self, tilt: f64) {
-        self.tilt = tilt;
+        if tilt.to_bits() != self.tilt.to_bits() {
+            self.tilt = tilt;
+            self.update_geometry();
+        }
+    }
+    /// Refresh the cached smallest relative gap and crown cell for the current tilt.
+    fn update_geometry(&mut self) {
+        let m = self.rel_min_scan();
+        let crown = (0..self.n).fold(0, |k, i| if self.rel_cell(i) < self.rel_cell(k) { i } else { k });
+        self.geom = (self.tilt, m, crown);
     }
     /// Gap at cell centre i without the offset, m: profile + tilt term.
     #[inline]
@@ -594,10 +736,14 @@ impl FilmSolver {
     /// The crown: the first cell with the smallest gap (profile + tilt term). A ring's cavities above it are
     /// open to the gas above, those below it to the gas below ([`FilmInput::cav_split`]).
     pub fn crown_cell(&self) -> usize {
-        (0..self.n).fold(0, |k, i| if self.rel_cell(i) < self.rel_cell(k) { i } else { k })
+        self.geom.2
     }
-    /// Smallest gap without the offset (cells and face limits), m.
+    /// Smallest gap without the offset (cells and face limits), m (cached per tilt).
+    #[inline]
     fn rel_min(&self) -> f64 {
+        self.geom.1
+    }
+    fn rel_min_scan(&self) -> f64 {
         if self.tilt == 0.0 {
             return self.profile.min();
         }
@@ -634,10 +780,13 @@ impl FilmSolver {
     }
     /// Replace the contents of the time level before the last one (the BDF2 history c^{n-1}), m² per cell;
     /// used after a step was split into sub-steps so the next BDF2 step sees the constant-step history.
-    /// Slices of another length are ignored.
+    /// The conserved content ([`FilmSolver::bdf2_content`]) is kept: only the history changes. Slices of
+    /// another length are ignored.
     pub fn set_previous_contents(&mut self, c: &[f64]) {
         if c.len() == self.n {
+            let q = self.bdf2_content();
             self.content_old2.copy_from_slice(c);
+            self.q_offset += q - self.bdf2_content();
         }
     }
     /// Whether the next transient solve may use BDF2 (a previous time level exists); `false` makes the next
@@ -666,6 +815,7 @@ impl FilmSolver {
             self.content_old[i] = theta * mean_gap(self.offset + self.rel_cell(i), sigma).0 * self.dx;
         }
         self.content_old2.copy_from_slice(&self.content_old);
+        self.q_offset = 0.0;
         self.history = false;
     }
 
@@ -681,7 +831,7 @@ impl FilmSolver {
             self.theta[i] = (1.0 - w) * other.theta[k] + w * other.theta[k + 1];
         }
         self.offset = other.offset;
-        self.tilt = other.tilt;
+        self.set_tilt(other.tilt);
     }
 
     fn validate(&self, inp: &FilmInput, params: &ReynoldsParams) -> Result<(), ReynoldsError> {
@@ -756,26 +906,28 @@ impl FilmSolver {
         let (dx, tilt, xc) = (self.dx, self.tilt, 0.5 * self.profile.length);
         let prof = &self.profile;
         let ws = &mut self.ws;
+        let ctx = SideCtx::new(inp);
+        let (inv_dx, inv_half) = (1.0 / dx, 1.0 / half);
         for j in 0..=n {
             let t = self.offset - tilt * (j as f64 * dx - xc);
             let (hl, hr) = (prof.face_l[j] + t, prof.face_r[j] + t);
             if j == 0 || j == n {
                 // Boundary faces: the gap of the single adjacent cell, over half a cell.
-                let (g, a, dg, da) = side(if j == 0 { hr } else { hl }, inp);
-                ws.g[j] = g / half;
-                ws.dg[j] = dg / half;
+                let (g, a, dg, da) = ctx.side(if j == 0 { hr } else { hl });
+                ws.g[j] = g * inv_half;
+                ws.dg[j] = dg * inv_half;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else if hl == hr {
-                let (g, a, dg, da) = side(hl, inp);
-                ws.g[j] = g / self.dx;
-                ws.dg[j] = dg / self.dx;
+                let (g, a, dg, da) = ctx.side(hl);
+                ws.g[j] = g * inv_dx;
+                ws.dg[j] = dg * inv_dx;
                 ws.a[j] = a;
                 ws.da[j] = da;
             } else {
                 // Step on the face: two half cells in series, flux continuous (exact for piecewise-constant h).
-                let (gl, al, dgl, dal) = side(hl, inp);
-                let (gr, ar, dgr, dar) = side(hr, inp);
+                let (gl, al, dgl, dal) = ctx.side(hl);
+                let (gr, ar, dgr, dar) = ctx.side(hr);
                 let (rl, rr) = (half / gl, half / gr);
                 let (drl, drr) = (-half * dgl / (gl * gl), -half * dgr / (gr * gr));
                 let gg = 1.0 / (rl + rr);
@@ -801,16 +953,59 @@ impl FilmSolver {
             return;
         }
         self.cell_key = Some(key);
+        // Negligible contact: a contact curve is non-increasing in h (the ContactCurve contract), so once
+        // p_c(h) is below 1e-20 of the load's mean pressure at some gap, it is below it at every larger gap:
+        // those cells get p_c = 0 without an evaluation (their sum is < 1e-20 of the load).
+        let (thr, cut) = match inp.load {
+            Some(w) => (Self::negligible_contact(prof.length, w), self.pc_cut),
+            None => (0.0, f64::INFINITY),
+        };
+        let mut new_cut = cut;
         for i in 0..n {
             let h = self.offset + prof.cell[i] - tilt * ((i as f64 + 0.5) * dx - xc);
-            let (ht, dht) = mean_gap(h, inp.sigma);
+            let (ht, dht) = if inp.sigma > 0.0 {
+                mean_gap_at(ctx.tab, h, h * ctx.inv_sigma, inp.sigma)
+            } else {
+                (h, 1.0)
+            };
             ws.hc[i] = h;
             ws.c[i] = ht * self.dx;
             ws.dc[i] = dht * self.dx;
             if inp.load.is_some() {
-                ws.pc[i] = inp.contact.pressure(h);
-                ws.dpc[i] = inp.contact.pressure_slope(h);
+                ws.pc[i] = if h >= cut {
+                    0.0
+                } else {
+                    let pc = inp.contact.pressure(h);
+                    if pc <= thr && h < new_cut {
+                        new_cut = h;
+                    }
+                    pc
+                };
             }
+        }
+        if inp.load.is_some() {
+            self.pc_cut = new_cut;
+        }
+    }
+
+    /// The contact pressure below which a cell's asperity load is dropped: 1e-20 of the mean load
+    /// pressure (at least 1e-20 Pa), Pa.
+    #[inline]
+    fn negligible_contact(length: f64, w: f64) -> f64 {
+        1e-20 * (w.abs() / length).max(1.0)
+    }
+
+    /// Contact slopes dp_c/dh at the cells for the current cell arrays (only the Newton direction needs
+    /// them; filled once per cell-array key).
+    fn contact_slopes(&mut self, inp: &FilmInput) {
+        if self.slope_key.is_some() && self.slope_key == self.cell_key {
+            return;
+        }
+        self.slope_key = self.cell_key;
+        // all cells, also beyond the negligible-contact gap: a ring off the liner keeps its (tiny) load
+        // slope, which is the only offset dependence of the load balance when the film carries nothing
+        for i in 0..self.n {
+            self.ws.dpc[i] = inp.contact.pressure_slope(self.ws.hc[i]);
         }
     }
 
@@ -892,7 +1087,17 @@ impl FilmSolver {
                 Cavitation::Jfo => {
                     let a = self.p[i] / self.p_scale;
                     let b = 1.0 - self.theta[i];
-                    a + b - (a * a + b * b).sqrt()
+                    // a pure state (a > 0 = b or a = 0 < b) is exactly complementary
+                    if self.min_mode {
+                        // the min function: a piecewise-linear complementarity function, so its Newton
+                        // method is an active-set method (finite steps where FB converges only linearly,
+                        // at degenerate points p = p_cav with theta = 1)
+                        a.min(b)
+                    } else if (b == 0.0 && a >= 0.0) || (a == 0.0 && b >= 0.0) {
+                        0.0
+                    } else {
+                        a + b - (a * a + b * b).sqrt()
+                    }
                 }
                 Cavitation::SwiftStieber => {
                     let a = self.p[i] / self.p_scale;
@@ -907,7 +1112,10 @@ impl FilmSolver {
             } else {
                 r * inv_f
             };
-            norm = norm.max(rs.abs()).max(c.abs());
+            let x = if rs.abs() < c.abs() { c.abs() } else { rs.abs() };
+            if x > norm {
+                norm = x;
+            }
             merit += rs * rs + c * c;
             if inp.load.is_some() {
                 load += (abs(&self.p, i) + ws.pc[i]) * self.dx;
@@ -915,8 +1123,14 @@ impl FilmSolver {
         }
         if let Some(w) = inp.load {
             let gr = (load - w) / self.w_scale;
-            norm = norm.max(gr.abs());
+            if gr.abs() > norm {
+                norm = gr.abs();
+            }
             merit += gr * gr;
+        }
+        // a NaN anywhere makes the merit NaN: report it as the norm, so it is never taken for convergence
+        if !merit.is_finite() {
+            norm = f64::NAN;
         }
         (norm, merit)
     }
@@ -928,13 +1142,75 @@ impl FilmSolver {
     /// # Errors
     /// [`ReynoldsError::InvalidInput`] / [`ReynoldsError::InvalidProfile`] for bad data,
     /// [`ReynoldsError::NotConverged`] with the residual reached, [`ReynoldsError::Singular`].
+    ///
+    /// A steady JFO solve whose Fischer–Burmeister Newton fails is retried from the same start with the
+    /// min complementarity function (an active-set Newton: it converges where FB stalls at degenerate
+    /// points, p = p_cav with theta = 1, as on a flat face whose film only carries the gas drop; the load
+    /// balance, if any, stays in the system). The usual convergence test (FB residual) applies to the
+    /// result; the iterations reported include the failed attempt.
     pub fn solve(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
         self.validate(inp, params)?;
-        let mode = params.cavitation;
-        let n = self.n;
         self.ws.p_start.copy_from_slice(&self.p);
         self.ws.th_start.copy_from_slice(&self.theta);
         self.offset_start = self.offset;
+        self.min_mode = false;
+        // the negligible-contact gap holds for this solve only if this curve is below this threshold there
+        // (then, the curve being non-increasing, at every larger gap too): one evaluation per solve
+        if let Some(w) = inp.load {
+            let thr = Self::negligible_contact(self.profile.length, w);
+            if self.pc_cut.is_finite() && !(inp.contact.pressure(self.pc_cut) <= thr) {
+                self.pc_cut = f64::INFINITY;
+                self.cell_key = None;
+            }
+        }
+        match self.newton(inp, params) {
+            Err(e @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. }))
+                if inp.dt.is_none() && params.cavitation == Cavitation::Jfo =>
+            {
+                // rare path: the copies may allocate
+                let saved = (self.content_old.clone(), self.content_old2.clone(), self.q_offset);
+                self.restore_start();
+                let r = self.solve_active_set(inp, params);
+                self.min_mode = false;
+                r.map(|mut info| {
+                    info.iterations += params.max_iter;
+                    info
+                })
+                .map_err(|_| {
+                    self.restore_start();
+                    self.content_old.copy_from_slice(&saved.0);
+                    self.content_old2.copy_from_slice(&saved.1);
+                    self.q_offset = saved.2;
+                    e
+                })
+            }
+            r => r,
+        }
+    }
+
+    /// Newton with the min complementarity function (an active-set method) to a quarter of the tolerance,
+    /// so that the Fischer–Burmeister residual (|FB| <= (2 + sqrt 2) |min|) meets the tolerance; then the
+    /// usual convergence test (a Fischer–Burmeister Newton from there if it is not met).
+    fn solve_active_set(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
+        let inner = ReynoldsParams {
+            tol: 0.25 * params.tol,
+            ..*params
+        };
+        self.min_mode = true;
+        let first = self.newton(inp, &inner);
+        self.min_mode = false;
+        let first = first?;
+        let info = self.newton(inp, params)?;
+        Ok(ReynoldsInfo {
+            iterations: first.iterations + info.iterations,
+            residual: info.residual,
+        })
+    }
+
+    /// The Newton iteration of [`FilmSolver::solve`] from the current state (input already validated).
+    fn newton(&mut self, inp: &FilmInput, params: &ReynoldsParams) -> Result<ReynoldsInfo, ReynoldsError> {
+        let mode = params.cavitation;
+        let n = self.n;
         // BDF2's extrapolated content (4cⁿ − cⁿ⁻¹)/3 is negative in a cell that emptied in the last step;
         // no θ ≥ 0 meets it (the projected Newton stalls), so such a step is taken by implicit Euler.
         let bdf2 = params.scheme == TimeScheme::Bdf2
@@ -948,12 +1224,14 @@ impl FilmSolver {
         // BDF2 as kc (c - cbar)/dt with kc = 3/2, cbar = (4 c^n - c^{n-1})/3
         let kc = if bdf2 { 1.5 } else { 1.0 };
         let inv_dt = kc * inp.dt.map_or(0.0, |dt| 1.0 / dt);
-        for i in 0..n {
-            self.ws.cbar[i] = if bdf2 {
-                (4.0 * self.content_old[i] - self.content_old2[i]) / 3.0
-            } else {
-                self.content_old[i]
-            };
+        if bdf2 {
+            // one reciprocal: the divisions by 3 per cell were a measurable part of a step
+            let third = 1.0 / 3.0;
+            for i in 0..n {
+                self.ws.cbar[i] = (4.0 * self.content_old[i] - self.content_old2[i]) * third;
+            }
+        } else {
+            self.ws.cbar.copy_from_slice(&self.content_old);
         }
         let length = self.profile.length();
         if mode != Cavitation::Jfo {
@@ -988,7 +1266,8 @@ impl FilmSolver {
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
-        while norm > params.tol {
+        // `!(<=)`: a NaN residual iterates to max_iter and is reported, never accepted
+        while !(norm <= params.tol) {
             if it >= params.max_iter {
                 return Err(ReynoldsError::NotConverged {
                     iterations: it,
@@ -1041,13 +1320,27 @@ impl FilmSolver {
                 *p = p.max(0.0);
             }
         }
+        // an implicit-Euler step conserves c itself: Q must change by sum(c^{n+1} - c^n), whatever history
+        // the previous steps left (after BDF2 steps Q differs from c; BDF2 history after an IE step)
+        let q_before = if !bdf2 && inp.dt.is_some() {
+            self.bdf2_content()
+        } else {
+            0.0
+        };
+        let mut dc_sum = 0.0;
         self.content_old2.copy_from_slice(&self.content_old);
         for i in 0..n {
             let th = if mode == Cavitation::Jfo { self.theta[i] } else { 1.0 };
-            self.content_old[i] = th * self.ws.c[i];
+            let c_new = th * self.ws.c[i];
+            dc_sum += c_new - self.content_old[i];
+            self.content_old[i] = c_new;
         }
         if inp.dt.is_none() {
             self.content_old2.copy_from_slice(&self.content_old);
+            self.q_offset = 0.0;
+        } else if !bdf2 {
+            self.q_offset = 0.0;
+            self.q_offset = q_before + dc_sum - self.bdf2_content();
         }
         self.history = inp.dt.is_some();
         Ok(ReynoldsInfo {
@@ -1067,6 +1360,9 @@ impl FilmSolver {
         let pr = inp.p_right - inp.p_cav;
         let jfo = mode == Cavitation::Jfo;
         let full = !jfo;
+        if inp.load.is_some() {
+            self.contact_slopes(inp);
+        }
         let dpc = inp.p_cav_left - inp.p_cav;
         let split = inp.cav_split;
         let abs = |p: &[f64], i: usize| if i < split { p[i] + dpc } else { p[i] };
@@ -1076,6 +1372,38 @@ impl FilmSolver {
             if jfo {
                 let a = self.p[i] / ps;
                 let b = 1.0 - self.theta[i];
+                // The two pure states in closed form (no sqrt/division): a full film (theta = 1, p > 0)
+                // has gradient (0, -1), a cavity (p = 0, theta < 1) has (1, 0); both have C = 0.
+                if self.min_mode {
+                    // C = min(a, b): gradient (1, 0) on the p branch, (0, -1) on the theta branch
+                    let c = ws.fb[i];
+                    if a <= b {
+                        ws.ca[i] = -c;
+                        ws.ct[i] = 0.0;
+                        ws.sa[i] = 0.0;
+                        ws.st[i] = 1.0;
+                    } else {
+                        ws.ca[i] = 0.0;
+                        ws.ct[i] = c;
+                        ws.sa[i] = 1.0;
+                        ws.st[i] = 0.0;
+                    }
+                    continue;
+                }
+                if b == 0.0 && a > 0.0 {
+                    ws.ca[i] = 0.0;
+                    ws.ct[i] = 0.0;
+                    ws.sa[i] = 1.0;
+                    ws.st[i] = 0.0;
+                    continue;
+                }
+                if a == 0.0 && b > 0.0 {
+                    ws.ca[i] = 0.0;
+                    ws.ct[i] = 0.0;
+                    ws.sa[i] = 0.0;
+                    ws.st[i] = 1.0;
+                    continue;
+                }
                 let r = (a * a + b * b).sqrt();
                 let (da, db) = if r > 1e-14 {
                     let ir = 1.0 / r;
@@ -1171,64 +1499,39 @@ impl FilmSolver {
             ws.up[i] = up * inv_f;
             ws.rhs[i] = rhs * inv_f;
             if load {
-                // d R_i / d offset
-                let dfl = {
-                    let j = i;
-                    let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
-                    let pb = abs(&self.p, j);
-                    let dcou = if fwd {
-                        if j == 0 {
-                            Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).1
-                        } else {
-                            ws.da[j] * th(j - 1)
-                        }
-                    } else {
-                        ws.da[j] * th(j)
-                    };
-                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
-                };
-                let dfr = {
-                    let j = i + 1;
-                    let pa = abs(&self.p, j - 1);
-                    let pb = if j == n { pr } else { abs(&self.p, j) };
-                    let dcou = if fwd {
-                        ws.da[j] * th(j - 1)
-                    } else if j == n {
-                        Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).1
-                    } else {
-                        ws.da[j] * th(j)
-                    };
-                    -ws.dg[j] * ws.wt[j] * (pb - pa) + dcou
-                };
-                ws.col[i] = (th(i) * ws.dc[i] * inv_dt + dfr - dfl) * inv_f;
+                // d R_i / d offset: squeeze term and the two face-flux slopes (filled below, once per face)
+                ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_f;
             } else {
                 ws.col[i] = 0.0;
             }
         }
-        // Thomas algorithm, two right-hand sides (rhs -> y in rhs, col -> z in col).
-        for i in 0..n {
-            let m = if i == 0 {
-                ws.di[0]
-            } else {
-                ws.di[i] - ws.lo[i] * ws.cp[i - 1]
-            };
-            if !(m.abs() > 1e-300) || !m.is_finite() {
-                return Err(ReynoldsError::Singular { cell: i });
-            }
-            let inv = 1.0 / m;
-            ws.cp[i] = ws.up[i] * inv;
-            if i == 0 {
-                ws.rhs[0] *= inv;
-                ws.col[0] *= inv;
-            } else {
-                ws.rhs[i] = (ws.rhs[i] - ws.lo[i] * ws.rhs[i - 1]) * inv;
-                ws.col[i] = (ws.col[i] - ws.lo[i] * ws.col[i - 1]) * inv;
+        if load {
+            // d(face flux)/d offset, once per face: Poiseuille part with the face weight and the upwind
+            // Couette part (inflow faces through the supply law)
+            let th = |k: usize| if full { 1.0 } else { self.theta[k] };
+            let mut prev = 0.0;
+            for j in 0..=n {
+                let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
+                let pb = if j == n { pr } else { abs(&self.p, j) };
+                let dcou = if fwd {
+                    if j == 0 {
+                        Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).1
+                    } else {
+                        ws.da[j] * th(j - 1)
+                    }
+                } else if j == n {
+                    Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).1
+                } else {
+                    ws.da[j] * th(j)
+                };
+                let dq = (-ws.dg[j] * ws.wt[j] * (pb - pa) + dcou) * inv_f;
+                if j > 0 {
+                    ws.col[j - 1] += dq - prev;
+                }
+                prev = dq;
             }
         }
-        for i in (0..n - 1).rev() {
-            ws.rhs[i] -= ws.cp[i] * ws.rhs[i + 1];
-            ws.col[i] -= ws.cp[i] * ws.col[i + 1];
-        }
+        twisted_solve(&ws.lo, &ws.di, &ws.up, &mut ws.rhs, &mut ws.col, &mut ws.cp, &mut ws.cq)?;
         let mut dh = 0.0;
         if let Some(w) = inp.load {
             // Border: load row  sum dx (p_i + pc_i) - W = 0, linearised in s and the offset.
@@ -1269,7 +1572,7 @@ impl FilmSolver {
         let mut o = FilmOutputs::default();
         let mut moment = 0.0;
         let mut moment_a = 0.0;
-        let mut hmin = f64::INFINITY;
+        let hmin;
         let mut cav = 0usize;
         let pl = inp.p_left - inp.p_cav;
         let pr = inp.p_right - inp.p_cav;
@@ -1281,10 +1584,13 @@ impl FilmSolver {
             && self
                 .cell_key
                 .is_some_and(|k| k.3 == inp.contact as *const dyn ContactCurve as *const () as usize);
+        let inv_dx = 1.0 / dx;
+        let inv_sigma = if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 };
+        let mu_u = inp.mu * inp.u_slide;
+        let (inv_edge, inv_mid) = (1.0 / (1.5 * dx), 1.0 / (2.0 * dx));
         for i in 0..n {
             let x = self.x(i);
             let h = self.offset + self.rel_cell(i);
-            hmin = hmin.min(h);
             let pi = abs(i);
             o.load_hydro += pi * dx;
             moment += pi * x * dx;
@@ -1298,27 +1604,24 @@ impl FilmSolver {
                 cav += 1;
             }
             // shear on the moving surface (thesis 2.26), Couette part carried by the film fraction theta
-            let ht = ws.c[i] / dx;
-            let hh = if inp.sigma > 0.0 { h / inp.sigma } else { f64::INFINITY };
+            let ht = ws.c[i] * inv_dx;
             let (phf, phfs, phfp) = if inp.sigma > 0.0 {
+                let hh = h * inv_sigma;
                 (inp.flow.phi_f(hh), inp.flow.phi_fs(hh), inp.flow.phi_fp(hh))
             } else {
                 (1.0, 0.0, 1.0)
             };
             let pa = if i == 0 { pl } else { abs(i - 1) };
             let pb = if i + 1 == n { pr } else { abs(i + 1) };
-            let span = if i == 0 || i + 1 == n { 1.5 * dx } else { 2.0 * dx };
-            let dpdx = (pb - pa) / span;
-            let tau_h = inp.mu * inp.u_slide / ht * (phf + phfs) * self.theta[i] + phfp * 0.5 * ht * dpdx;
+            let dpdx = (pb - pa) * if i == 0 || i + 1 == n { inv_edge } else { inv_mid };
+            let tau_h = mu_u / ht * (phf + phfs) * self.theta[i] + phfp * 0.5 * ht * dpdx;
             // thesis 2.27: asperity shear opposes sliding
             let tau_a = inp.boundary_friction * pc * sgn;
             o.friction += (tau_h + tau_a) * dx;
             o.friction_asperity += tau_a * dx;
         }
-        for j in 0..=n {
-            let (a, b) = self.rel_face(j);
-            hmin = hmin.min(self.offset + a.min(b));
-        }
+        // the smallest gap: cells and face limits (cached per tilt; adding the offset keeps the order)
+        hmin = self.offset + self.rel_min();
         o.h_min = hmin;
         o.p_max += inp.p_cav;
         o.load_centre = if o.load_hydro > 0.0 {
@@ -1364,20 +1667,62 @@ impl FilmSolver {
         self.content_old.iter().sum()
     }
 
-    /// The quantity BDF2 conserves exactly, 3/2 c^n - 1/2 c^{n-1} summed over cells, m² (equals
-    /// [`FilmSolver::content`] after a steady solve): its change over a step is dt x net inflow.
+    /// The content the time scheme conserves, m²: Q = sum(3/2 c^n - 1/2 c^{n-1}) + D. Its change over every
+    /// successful step is dt x net inflow (to the Newton residual), for BDF2 steps (which conserve the
+    /// sum) and for implicit-Euler steps inside a BDF2 march (the first step, the sub-steps of a retried
+    /// step), which set the bookkeeping offset D so that Q changes by their content change c^{n+1} - c^n.
+    /// Equals [`FilmSolver::content`] after a steady solve, after [`FilmSolver::set_uniform_state`] and
+    /// throughout an implicit-Euler-only march from either; in a BDF2 march it differs from the content by
+    /// O(dt dc/dt).
     pub fn bdf2_content(&self) -> f64 {
         self.content_old
             .iter()
             .zip(&self.content_old2)
             .map(|(a, b)| 1.5 * a - 0.5 * b)
-            .sum()
+            .sum::<f64>()
+            + self.q_offset
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn twisted_solve_satisfies_the_system() {
+        // diagonally dominant tridiagonal systems of several sizes (odd, even, the 2-row minimum): the
+        // residual |A x - b| of both right-hand sides must be round-off (1e-13 of |b|)
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for n in [2usize, 3, 4, 7, 200, 201] {
+            let mut r = || rng.random_range(-1.0..1.0f64);
+            let lo: Vec<f64> = (0..n).map(|i| if i > 0 { r() } else { 0.0 }).collect();
+            let up: Vec<f64> = (0..n).map(|i| if i + 1 < n { r() } else { 0.0 }).collect();
+            let di: Vec<f64> = (0..n).map(|i| 2.5 + lo[i].abs() + up[i].abs() + r()).collect();
+            let b1: Vec<f64> = (0..n).map(|_| r()).collect();
+            let b2: Vec<f64> = (0..n).map(|_| 1e3 * r()).collect();
+            let (mut y, mut z) = (b1.clone(), b2.clone());
+            let (mut cp, mut cq) = (vec![0.0; n], vec![0.0; n]);
+            twisted_solve(&lo, &di, &up, &mut y, &mut z, &mut cp, &mut cq).unwrap();
+            for (x, b) in [(&y, &b1), (&z, &b2)] {
+                let bmax = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    let mut ax = di[i] * x[i];
+                    if i > 0 {
+                        ax += lo[i] * x[i - 1];
+                    }
+                    if i + 1 < n {
+                        ax += up[i] * x[i + 1];
+                    }
+                    assert!((ax - b[i]).abs() < 1e-13 * bmax, "n = {n}, row {i}");
+                }
+            }
+        }
+        // a zero pivot is an error, not a NaN
+        let (mut y, mut z) = (vec![1.0, 1.0], vec![1.0, 1.0]);
+        let (mut cp, mut cq) = (vec![0.0; 2], vec![0.0; 2]);
+        assert!(twisted_solve(&[0.0, 1.0], &[0.0, 1.0], &[1.0, 0.0], &mut y, &mut z, &mut cp, &mut cq).is_err());
+    }
 
     #[test]
     fn mean_gap_table_matches_closed_form() {
