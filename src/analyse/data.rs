@@ -1,18 +1,10 @@
-//! Reading `summary.parquet` (arrow-rs reader by default, polars with the `polars` cargo feature): keys, roughness predictors (from the table or joined from
-//! `surfaces.parquet`), output columns with their units, and the row groups the regressions run on.
-// With the polars reader the arrow helpers below are unused.
-#![cfg_attr(feature = "polars", allow(dead_code, unused_imports))]
+//! Reading `summary.parquet` with polars: keys, roughness predictors (from the table or joined from
+//! `surfaces.parquet`), output columns with their units, and the row groups the regressions run on
+//! (polars `group_by_stable`).
 use super::AnalyseError;
-use arrow_array::{Array, Float64Array, Int32Array, Int64Array, RecordBatch, UInt32Array};
-use arrow_schema::DataType;
+use polars::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
-
-#[cfg(feature = "polars")]
-#[path = "data_polars.rs"]
-mod data_polars;
-#[cfg(feature = "polars")]
-pub use data_polars::read_summary;
 
 /// Key column: surface id (Utf8).
 pub const SURFACE_ID: &str = "surface_id";
@@ -68,6 +60,14 @@ pub const ROUGHNESS_COLUMNS: [&str; 38] = [
     "mask_fraction",
 ];
 
+/// Summary columns that describe the load point rather than respond to the surface (engine speed, load, the
+/// prescribed cylinder pressure): kept as [`Summary::conditions`] for labelling, not fitted.
+pub const CONDITION_COLUMNS: [&str; 3] = ["speed_rpm", "load_pct", "p_cyl_peak_bar"];
+
+/// Solver diagnostics in the summary (Newton iterations, the oil-mass balance check): neither outputs nor
+/// conditions.
+pub const DIAGNOSTIC_COLUMNS: [&str; 2] = ["mean_newton_iterations", "oil_balance"];
+
 /// A Float64 column with its unit (from the `topo:unit` field metadata, else the name's unit suffix).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedColumn {
@@ -90,8 +90,10 @@ pub struct Summary {
     pub dynamics: Vec<String>,
     /// The [`PREDICTORS`] columns, in that order (µm).
     pub predictors: Vec<NamedColumn>,
-    /// Every output column (Float64, not a key, not a roughness column), in table order.
+    /// Every output column (Float64, not a key, roughness, condition or diagnostic column), in table order.
     pub outputs: Vec<NamedColumn>,
+    /// The [`CONDITION_COLUMNS`] the summary has (speed, load), per row.
+    pub conditions: Vec<NamedColumn>,
     /// Row groups: (dynamics, load point or `None` = pooled over load points, row indices), dynamics in
     /// first-seen order, then load points ascending, then pooled — in order of first appearance.
     pub groups: Vec<Group>,
@@ -121,28 +123,26 @@ impl Summary {
     pub fn output(&self, name: &str) -> Option<&NamedColumn> {
         self.outputs.iter().find(|c| c.name == name)
     }
-}
 
-fn read_df(path: &Path) -> Result<RecordBatch, AnalyseError> {
-    if !path.exists() {
-        return Err(AnalyseError::Read {
-            path: path.to_path_buf(),
-            detail: "not found: run `topo simulate --all` (summary) or `topo ingest` (surfaces) first".into(),
-        });
+    /// The operating conditions of a group's first row, e.g. `1200 rpm, 25 % load` (empty when the summary
+    /// has no condition columns).
+    pub fn condition_label(&self, g: &Group) -> String {
+        let Some(&r) = g.rows.first() else {
+            return String::new();
+        };
+        if g.load_point.is_none() {
+            return "all load points".into();
+        }
+        let get = |n: &str| self.conditions.iter().find(|c| c.name == n).map(|c| c.values[r]);
+        let mut parts = Vec::new();
+        if let Some(v) = get("speed_rpm").filter(|v| v.is_finite()) {
+            parts.push(format!("{v:.0} rpm"));
+        }
+        if let Some(v) = get("load_pct").filter(|v| v.is_finite()) {
+            parts.push(format!("{v:.0} % load"));
+        }
+        parts.join(", ")
     }
-    Ok(crate::tables::read_parquet(path)?)
-}
-
-fn units_of(b: &RecordBatch) -> HashMap<String, String> {
-    b.schema()
-        .fields()
-        .iter()
-        .filter_map(|f| {
-            f.metadata()
-                .get(crate::tables::META_UNIT)
-                .map(|u| (f.name().clone(), u.clone()))
-        })
-        .collect()
 }
 
 /// The unit a column name carries after its last recognised suffix (`fmep_bar_total` -> `bar`), for tables
@@ -177,69 +177,97 @@ pub fn unit_from_name(name: &str) -> String {
     String::new()
 }
 
-fn f64_values(df: &RecordBatch, name: &str, path: &Path) -> Result<Vec<f64>, AnalyseError> {
-    let col = df.column_by_name(name).ok_or_else(|| AnalyseError::Column {
+fn polars_err(path: &Path) -> impl Fn(PolarsError) -> AnalyseError + '_ {
+    move |e| AnalyseError::Read {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    }
+}
+
+fn read_df(path: &Path) -> Result<DataFrame, AnalyseError> {
+    let file = std::fs::File::open(path).map_err(|e| AnalyseError::Read {
+        path: path.to_path_buf(),
+        detail: format!("{e}: run `topo simulate --all` (summary) or `topo ingest` (surfaces) first"),
+    })?;
+    ParquetReader::new(file).finish().map_err(polars_err(path))
+}
+
+/// Units per column from the Parquet file's Arrow schema (`topo:unit`); polars does not carry field metadata.
+fn units_of(path: &Path) -> HashMap<String, String> {
+    let Ok(file) = std::fs::File::open(path) else {
+        return HashMap::new();
+    };
+    let Ok(b) = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file) else {
+        return HashMap::new();
+    };
+    b.schema()
+        .fields()
+        .iter()
+        .filter_map(|f| {
+            f.metadata()
+                .get(crate::tables::META_UNIT)
+                .map(|u| (f.name().clone(), u.clone()))
+        })
+        .collect()
+}
+
+fn f64_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<f64>, AnalyseError> {
+    let col = df.column(name).map_err(|_| AnalyseError::Column {
         path: path.to_path_buf(),
         column: name.into(),
         detail: "missing".into(),
     })?;
-    let a = col
-        .as_any()
-        .downcast_ref::<Float64Array>()
-        .ok_or_else(|| AnalyseError::Column {
-            path: path.to_path_buf(),
-            column: name.into(),
-            detail: format!("expected Float64, found {}", col.data_type()),
-        })?;
-    Ok(a.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-}
-
-fn str_values(df: &RecordBatch, name: &str, path: &Path) -> Result<Vec<String>, AnalyseError> {
-    crate::tables::column_str(df, name, path).map_err(|e| AnalyseError::Column {
+    let ca = col.f64().map_err(|_| AnalyseError::Column {
         path: path.to_path_buf(),
         column: name.into(),
-        detail: format!("{e}; the summary's key columns are surface_id, load_point, dynamics"),
-    })
-}
-
-fn int_values(df: &RecordBatch, name: &str, path: &Path) -> Result<Vec<i64>, AnalyseError> {
-    let col = df.column_by_name(name).ok_or_else(|| AnalyseError::Column {
-        path: path.to_path_buf(),
-        column: name.into(),
-        detail: "missing".into(),
+        detail: format!("expected Float64, found {}", col.dtype()),
     })?;
-    let any = col.as_any();
-    if let Some(a) = any.downcast_ref::<Int64Array>() {
-        return Ok(a.iter().map(|v| v.unwrap_or(-1)).collect());
-    }
-    if let Some(a) = any.downcast_ref::<Int32Array>() {
-        return Ok(a.iter().map(|v| v.map_or(-1, i64::from)).collect());
-    }
-    if let Some(a) = any.downcast_ref::<UInt32Array>() {
-        return Ok(a.iter().map(|v| v.map_or(-1, i64::from)).collect());
-    }
-    Err(AnalyseError::Column {
-        path: path.to_path_buf(),
-        column: name.into(),
-        detail: format!("expected Int64, found {}", col.data_type()),
-    })
+    Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
-/// Read `summary` (one row per surface × load point × dynamics). Roughness predictors are
+fn str_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, AnalyseError> {
+    let col = df.column(name).map_err(|_| AnalyseError::Column {
+        path: path.to_path_buf(),
+        column: name.into(),
+        detail: "missing: the summary's key columns are surface_id, load_point, dynamics".into(),
+    })?;
+    let ca = col.str().map_err(|_| AnalyseError::Column {
+        path: path.to_path_buf(),
+        column: name.into(),
+        detail: format!("expected Utf8, found {}", col.dtype()),
+    })?;
+    Ok(ca.iter().map(|v| v.unwrap_or_default().to_string()).collect())
+}
+
+/// Read `summary` (one row per surface × load point × dynamics) with polars. Roughness predictors are
 /// taken from the summary when it has them, else joined by `surface_id` from `surfaces` (the ingest table).
 ///
 /// # Errors
 /// [`AnalyseError::Read`] when a file cannot be read; [`AnalyseError::Column`] for a missing or mistyped
 /// key or predictor column, or a surface without a row in `surfaces`; [`AnalyseError::NoOutputs`] when
 /// the summary has no output column.
-#[cfg(not(feature = "polars"))]
 pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseError> {
     let df = read_df(summary)?;
     let surface_id = str_values(&df, SURFACE_ID, summary)?;
     let dynamics = str_values(&df, DYNAMICS, summary)?;
-    let load_point = int_values(&df, LOAD_POINT, summary)?;
-    let mut units = units_of(&df);
-    let names: Vec<String> = df.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let lp_col = df.column(LOAD_POINT).map_err(|_| AnalyseError::Column {
+        path: summary.to_path_buf(),
+        column: LOAD_POINT.into(),
+        detail: "missing".into(),
+    })?;
+    let lp_cast = lp_col.cast(&DataType::Int64).map_err(|e| AnalyseError::Column {
+        path: summary.to_path_buf(),
+        column: LOAD_POINT.into(),
+        detail: format!("expected an integer column, found {}: {e}", lp_col.dtype()),
+    })?;
+    let load_point: Vec<i64> = lp_cast
+        .i64()
+        .map_err(polars_err(summary))?
+        .iter()
+        .map(|v| v.unwrap_or(-1))
+        .collect();
+    let mut units = units_of(summary);
+    let names: Vec<String> = df.get_column_names().iter().map(|s| s.to_string()).collect();
 
     // Predictors: from the summary, or joined from the surfaces table by surface id.
     let mut predictors = Vec::with_capacity(PREDICTORS.len());
@@ -253,7 +281,7 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
     } else {
         let sdf = read_df(surfaces)?;
         let ids = str_values(&sdf, SURFACE_ID, surfaces)?;
-        units.extend(units_of(&sdf));
+        units.extend(units_of(surfaces));
         let index: HashMap<&str, usize> = ids.iter().enumerate().map(|(i, id)| (id.as_str(), i)).collect();
         let rows: Vec<usize> = surface_id
             .iter()
@@ -286,20 +314,25 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
         });
     }
 
-    let mut outputs = Vec::new();
-    for f in df.schema().fields() {
-        let name = f.name().as_str();
-        if *f.data_type() != DataType::Float64 || [SURFACE_ID, LOAD_POINT, DYNAMICS].contains(&name) {
+    let (mut outputs, mut conditions) = (Vec::new(), Vec::new());
+    for (name, dt) in df.schema().iter() {
+        let name = name.as_str();
+        if *dt != DataType::Float64 || [SURFACE_ID, LOAD_POINT, DYNAMICS].contains(&name) {
             continue;
         }
-        if ROUGHNESS_COLUMNS.iter().any(|r| name.starts_with(r)) {
+        if ROUGHNESS_COLUMNS.iter().any(|r| name.starts_with(r)) || DIAGNOSTIC_COLUMNS.contains(&name) {
             continue;
         }
-        outputs.push(NamedColumn {
+        let col = NamedColumn {
             name: name.to_string(),
             unit: units.get(name).cloned().unwrap_or_else(|| unit_from_name(name)),
             values: f64_values(&df, name, summary)?,
-        });
+        };
+        if CONDITION_COLUMNS.contains(&name) {
+            conditions.push(col);
+        } else {
+            outputs.push(col);
+        }
     }
     if outputs.is_empty() {
         return Err(AnalyseError::NoOutputs {
@@ -307,46 +340,61 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
         });
     }
 
-    let groups = group_rows(&dynamics, &load_point);
+    let groups = group_rows(&df, summary, &dynamics, &load_point)?;
     Ok(Summary {
         surface_id,
         load_point,
         dynamics,
         predictors,
         outputs,
+        conditions,
         groups,
     })
 }
 
-/// Row groups by (dynamics, load point) and by dynamics alone (pooled), in order of first appearance; load
-/// points sorted ascending.
-fn group_rows(dynamics: &[String], load_point: &[i64]) -> Vec<Group> {
-    let mut dyns: Vec<&String> = Vec::new();
-    for d in dynamics {
-        if !dyns.contains(&d) {
-            dyns.push(d);
-        }
-    }
+/// Row groups by (dynamics, load point) and by dynamics alone (pooled), with polars `group_by_stable`
+/// (groups in order of first appearance; load points then sorted ascending).
+fn group_rows(
+    df: &DataFrame,
+    path: &Path,
+    dynamics: &[String],
+    load_point: &[i64],
+) -> Result<Vec<Group>, AnalyseError> {
+    let e = polars_err(path);
+    let index_groups = |keys: &[&str]| -> Result<Vec<Vec<usize>>, AnalyseError> {
+        let gb = df.group_by_stable(keys.iter().copied()).map_err(&e)?;
+        Ok(gb
+            .get_groups()
+            .iter()
+            .map(|g| match g {
+                GroupsIndicator::Idx((_, idx)) => idx.iter().map(|&i| i as usize).collect(),
+                GroupsIndicator::Slice([first, len]) => (first..first + len).map(|i| i as usize).collect(),
+            })
+            .collect())
+    };
+    let by_lp = index_groups(&[DYNAMICS, LOAD_POINT])?;
     let mut groups = Vec::new();
-    for d in dyns {
-        let rows: Vec<usize> = (0..dynamics.len()).filter(|&i| dynamics[i] == *d).collect();
-        let mut lps: Vec<i64> = rows.iter().map(|&i| load_point[i]).collect();
-        lps.sort_unstable();
-        lps.dedup();
-        for lp in lps {
-            groups.push(Group {
+    for rows in index_groups(&[DYNAMICS])? {
+        let Some(&first) = rows.first() else { continue };
+        let d = &dynamics[first];
+        let mut per_lp: Vec<Group> = by_lp
+            .iter()
+            .filter(|r| r.first().is_some_and(|&i| dynamics[i] == *d))
+            .map(|r| Group {
                 dynamics: d.clone(),
-                load_point: Some(lp),
-                rows: rows.iter().copied().filter(|&i| load_point[i] == lp).collect(),
-            });
-        }
+                load_point: Some(load_point[r[0]]),
+                rows: r.clone(),
+            })
+            .collect();
+        per_lp.sort_by_key(|g| g.load_point);
+        groups.extend(per_lp);
         groups.push(Group {
             dynamics: d.clone(),
             load_point: None,
             rows,
         });
     }
-    groups
+    Ok(groups)
 }
 
 #[cfg(test)]

@@ -5,8 +5,8 @@
 //! columns from the table or joined from `out/surfaces.parquet`), fits every output against each parameter
 //! alone and against the four standardised together ([`ols`], [`trends`]) per dynamics model and load point
 //! and pooled over load points, and writes `out/trends.parquet` ([`table`]), one SVG figure per dynamics ×
-//! output × parameter under `out/plots/trends/` ([`plots`]) and `out/report.md` ([`report`]).
-use crate::tables::{write_bytes_atomic, write_parquet_atomic, TableError};
+//! output × parameter under `out/plots/trends/` as SVG and PNG ([`plots`]) and `out/report.md` ([`report`]).
+use crate::tables::{write_parquet_atomic, TableError};
 use std::path::{Path, PathBuf};
 
 pub mod data;
@@ -66,8 +66,11 @@ pub struct PlotFile {
     pub output: String,
     /// Roughness parameter column.
     pub predictor: String,
-    /// Path relative to the output directory (`plots/trends/2d/fmep_bar_total__Spk_um.svg`).
+    /// SVG path relative to the output directory (`plots/trends/2d/fmep_bar_total__Spk_um.svg`).
     pub path: PathBuf,
+    /// The PNG next to it (same name, `.png`), relative to the output directory; `None` when it could not
+    /// be written (see [`AnalyseReport::plot_warnings`]).
+    pub png: Option<PathBuf>,
 }
 
 /// What [`analyse`] produced.
@@ -81,6 +84,8 @@ pub struct AnalyseReport {
     pub trends_path: PathBuf,
     /// Figures written.
     pub plots: Vec<PlotFile>,
+    /// Figures (or their PNG) that could not be drawn or written, each naming the file; the rest were written.
+    pub plot_warnings: Vec<String>,
     /// `report.md`.
     pub report_path: PathBuf,
 }
@@ -98,13 +103,14 @@ pub fn analyse(out_dir: &Path) -> Result<AnalyseReport, AnalyseError> {
     let trends_path = out_dir.join("trends.parquet");
     let batch = table::trends_batch(&trends.rows, &summary_path.display().to_string())?;
     write_parquet_atomic(&trends_path, &batch)?;
-    let plots = write_plots(out_dir, &summary, &trends)?;
+    let (plots, plot_warnings) = write_plots(out_dir, &summary, &trends);
     let report_path = write_report(out_dir, &summary, &trends, &plots)?;
     Ok(AnalyseReport {
         summary,
         trends,
         trends_path,
         plots,
+        plot_warnings,
         report_path,
     })
 }
@@ -131,12 +137,11 @@ pub(crate) fn label(name: &str, unit: &str) -> String {
     }
 }
 
-/// One SVG per dynamics × output × predictor under `out_dir/plots/trends/<dynamics>/`, panels = load points
-/// then pooled. Figures without a successful fit are skipped (the table says why).
-///
-/// # Errors
-/// [`AnalyseError::Plot`] or [`AnalyseError::Table`] when drawing or writing fails.
-pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result<Vec<PlotFile>, AnalyseError> {
+/// One SVG and one PNG per dynamics × output × predictor under `out_dir/plots/trends/<dynamics>/`, panels =
+/// load points then pooled. Figures without a successful fit are skipped (the table says why). Returns the
+/// figures written and, for each that failed (drawing, SVG or PNG), a message naming the file; a failed
+/// figure does not stop the others.
+pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> (Vec<PlotFile>, Vec<String>) {
     let mut dyns: Vec<&str> = Vec::new();
     for g in &summary.groups {
         if !dyns.contains(&g.dynamics.as_str()) {
@@ -144,6 +149,7 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result
         }
     }
     let mut files = Vec::new();
+    let mut warnings = Vec::new();
     for d in dyns {
         for out in &summary.outputs {
             for p in &summary.predictors {
@@ -169,21 +175,33 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> Result
                     y_label: label(&out.name, &out.unit),
                     panels,
                 };
-                let svg = plots::trend_svg(&fig).map_err(AnalyseError::Plot)?;
                 let rel = PathBuf::from("plots").join("trends").join(safe(d)).join(format!(
                     "{}__{}.svg",
                     safe(&out.name),
                     safe(&p.name)
                 ));
-                write_bytes_atomic(&out_dir.join(&rel), svg.as_bytes())?;
+                let svg = out_dir.join(&rel);
+                if let Err(e) = crate::plot::write_svg(&svg, &fig) {
+                    warnings.push(e.to_string());
+                    continue;
+                }
+                let png_rel = rel.with_extension("png");
+                let png = match crate::plot::write_png(&out_dir.join(&png_rel), &fig) {
+                    Ok(()) => Some(png_rel),
+                    Err(e) => {
+                        warnings.push(e.to_string());
+                        None
+                    }
+                };
                 files.push(PlotFile {
                     dynamics: d.to_string(),
                     output: out.name.clone(),
                     predictor: p.name.clone(),
                     path: rel,
+                    png,
                 });
             }
         }
     }
-    Ok(files)
+    (files, warnings)
 }

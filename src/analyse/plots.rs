@@ -1,7 +1,9 @@
-//! Trend figures (plotters, SVG): one file per dynamics × output × roughness parameter, one panel per load
+//! Trend figures (plotters, SVG and PNG from one [`Figure`] implementation): one file per dynamics × output × roughness parameter, one panel per load
 //! point plus the pooled fit; each panel shows the surfaces as markers, the OLS line and its 95 %
 //! confidence band of the mean response ŷ ± t_{0.975,n−2} s √(x0ᵀ(XᵀX)⁻¹x0).
 use super::trends::SingleFit;
+use crate::plot::{draw_err, Figure, FONT_FAMILY};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Panel grid: up to 9 panels (8 load points + pooled) in 3 columns.
@@ -22,30 +24,41 @@ pub struct TrendFigure<'a> {
     pub panels: Vec<&'a SingleFit>,
 }
 
-/// Render to an SVG document (about 330 px per panel).
-///
-/// # Errors
-/// A message when there is no panel or plotters fails.
-pub fn trend_svg(fig: &TrendFigure<'_>) -> Result<String, String> {
-    if fig.panels.is_empty() {
-        return Err(format!("plot {:?}: no fits to draw", fig.title));
+impl TrendFigure<'_> {
+    /// Render to an SVG document (about 330 px per panel); [`crate::plot::write_figure`] writes SVG + PNG.
+    ///
+    /// # Errors
+    /// A message when there is no panel or plotters fails.
+    pub fn to_svg(&self) -> Result<String, String> {
+        crate::plot::to_svg(self)
     }
-    let rows = fig.panels.len().div_ceil(COLS);
-    let cols = fig.panels.len().min(COLS);
-    let (w, h) = (330 * cols as u32, 60 + 270 * rows as u32);
-    let e = |x: &dyn std::fmt::Display| format!("plot {:?}: {x}", fig.title);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root.titled(&fig.title, ("sans-serif", 18)).map_err(|x| e(&x))?;
-        let areas = root.split_evenly((rows, cols));
-        for (area, sf) in areas.iter().zip(&fig.panels) {
-            draw_panel(area, sf, &fig.x_label, &fig.y_label).map_err(|x| e(&x))?;
+}
+
+impl Figure for TrendFigure<'_> {
+    fn name(&self) -> &str {
+        &self.title
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let rows = self.panels.len().max(1).div_ceil(COLS);
+        let cols = self.panels.len().clamp(1, COLS);
+        (330 * cols as u32, 60 + 270 * rows as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        if self.panels.is_empty() {
+            return Err(format!("plot {:?}: no fits to draw", self.title));
         }
-        root.present().map_err(|x| e(&x))?;
+        let rows = self.panels.len().div_ceil(COLS);
+        let cols = self.panels.len().min(COLS);
+        let e = draw_err(&self.title);
+        let root = root.titled(&self.title, (FONT_FAMILY, 18)).map_err(|x| e(&x))?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, sf) in areas.iter().zip(&self.panels) {
+            draw_panel(area, sf, &self.x_label, &self.y_label).map_err(|x| e(&x))?;
+        }
+        Ok(())
     }
-    Ok(svg)
 }
 
 /// The fit line and band over [x0, x1]: (x, ŷ, half-width) at [`LINE_POINTS`] abscissae.
@@ -100,7 +113,7 @@ fn draw_panel<DB: DrawingBackend>(
         fmt_p(p)
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 13))
+        .caption(caption, (FONT_FAMILY, 13))
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(56)
@@ -111,8 +124,8 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(y_label)
         .x_labels(5)
         .y_labels(5)
-        .label_style(("sans-serif", 11))
-        .axis_desc_style(("sans-serif", 12))
+        .label_style((FONT_FAMILY, 11))
+        .axis_desc_style((FONT_FAMILY, 12))
         .draw()?;
     let blue = RGBColor(31, 119, 180);
     let band_poly: Vec<(f64, f64)> = line

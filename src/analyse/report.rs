@@ -103,14 +103,15 @@ pub fn write_report(
     trends: &Trends,
     plots: &[PlotFile],
 ) -> Result<PathBuf, AnalyseError> {
-    let text = render_report(summary, trends, plots);
+    let text = render_report(summary, trends, plots, out_dir);
     let path = out_dir.join("report.md");
     write_bytes_atomic(&path, text.as_bytes())?;
     Ok(path)
 }
 
-/// The report as Markdown text (see [`write_report`]).
-pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> String {
+/// The report as Markdown text (see [`write_report`]); `out_dir` is where the crank-angle trace figures
+/// (`plots/traces/<surface>/lp<N>_*.png`) are looked for, to link those that exist.
+pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out_dir: &Path) -> String {
     let mut s = String::new();
     let dyns = dynamics_list(summary);
     let mut surfaces: Vec<&str> = Vec::new();
@@ -123,11 +124,23 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
     lps.sort_unstable();
     lps.dedup();
     let mains = main_outputs(summary);
-    let plot_link = |d: &str, o: &str, p: &str| {
+    let plot_file = |d: &str, o: &str, p: &str| {
         plots
             .iter()
             .find(|f| f.dynamics == d && f.output == o && f.predictor == p)
-            .map(|f| f.path.to_string_lossy().replace('\\', "/"))
+    };
+    // The image to embed (PNG for Markdown viewers, SVG when the PNG failed) and the SVG.
+    let plot_link = |d: &str, o: &str, p: &str| plot_file(d, o, p).map(|f| rel_link(f.png.as_ref().unwrap_or(&f.path)));
+    let figure_links = |d: &str, o: &str, p: &str| {
+        plot_file(d, o, p)
+            .map(|f| {
+                let svg = format!("[svg]({})", rel_link(&f.path));
+                match &f.png {
+                    Some(png) => format!("[png]({}) {svg}", rel_link(png)),
+                    None => svg,
+                }
+            })
+            .unwrap_or_default()
     };
 
     let _ = writeln!(s, "# Ring-pack outputs and roughness trends\n");
@@ -167,6 +180,68 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         let lp = reference.load_point;
         let lp_text = lp.map_or_else(|| "pooled".into(), |l| l.to_string());
         let _ = writeln!(s, "## Ring dynamics `{d}`\n");
+        let lp_groups: Vec<&Group> = summary
+            .groups
+            .iter()
+            .filter(|g| g.dynamics == *d && g.load_point.is_some())
+            .collect();
+
+        // 0. Load points, findings (sentences computed from the fits), trend overview.
+        let conds: Vec<String> = lp_groups
+            .iter()
+            .map(|g| {
+                let c = summary.condition_label(g);
+                if c.is_empty() {
+                    format!("LP {}", g.label())
+                } else {
+                    format!("LP {} = {c}", g.label())
+                }
+            })
+            .collect();
+        let _ = writeln!(s, "Load points: {}.\n", conds.join("; "));
+        let _ = writeln!(
+            s,
+            "### Findings\n\nGenerated from the single-parameter fits below (a slope counts at p < 0.05, two-sided; \
+             {} parameters × {} load points are tested per output, so about one significant slope in 20 is \
+             expected by chance alone).\n",
+            summary.predictors.len(),
+            lp_groups.len()
+        );
+        for o in &mains {
+            let _ = writeln!(s, "- {}", finding(summary, trends, d, o, &lp_groups));
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "### Trend overview per load point and pooled\n\nEach cell: direction of the single-parameter slope \
+             (+ rises, − falls with the parameter) and R²; `*` when p < 0.05. Figures: one per row, panels per \
+             load point.\n"
+        );
+        let _ = write!(s, "| output | parameter |");
+        for g in &lp_groups {
+            let _ = write!(s, " LP {} |", g.label());
+        }
+        let _ = writeln!(s, " pooled | figure |\n|---|---|{}---|---|", "---|".repeat(lp_groups.len()));
+        for o in &mains {
+            for p in &summary.predictors {
+                let _ = write!(s, "| {} | {} |", md_escape(&o.name), p.name);
+                for lp in lp_groups.iter().map(|g| g.load_point).chain([None]) {
+                    let cell = match find(trends, &o.name, d, lp, &p.name, &p.name) {
+                        Some(r) if r.status == "ok" => format!(
+                            "{}{:.2}{}",
+                            if r.estimate >= 0.0 { "+" } else { "−" },
+                            r.r_squared,
+                            if r.p_value < 0.05 { "*" } else { "" }
+                        ),
+                        Some(_) => "failed".into(),
+                        None => "".into(),
+                    };
+                    let _ = write!(s, " {cell} |");
+                }
+                let _ = writeln!(s, " {} |", figure_links(d, &o.name, &p.name));
+            }
+        }
+        let _ = writeln!(s);
 
         // 1. Per-surface table at the reference load point.
         let _ = writeln!(
@@ -210,6 +285,29 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
         }
         let _ = writeln!(s);
 
+        // 1b. Wear per ring and oil consumption per component (thesis Figures 4.15, 4.17).
+        let comps: Vec<&NamedColumn> = COMPONENT_OUTPUTS.iter().filter_map(|n| summary.output(n)).collect();
+        if !comps.is_empty() {
+            let _ = writeln!(
+                s,
+                "### Wear per ring and oil consumption per component at load point {lp_text}\n\n(thesis Figures \
+                 4.15 and 4.17)\n"
+            );
+            let _ = write!(s, "| # | surface |");
+            for o in &comps {
+                let _ = write!(s, " {} |", md_escape(&label(&o.name, &o.unit)));
+            }
+            let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(comps.len()));
+            for (k, &r) in reference.rows.iter().enumerate() {
+                let _ = write!(s, "| {} | {} |", k + 1, md_escape(&summary.surface_id[r]));
+                for o in &comps {
+                    let _ = write!(s, " {} |", sig(o.values[r]));
+                }
+                let _ = writeln!(s);
+            }
+            let _ = writeln!(s);
+        }
+
         // 2. Spread across surfaces per load point (thesis: variance of the dimensionless friction, 4.3; of LOC, 4.5).
         let _ = writeln!(
             s,
@@ -219,11 +317,6 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
              by the mean instead makes the numbers comparable in kind, not equal.\n"
         );
         let _ = write!(s, "| output |");
-        let lp_groups: Vec<&Group> = summary
-            .groups
-            .iter()
-            .filter(|g| g.dynamics == *d && g.load_point.is_some())
-            .collect();
         for g in &lp_groups {
             let _ = write!(s, " LP {} |", g.label());
         }
@@ -254,9 +347,7 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
             let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
             for o in &mains {
                 for p in &summary.predictors {
-                    let link = plot_link(d, &o.name, &p.name)
-                        .map(|l| format!("[svg]({l})"))
-                        .unwrap_or_default();
+                    let link = figure_links(d, &o.name, &p.name);
                     match find(trends, &o.name, d, group_lp, &p.name, &p.name) {
                         Some(r) if r.status == "ok" => {
                             let _ = writeln!(
@@ -378,9 +469,16 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
     for d in &dyns {
         let _ = writeln!(s, "### `{d}`\n");
         for o in &mains {
+            let _ = writeln!(s, "#### {}\n", md_escape(&o.name));
             for p in &summary.predictors {
                 if let Some(l) = plot_link(d, &o.name, &p.name) {
-                    let _ = writeln!(s, "![{} vs {} ({d})]({l})\n", o.name, p.name);
+                    let _ = writeln!(
+                        s,
+                        "![{} vs {} ({d})]({l})\n{}\n",
+                        o.name,
+                        p.name,
+                        figure_links(d, &o.name, &p.name)
+                    );
                 }
             }
         }
@@ -393,20 +491,217 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile]) -> 
             for f in others {
                 let _ = writeln!(
                     s,
-                    "- [{} vs {}]({})",
+                    "- {} vs {}: {}",
                     f.output,
                     f.predictor,
-                    f.path.to_string_lossy().replace('\\', "/")
+                    figure_links(d, &f.output, &f.predictor)
                 );
             }
             let _ = writeln!(s);
         }
     }
+    write_trace_links(&mut s, summary, out_dir);
     let _ = writeln!(
         s,
         "## Reading the tables\n\n```python\nimport polars as pl\nt = pl.read_parquet(\"out/trends.parquet\")\nt.filter((pl.col(\"status\") == \"ok\") & (pl.col(\"term\") != \"intercept\"))\n```\n"
     );
     s
+}
+
+/// Per-ring wear and per-component oil consumption (thesis Figures 4.15 and 4.17), when the summary has them.
+pub const COMPONENT_OUTPUTS: [&str; 7] = [
+    "wear_rate_um_h_top",
+    "wear_rate_um_h_second",
+    "wear_rate_um_h_oil",
+    "wear_rate_um_h_liner",
+    "oil_consumption_g_h_evaporation",
+    "oil_consumption_g_h_throw_off",
+    "oil_consumption_g_h_blow_up",
+];
+
+/// A path relative to the output directory as a Markdown link target (forward slashes).
+fn rel_link(p: &Path) -> String {
+    p.to_string_lossy().replace('\\', "/")
+}
+
+/// `0.38` or `0.38–0.52`.
+fn range(v: &[f64]) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if (hi - lo).abs() < 0.005 {
+        format!("{lo:.2}")
+    } else {
+        format!("{lo:.2}–{hi:.2}")
+    }
+}
+
+/// Short parameter name: `Spk_um` -> `Spk`.
+fn short(p: &str) -> &str {
+    p.strip_suffix("_um").unwrap_or(p)
+}
+
+/// One sentence on output `o` for dynamics `d`, computed from the single-parameter fits per load point and
+/// pooled and from the standardised multiple fits: which parameter's slope is significant at the most load
+/// points (ties: larger median R²), its sign, R² range and pooled slope; how often the others are; the
+/// multiple fit's R² range and largest VIF.
+pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_groups: &[&Group]) -> String {
+    struct Stat<'a> {
+        name: &'a str,
+        pos: Vec<f64>, // R² of the significant positive slopes
+        neg: Vec<f64>,
+        r2: Vec<f64>, // R² of every successful fit
+        ok: usize,
+    }
+    let m = lp_groups.len();
+    let stats: Vec<Stat> = summary
+        .predictors
+        .iter()
+        .map(|p| {
+            let mut st = Stat {
+                name: short(&p.name),
+                pos: vec![],
+                neg: vec![],
+                r2: vec![],
+                ok: 0,
+            };
+            for g in lp_groups {
+                if let Some(r) = find(trends, &o.name, d, g.load_point, &p.name, &p.name).filter(|r| r.status == "ok") {
+                    st.ok += 1;
+                    st.r2.push(r.r_squared);
+                    if r.p_value < 0.05 {
+                        if r.estimate > 0.0 {
+                            st.pos.push(r.r_squared);
+                        } else {
+                            st.neg.push(r.r_squared);
+                        }
+                    }
+                }
+            }
+            st
+        })
+        .collect();
+    let name = format!("**{}**", md_escape(&o.name));
+    if stats.iter().all(|st| st.ok == 0) {
+        return format!("{name}: no single-parameter fit could be made (see `status` in trends.parquet).");
+    }
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let nsig = |st: &Stat| st.pos.len() + st.neg.len();
+    let best_i = (0..stats.len())
+        .max_by(|&a, &b| {
+            nsig(&stats[a])
+                .cmp(&nsig(&stats[b]))
+                .then(median(&stats[a].r2).total_cmp(&median(&stats[b].r2)))
+        })
+        .unwrap_or(0);
+    let best = &stats[best_i];
+    let mut text = if nsig(best) == 0 {
+        let (bi, br2) = stats
+            .iter()
+            .enumerate()
+            .flat_map(|(i, st)| st.r2.iter().map(move |&r| (i, r)))
+            .fold((0, f64::NEG_INFINITY), |acc, x| if x.1 > acc.1 { x } else { acc });
+        format!(
+            "{name}: no parameter's slope differs from zero at any of the {m} load points (largest R² {br2:.2}, with {}).",
+            stats[bi].name
+        )
+    } else {
+        let dir = match (best.pos.len(), best.neg.len()) {
+            (_, 0) => format!("rises with {} at {} of {m} load points (R² {})", best.name, best.pos.len(), range(&best.pos)),
+            (0, _) => format!("falls with {} at {} of {m} load points (R² {})", best.name, best.neg.len(), range(&best.neg)),
+            (a, b) => format!(
+                "changes direction with {}: rises at {a} and falls at {b} of {m} load points",
+                best.name
+            ),
+        };
+        format!("{name} {dir}")
+    };
+    if nsig(best) > 0 {
+        let p = &summary.predictors[best_i];
+        if let Some(r) = find(trends, &o.name, d, None, &p.name, &p.name).filter(|r| r.status == "ok") {
+            let _ = write!(
+                text,
+                "; pooled over load points {} {} (R² {:.2}, p {}).",
+                sig(r.estimate),
+                md_escape(&r.estimate_unit),
+                r.r_squared,
+                fmt_p(r.p_value)
+            );
+        } else {
+            text.push('.');
+        }
+        let others: Vec<String> = stats
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != best_i)
+            .map(|(_, st)| format!("{} {}", st.name, nsig(st)))
+            .collect();
+        let _ = write!(text, " Significant load points for the others: {}.", others.join(", "));
+    }
+    let multi: Vec<&TrendRow> = trends
+        .rows
+        .iter()
+        .filter(|r| {
+            r.output == o.name && r.dynamics == d && r.load_point.is_some() && r.predictor_set == MULTIPLE && r.status == "ok"
+        })
+        .collect();
+    let r2: Vec<f64> = multi.iter().filter(|r| r.term == "intercept").map(|r| r.r_squared).collect();
+    let vif = multi
+        .iter()
+        .filter(|r| r.term != "intercept")
+        .map(|r| r.vif)
+        .fold(f64::NAN, f64::max);
+    if !r2.is_empty() {
+        let _ = write!(
+            text,
+            " All four together (standardised): R² {} over {} load points, largest VIF {}.",
+            range(&r2),
+            r2.len(),
+            sig(vif)
+        );
+    }
+    text
+}
+
+/// Links to the crank-angle figures of every surface at its lowest load point, where the PNGs exist under
+/// `out_dir/plots/traces/` (written by `topo simulate`).
+fn write_trace_links(s: &mut String, summary: &Summary, out_dir: &Path) {
+    let mut rows: Vec<(String, i64)> = Vec::new();
+    for (id, &lp) in summary.surface_id.iter().zip(&summary.load_point) {
+        match rows.iter_mut().find(|(i, _)| i == id) {
+            Some(r) => r.1 = r.1.min(lp),
+            None => rows.push((id.clone(), lp)),
+        }
+    }
+    let kinds = [("film", "minimum film"), ("friction", "friction"), ("land_pressure", "inter-ring pressure")];
+    let mut lines = Vec::new();
+    for (id, lp) in &rows {
+        let links: Vec<String> = kinds
+            .iter()
+            .filter_map(|(k, title)| {
+                let rel = PathBuf::from("plots").join("traces").join(id).join(format!("lp{lp}_{k}.png"));
+                out_dir.join(&rel).exists().then(|| format!("[{title}]({})", rel_link(&rel)))
+            })
+            .collect();
+        if !links.is_empty() {
+            lines.push(format!("| {} | {lp} | {} |", md_escape(id), links.join(" · ")));
+        }
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Crank-angle traces\n\nPer surface at its lowest load point (every load point is under \
+         `plots/traces/<surface>/`, SVG and PNG).\n\n| surface | load point | figures |\n|---|---|---|"
+    );
+    for l in lines {
+        let _ = writeln!(s, "{l}");
+    }
+    let _ = writeln!(s);
 }
 
 /// Sample variance of value/mean over the finite values at `rows` (the thesis' spread measure, 4.3 and 4.5).

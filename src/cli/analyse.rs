@@ -8,9 +8,10 @@ use std::process::ExitCode;
 /// Reads OUT/summary.parquet (one row per surface × load point × dynamics; run `topo simulate --all` first)
 /// and, when it lacks the roughness columns, OUT/surfaces.parquet. Writes OUT/trends.parquet (output ×
 /// dynamics × load point or pooled × predictor set × term: estimate, std_error, 95 % interval, t, p, R²,
-/// adjusted R², VIF; units in estimate_unit and the field metadata), one SVG per dynamics × output ×
-/// parameter under OUT/plots/trends/, and OUT/report.md. Exit code 1 when some fits could not be made
-/// (their rows say why), 2 when the inputs cannot be read.
+/// adjusted R², VIF; units in estimate_unit and the field metadata), one SVG and one PNG per dynamics ×
+/// output × parameter under OUT/plots/trends/, and OUT/report.md. Exit code 1 when some fits could not be
+/// made (their rows say why) or some plots could not be written (named on stderr), 2 when the inputs cannot
+/// be read.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Output directory holding summary.parquet (and surfaces.parquet); results are written here.
@@ -33,6 +34,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             f.message
         );
     }
+    for w in &r.plot_warnings {
+        eprintln!("plot not written: {w}");
+    }
     println!(
         "analysed {} outputs x {} groups: {} slopes ({} fits failed) in {:.2} s -> {}, {} plots under {}, {}",
         r.summary.outputs.len(),
@@ -45,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         a.out.join("plots").join("trends").display(),
         r.report_path.display()
     );
-    Ok(if failed.is_empty() {
+    Ok(if failed.is_empty() && r.plot_warnings.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -40,6 +40,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     for (id, e) in &report.failures {
         eprintln!("failed: {id}: {e}");
     }
+    for w in &report.plot_warnings {
+        eprintln!("plot not written: {w}");
+    }
     println!(
         "characterised {} of {} surfaces in {:.1} s -> {}, {}",
         report.done.len(),
@@ -48,7 +51,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         a.out.join("flow_factors.parquet").display(),
         a.out.join("contact_curves.parquet").display()
     );
-    Ok(if report.failures.is_empty() {
+    Ok(if report.failures.is_empty() && report.plot_warnings.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -38,14 +38,20 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     })?;
     let t1 = std::time::Instant::now();
     match topo::analyse::analyse(&a.out) {
-        Ok(r) => println!(
-            "analyse: {} trend rows, {} plots in {:.1} s -> {}, {}",
-            r.trends.rows.len(),
-            r.plots.len(),
-            t1.elapsed().as_secs_f64(),
-            r.trends_path.display(),
-            r.report_path.display()
-        ),
+        Ok(r) => {
+            for w in &r.plot_warnings {
+                eprintln!("analyse: plot not written: {w}");
+                worst = ExitCode::from(1);
+            }
+            println!(
+                "analyse: {} trend rows, {} plots (SVG + PNG) in {:.1} s -> {}, {}",
+                r.trends.rows.len(),
+                r.plots.len(),
+                t1.elapsed().as_secs_f64(),
+                r.trends_path.display(),
+                r.report_path.display()
+            )
+        }
         Err(e) => {
             eprintln!("analyse: {e}");
             worst = ExitCode::from(1);

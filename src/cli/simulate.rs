@@ -238,6 +238,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     for (c, e) in &report.failures {
         eprintln!("failed: {}: {e}", c.label());
     }
+    for w in &report.plot_warnings {
+        eprintln!("plot not written: {w}");
+    }
     let rows = assemble_summary(std::slice::from_ref(&a.out), &a.out)?;
     println!(
         "simulated {} cases ({} up to date, {} failed) in {:.1} s; {} rows -> {}; traces under {}",
@@ -252,7 +255,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     if a.all {
         println!("topo simulate --all: done in {:.1} s", t0.elapsed().as_secs_f64());
     }
-    if !report.failures.is_empty() {
+    if !report.failures.is_empty() || !report.plot_warnings.is_empty() {
         worst = ExitCode::from(1);
     }
     Ok(worst)

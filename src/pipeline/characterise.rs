@@ -351,11 +351,9 @@ pub fn characterise_surface(
     Ok(out)
 }
 
-/// Plot flow factors and contact pressure vs H for one surface (SVG).
-///
-/// # Errors
-/// A message if nothing could be drawn.
-pub fn plot_surface(id: &str, c: &Characterisation) -> Result<(String, String), String> {
+/// The flow-factor and contact-pressure figures of one surface (vs H = h/σ), to write with
+/// [`crate::plot::write_figure`] (SVG + PNG).
+pub fn plot_surface(id: &str, c: &Characterisation) -> (LinePlot, LinePlot) {
     let series = |model: &str, f: fn(&FlowFactorRow) -> f64, label: &str| Series {
         label: format!("{label} {model}"),
         points: c
@@ -378,12 +376,11 @@ pub fn plot_surface(id: &str, c: &Characterisation) -> Result<(String, String), 
             series("patir_cheng_fit", |r| r.phi_s_x, "phi_s"),
         ],
         log_y: false,
-    }
-    .to_svg()?;
+    };
     let contact = LinePlot {
         title: format!("{id}: asperity contact pressure"),
         x_label: "h/sigma".into(),
-        y_label: "contact pressure (MPa)".into(),
+        y_label: "contact pressure [MPa]".into(),
         series: ["greenwood_tripp", "bem_elastic", "bem_elastic_plastic"]
             .iter()
             .map(|m| Series {
@@ -398,9 +395,8 @@ pub fn plot_surface(id: &str, c: &Characterisation) -> Result<(String, String), 
             })
             .collect(),
         log_y: true,
-    }
-    .to_svg()?;
-    Ok((flow, contact))
+    };
+    (flow, contact)
 }
 
 /// Outcome of a characterisation batch.
@@ -410,6 +406,8 @@ pub struct CharacteriseReport {
     pub done: Vec<String>,
     /// Failed surfaces with their message.
     pub failures: Vec<(String, String)>,
+    /// Plots (SVG or PNG) that could not be drawn or written, each naming the file; the tables are complete.
+    pub plot_warnings: Vec<String>,
 }
 
 /// Read the surfaces table's inputs for the contact model.
@@ -483,18 +481,12 @@ pub fn characterise_all(
     for (inp, r) in inputs.iter().zip(results) {
         match r {
             Ok(c) => {
-                match plot_surface(&inp.id, &c) {
-                    Ok((f, k)) => {
-                        tables::write_bytes_atomic(
-                            &out_dir.join("plots").join(format!("{}_flow_factors.svg", inp.id)),
-                            f.as_bytes(),
-                        )?;
-                        tables::write_bytes_atomic(
-                            &out_dir.join("plots").join(format!("{}_contact.svg", inp.id)),
-                            k.as_bytes(),
-                        )?;
+                let (f, k) = plot_surface(&inp.id, &c);
+                for (name, fig) in [("flow_factors", &f), ("contact", &k)] {
+                    let svg = out_dir.join("plots").join(format!("{}_{name}.svg", inp.id));
+                    if let Err(e) = crate::plot::write_figure(&svg, fig) {
+                        report.plot_warnings.push(e.to_string());
                     }
-                    Err(e) => eprintln!("warning: {e}"),
                 }
                 flow.extend(c.flow);
                 contact.extend(c.contact);

@@ -347,16 +347,34 @@ fn analyse_writes_trends_plots_and_report_for_a_synthetic_summary() {
 
     // Plots: 2 dynamics × 3 outputs × 4 parameters, each with 4 panels (load point 4 failed) of fit + band.
     assert_eq!(r.plots.len(), 24);
+    assert!(r.plot_warnings.is_empty(), "{:?}", r.plot_warnings);
     let svg = std::fs::read_to_string(dir.path().join(&r.plots[0].path)).unwrap();
     assert!(
         svg.contains("<polygon") && svg.contains("<polyline") && svg.contains("pooled"),
         "band, line, pooled panel"
     );
+    // Every figure also as PNG next to the SVG, same name.
+    for f in &r.plots {
+        let png = f.png.as_ref().expect("PNG written");
+        assert_eq!(png, &f.path.with_extension("png"));
+        let bytes = std::fs::read(dir.path().join(png)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", png.display());
+    }
 
     // Report: every relative link resolves.
     let md = std::fs::read_to_string(&r.report_path).unwrap();
     assert!(md.contains("| 15 | liner_15 |"), "per-surface table");
     assert!(md.contains("Spk_um") && md.contains("VIF"));
+    // Findings are computed: fmep = 0.3 + 0.1 lp + 1.5 Spk exactly, so it rises with Spk at all three
+    // load points that can be fitted (R² = 1); Sa and the others follow Spk through their correlation.
+    assert!(
+        md.contains("**fmep_bar_total** rises with Spk at 3 of 4 load points (R² 1.00)"),
+        "{}",
+        md.lines().find(|l| l.contains("**fmep_bar_total**")).unwrap_or("no finding line")
+    );
+    // h_min falls with Spk (slope −0.8 µm/µm plus noise of 0.01 µm).
+    assert!(md.contains("**h_min_um_top** falls with Spk"), "h_min finding");
+    assert!(md.contains("![") && md.contains(".png)"), "figures embedded as PNG");
     let mut links = 0;
     for part in md.split("](").skip(1) {
         let link = &part[..part.find(')').unwrap()];

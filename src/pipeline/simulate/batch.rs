@@ -87,6 +87,9 @@ pub struct BatchReport {
     pub skipped: Vec<Case>,
     /// Failed cases with their message.
     pub failures: Vec<(Case, String)>,
+    /// Crank-angle plots (SVG or PNG) that could not be drawn or written, each naming the file. The case's
+    /// tables are complete; `--force` redraws.
+    pub plot_warnings: Vec<String>,
 }
 
 /// Path of a case's traces table.
@@ -159,7 +162,7 @@ pub fn run_cases(
         .par_iter()
         .map(|id| (id.to_string(), load_surface(&inp.out, id, cfg)))
         .collect();
-    let outcomes: Vec<(Case, std::result::Result<bool, String>)> = cases
+    let outcomes: Vec<(Case, std::result::Result<(bool, Vec<String>), String>)> = cases
         .par_iter()
         .map(|c| {
             let r = run_one(cfg, c, inp, &surfaces);
@@ -168,28 +171,31 @@ pub fn run_cases(
                 let _ = std::fs::remove_file(case_summary_path(&inp.out, c));
                 let _ = std::fs::remove_file(traces_path(&inp.out, c));
             }
-            on_done(c, matches!(r, Ok(true)));
+            on_done(c, matches!(r, Ok((true, _))));
             (c.clone(), r.map_err(|e| e.to_string()))
         })
         .collect();
     let mut report = BatchReport::default();
     for (c, r) in outcomes {
         match r {
-            Ok(true) => report.skipped.push(c),
-            Ok(false) => report.done.push(c),
+            Ok((true, _)) => report.skipped.push(c),
+            Ok((false, w)) => {
+                report.plot_warnings.extend(w);
+                report.done.push(c);
+            }
             Err(e) => report.failures.push((c, e)),
         }
     }
     Ok(report)
 }
 
-/// Run one case; Ok(true) when skipped as up to date.
+/// Run one case; Ok((true, _)) when skipped as up to date, else Ok((false, plot warnings)).
 fn run_one(
     cfg: &ModelConfig,
     c: &Case,
     inp: &BatchInputs,
     surfaces: &[(String, Result<super::SurfaceInputs>)],
-) -> Result<bool> {
+) -> Result<(bool, Vec<String>)> {
     let scan = inp
         .scans
         .iter()
@@ -198,7 +204,7 @@ fn run_one(
     let hash = input_hash(cfg, scan, inp.characterise_settings.as_deref(), c);
     let summary_path = case_summary_path(&inp.out, c);
     if !inp.force && traces_path(&inp.out, c).exists() && stored_hash(&summary_path).as_deref() == Some(hash.as_str()) {
-        return Ok(true);
+        return Ok((true, Vec::new()));
     }
     let surface = match surfaces.iter().find(|(id, _)| id == &c.surface) {
         Some((_, Ok(s))) => s,
@@ -229,16 +235,17 @@ fn run_one(
     let result = simulate_case(cfg, surface, lp)?;
     let traces = traces_batch(&result, &c.surface, lp, cfg)?;
     tables::write_parquet_atomic(&traces_path(&inp.out, c), &traces)?;
-    write_trace_plots(&inp.out, c, &result)?;
+    let plot_warnings = write_trace_plots(&inp.out, c, &result);
     let row = SummaryRow::new(&result, surface, lp);
     let batch = summary_batch(&[row], cfg)?;
     let batch = with_metadata(batch, META_INPUT_HASH, hash);
     // summary last: its presence with the hash marks the case as complete
     tables::write_parquet_atomic(&summary_path, &batch)?;
-    Ok(false)
+    Ok((false, plot_warnings))
 }
 
-/// Path of a case's crank-angle plot `what` (`film`, `friction`, `land_pressure`).
+/// Path of a case's crank-angle plot `what` (`film`, `friction`, `land_pressure`), SVG; the PNG has the same
+/// name with `.png`.
 pub fn trace_plot_path(out: &Path, c: &Case, what: &str) -> PathBuf {
     out.join("plots")
         .join("traces")
@@ -246,8 +253,10 @@ pub fn trace_plot_path(out: &Path, c: &Case, what: &str) -> PathBuf {
         .join(format!("lp{}_{what}.svg", c.load_point))
 }
 
-/// Crank-angle plots of a case: minimum film and friction per ring, inter-ring pressures.
-fn write_trace_plots(out: &Path, c: &Case, r: &crate::physics::ring_pack::RingPackResult) -> Result<()> {
+/// Crank-angle plots of a case, SVG and PNG: minimum film and friction per ring, inter-ring pressures.
+/// Returns one message per figure that could not be drawn or written (naming the file); the others are
+/// written regardless.
+fn write_trace_plots(out: &Path, c: &Case, r: &crate::physics::ring_pack::RingPackResult) -> Vec<String> {
     use crate::plot::{LinePlot, Series};
     let per_ring = |f: &dyn Fn(&crate::physics::ring_pack::RingTrace) -> f64| -> Vec<Series> {
         r.rings
@@ -302,14 +311,13 @@ fn write_trace_plots(out: &Path, c: &Case, r: &crate::physics::ring_pack::RingPa
             },
         ),
     ];
+    let mut warnings = Vec::new();
     for (what, plot) in plots {
-        let svg = plot.to_svg().map_err(|e| Error::Case {
-            case: c.label(),
-            detail: format!("plot {what}: {e}"),
-        })?;
-        tables::write_bytes_atomic(&trace_plot_path(out, c, what), svg.as_bytes())?;
+        if let Err(e) = crate::plot::write_figure(&trace_plot_path(out, c, what), &plot) {
+            warnings.push(format!("{}: {e}", c.label()));
+        }
     }
-    Ok(())
+    warnings
 }
 
 fn with_metadata(batch: RecordBatch, key: &str, value: String) -> RecordBatch {
