@@ -31,6 +31,53 @@ pub fn ensure_font() -> Result<(), String> {
     .clone()
 }
 
+/// Text sizes in pixels. Even sizes only: plotters' ab_glyph text places each glyph at `size / 2 + top` and
+/// truncates to whole pixels, so an odd size lifts glyphs that sit low (the decimal point) by a pixel
+/// against their neighbours ("1·8" in the PNG); with an even size every glyph shares the baseline.
+pub mod text_size {
+    /// Figure titles.
+    pub const TITLE: u32 = 18;
+    /// Panel captions, axis descriptions.
+    pub const CAPTION: u32 = 14;
+    /// Tick labels, legends.
+    pub const LABEL: u32 = 12;
+}
+
+/// Tick label for a linear axis spanning `span`: enough decimals to tell ticks about `span / 10` apart
+/// apart, trailing zeros dropped (`-200`, `1.8`, `0.025` rather than `-200.0`, `1.80`, `0.0250`).
+pub fn tick_label(v: f64, span: f64) -> String {
+    let step = (span / 10.0).abs();
+    let dec = if step > 0.0 && step.is_finite() {
+        (1.0 - step.log10().floor()).clamp(0.0, 12.0) as usize
+    } else {
+        3
+    };
+    trim_zeros(format!("{v:.dec$}"))
+}
+
+/// Tick label for a logarithmic axis: four significant digits, trailing zeros dropped (`0.001`, `1000`).
+pub fn tick_label_log(v: f64) -> String {
+    let dec = if v != 0.0 && v.is_finite() {
+        (3.0 - v.abs().log10().floor()).clamp(0.0, 12.0) as usize
+    } else {
+        0
+    };
+    trim_zeros(format!("{v:.dec$}"))
+}
+
+fn trim_zeros(s: String) -> String {
+    let t = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if t == "-0" {
+        "0".into()
+    } else {
+        t
+    }
+}
+
 /// A figure drawable on any plotters backend: the one drawing routine behind both its SVG and its PNG.
 pub trait Figure {
     /// Name for error messages (the title).
@@ -190,20 +237,25 @@ impl LinePlot {
         x.is_finite() && y.is_finite() && (!self.log_y || y > 0.0)
     }
 
-    fn draw_on<DB: DrawingBackend, Y>(
+    /// Mesh, series and legend on a built chart; `y_span` is the linear y range (`None`: log axis).
+    fn draw_on<'a, DB: DrawingBackend + 'a, Y>(
         &self,
-        mut chart: ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+        mut chart: ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+        x_span: f64,
+        y_span: Option<f64>,
     ) -> Result<(), String>
     where
-        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+        Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
     {
         let e = draw_err(&self.title);
         chart
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .label_style((FONT_FAMILY, 13))
-            .axis_desc_style((FONT_FAMILY, 14))
+            .x_label_formatter(&|v| tick_label(*v, x_span))
+            .y_label_formatter(&|v| y_span.map_or_else(|| tick_label_log(*v), |sp| tick_label(*v, sp)))
+            .label_style((FONT_FAMILY, text_size::LABEL))
+            .axis_desc_style((FONT_FAMILY, text_size::CAPTION))
             .draw()
             .map_err(|x| e(&x))?;
         for (i, s) in self.series.iter().enumerate() {
@@ -226,7 +278,7 @@ impl LinePlot {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT_FAMILY, 13))
+            .label_font((FONT_FAMILY, text_size::LABEL))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
@@ -268,7 +320,7 @@ impl Figure for LinePlot {
         let e = draw_err(&self.title);
         let mut builder = ChartBuilder::on(root);
         builder
-            .caption(&self.title, (FONT_FAMILY, 18))
+            .caption(&self.title, (FONT_FAMILY, text_size::TITLE))
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(70);
@@ -276,13 +328,13 @@ impl Figure for LinePlot {
             let chart = builder
                 .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
                 .map_err(|x| e(&x))?;
-            self.draw_on(chart)
+            self.draw_on(chart, x1 - x0, None)
         } else {
             let pad = 0.05 * (y1 - y0);
             let chart = builder
                 .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
                 .map_err(|x| e(&x))?;
-            self.draw_on(chart)
+            self.draw_on(chart, x1 - x0, Some(y1 - y0 + 2.0 * pad))
         }
     }
 }
@@ -326,12 +378,31 @@ mod tests {
         let rgb = to_rgb(&p).unwrap();
         let px: Vec<&[u8]> = rgb.chunks_exact(3).collect();
         let c = PALETTE[0];
-        assert!(px.iter().any(|q| q[0] == c.0 && q[1] == c.1 && q[2] == c.2), "series colour present");
+        assert!(
+            px.iter().any(|q| q[0] == c.0 && q[1] == c.1 && q[2] == c.2),
+            "series colour present"
+        );
         let grey = px
             .iter()
             .filter(|q| q[0] == q[1] && q[1] == q[2] && q[0] > 20 && q[0] < 200)
             .count();
         assert!(grey > 50, "anti-aliased text pixels: {grey}");
+    }
+
+    #[test]
+    fn tick_labels_drop_float_noise_and_trailing_zeros() {
+        assert_eq!(tick_label(-200.0, 720.0), "-200");
+        assert_eq!(tick_label(1.8, 1.3), "1.8");
+        assert_eq!(tick_label(0.30000000000000004, 1.0), "0.3");
+        assert_eq!(tick_label(0.025, 0.2), "0.025");
+        assert_eq!(
+            tick_label(13.405, 0.005),
+            "13.405",
+            "fine ticks on a large offset stay distinct"
+        );
+        assert_eq!(tick_label(-0.0, 1.0), "0");
+        assert_eq!(tick_label_log(0.001), "0.001");
+        assert_eq!(tick_label_log(1000.0), "1000");
     }
 
     #[test]

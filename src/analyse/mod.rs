@@ -128,13 +128,25 @@ fn safe(s: &str) -> String {
         .collect()
 }
 
-/// Axis label "name [unit]".
+/// Axis label "name [unit]", the unit as printed ([`display_unit`]); `[-]` for a dimensionless column.
 pub(crate) fn label(name: &str, unit: &str) -> String {
     if unit.is_empty() {
-        name.to_string()
+        format!("{name} [-]")
     } else {
-        format!("{name} [{unit}]")
+        format!("{name} [{}]", display_unit(unit))
     }
+}
+
+/// A unit as printed in figures and the report: the ASCII micro of column names and `topo:unit` (`um`,
+/// `um/h`) as µ (`µm`, `µm/h`).
+pub fn display_unit(unit: &str) -> String {
+    unit.split('/')
+        .map(|part| match part.strip_prefix("um") {
+            Some(rest) => format!("µm{rest}"),
+            None => part.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("/")
 }
 
 /// One SVG and one PNG per dynamics × output × predictor under `out_dir/plots/trends/<dynamics>/`, panels =
@@ -171,7 +183,7 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> (Vec<P
                 }
                 let fig = plots::TrendFigure {
                     title: format!("{} vs {} ({d} ring dynamics), OLS fit and 95 % band", out.name, p.name),
-                    x_label: label(&p.name, &p.unit),
+                    x_label: label(p.name.strip_suffix("_um").unwrap_or(&p.name), &p.unit),
                     y_label: label(&out.name, &out.unit),
                     panels,
                 };

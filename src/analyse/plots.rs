@@ -2,7 +2,7 @@
 //! point plus the pooled fit; each panel shows the surfaces as markers, the OLS line and its 95 %
 //! confidence band of the mean response ŷ ± t_{0.975,n−2} s √(x0ᵀ(XᵀX)⁻¹x0).
 use super::trends::SingleFit;
-use crate::plot::{draw_err, Figure, FONT_FAMILY};
+use crate::plot::{draw_err, text_size, tick_label, Figure, FONT_FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -25,7 +25,7 @@ pub struct TrendFigure<'a> {
 }
 
 impl TrendFigure<'_> {
-    /// Render to an SVG document (about 330 px per panel); [`crate::plot::write_figure`] writes SVG + PNG.
+    /// Render to an SVG document (360 × 280 px per panel); [`crate::plot::write_figure`] writes SVG + PNG.
     ///
     /// # Errors
     /// A message when there is no panel or plotters fails.
@@ -42,7 +42,7 @@ impl Figure for TrendFigure<'_> {
     fn size(&self) -> (u32, u32) {
         let rows = self.panels.len().max(1).div_ceil(COLS);
         let cols = self.panels.len().clamp(1, COLS);
-        (330 * cols as u32, 60 + 270 * rows as u32)
+        (360 * cols as u32, 60 + 280 * rows as u32)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -52,7 +52,9 @@ impl Figure for TrendFigure<'_> {
         let rows = self.panels.len().div_ceil(COLS);
         let cols = self.panels.len().min(COLS);
         let e = draw_err(&self.title);
-        let root = root.titled(&self.title, (FONT_FAMILY, 18)).map_err(|x| e(&x))?;
+        let root = root
+            .titled(&self.title, (FONT_FAMILY, text_size::TITLE))
+            .map_err(|x| e(&x))?;
         let areas = root.split_evenly((rows, cols));
         for (area, sf) in areas.iter().zip(&self.panels) {
             draw_panel(area, sf, &self.x_label, &self.y_label).map_err(|x| e(&x))?;
@@ -113,7 +115,7 @@ fn draw_panel<DB: DrawingBackend>(
         fmt_p(p)
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT_FAMILY, 13))
+        .caption(caption, (FONT_FAMILY, text_size::CAPTION))
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(56)
@@ -124,8 +126,10 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(y_label)
         .x_labels(5)
         .y_labels(5)
-        .label_style((FONT_FAMILY, 11))
-        .axis_desc_style((FONT_FAMILY, 12))
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0 + 2.0 * ypad))
+        .label_style((FONT_FAMILY, text_size::LABEL))
+        .axis_desc_style((FONT_FAMILY, text_size::LABEL))
         .draw()?;
     let blue = RGBColor(31, 119, 180);
     let band_poly: Vec<(f64, f64)> = line

@@ -221,7 +221,11 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
         for g in &lp_groups {
             let _ = write!(s, " LP {} |", g.label());
         }
-        let _ = writeln!(s, " pooled | figure |\n|---|---|{}---|---|", "---|".repeat(lp_groups.len()));
+        let _ = writeln!(
+            s,
+            " pooled | figure |\n|---|---|{}---|---|",
+            "---|".repeat(lp_groups.len())
+        );
         for o in &mains {
             for p in &summary.predictors {
                 let _ = write!(s, "| {} | {} |", md_escape(&o.name), p.name);
@@ -358,7 +362,7 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
                                 sig(r.estimate),
                                 sig(r.ci_low),
                                 sig(r.ci_high),
-                                md_escape(&r.estimate_unit),
+                                md_escape(&super::display_unit(&r.estimate_unit)),
                                 r.r_squared,
                                 fmt_p(r.p_value),
                                 if r.p_value < 0.05 { " *" } else { "" },
@@ -610,8 +614,18 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
         )
     } else {
         let dir = match (best.pos.len(), best.neg.len()) {
-            (_, 0) => format!("rises with {} at {} of {m} load points (R² {})", best.name, best.pos.len(), range(&best.pos)),
-            (0, _) => format!("falls with {} at {} of {m} load points (R² {})", best.name, best.neg.len(), range(&best.neg)),
+            (_, 0) => format!(
+                "rises with {} at {} of {m} load points (R² {})",
+                best.name,
+                best.pos.len(),
+                range(&best.pos)
+            ),
+            (0, _) => format!(
+                "falls with {} at {} of {m} load points (R² {})",
+                best.name,
+                best.neg.len(),
+                range(&best.neg)
+            ),
             (a, b) => format!(
                 "changes direction with {}: rises at {a} and falls at {b} of {m} load points",
                 best.name
@@ -626,7 +640,7 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
                 text,
                 "; pooled over load points {} {} (R² {:.2}, p {}).",
                 sig(r.estimate),
-                md_escape(&r.estimate_unit),
+                md_escape(&super::display_unit(&r.estimate_unit)),
                 r.r_squared,
                 fmt_p(r.p_value)
             );
@@ -645,10 +659,18 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
         .rows
         .iter()
         .filter(|r| {
-            r.output == o.name && r.dynamics == d && r.load_point.is_some() && r.predictor_set == MULTIPLE && r.status == "ok"
+            r.output == o.name
+                && r.dynamics == d
+                && r.load_point.is_some()
+                && r.predictor_set == MULTIPLE
+                && r.status == "ok"
         })
         .collect();
-    let r2: Vec<f64> = multi.iter().filter(|r| r.term == "intercept").map(|r| r.r_squared).collect();
+    let r2: Vec<f64> = multi
+        .iter()
+        .filter(|r| r.term == "intercept")
+        .map(|r| r.r_squared)
+        .collect();
     let vif = multi
         .iter()
         .filter(|r| r.term != "intercept")
@@ -676,14 +698,24 @@ fn write_trace_links(s: &mut String, summary: &Summary, out_dir: &Path) {
             None => rows.push((id.clone(), lp)),
         }
     }
-    let kinds = [("film", "minimum film"), ("friction", "friction"), ("land_pressure", "inter-ring pressure")];
+    let kinds = [
+        ("film", "minimum film"),
+        ("friction", "friction"),
+        ("land_pressure", "inter-ring pressure"),
+    ];
     let mut lines = Vec::new();
     for (id, lp) in &rows {
         let links: Vec<String> = kinds
             .iter()
             .filter_map(|(k, title)| {
-                let rel = PathBuf::from("plots").join("traces").join(id).join(format!("lp{lp}_{k}.png"));
-                out_dir.join(&rel).exists().then(|| format!("[{title}]({})", rel_link(&rel)))
+                let rel = PathBuf::from("plots")
+                    .join("traces")
+                    .join(id)
+                    .join(format!("lp{lp}_{k}.png"));
+                out_dir
+                    .join(&rel)
+                    .exists()
+                    .then(|| format!("[{title}]({})", rel_link(&rel)))
             })
             .collect();
         if !links.is_empty() {

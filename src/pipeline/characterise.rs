@@ -366,8 +366,8 @@ pub fn plot_surface(id: &str, c: &Characterisation) -> (LinePlot, LinePlot) {
     };
     let flow = LinePlot {
         title: format!("{id}: flow factors"),
-        x_label: "H = h/sigma".into(),
-        y_label: "factor".into(),
+        x_label: "H = h/σ [-]".into(),
+        y_label: "flow factor [-]".into(),
         series: vec![
             series("numerical", |r| r.phi_x, "phi_x"),
             series("patir_cheng_fit", |r| r.phi_x, "phi_x"),
@@ -379,7 +379,7 @@ pub fn plot_surface(id: &str, c: &Characterisation) -> (LinePlot, LinePlot) {
     };
     let contact = LinePlot {
         title: format!("{id}: asperity contact pressure"),
-        x_label: "h/sigma".into(),
+        x_label: "H = h/σ [-]".into(),
         y_label: "contact pressure [MPa]".into(),
         series: ["greenwood_tripp", "bem_elastic", "bem_elastic_plastic"]
             .iter()

@@ -370,7 +370,9 @@ fn analyse_writes_trends_plots_and_report_for_a_synthetic_summary() {
     assert!(
         md.contains("**fmep_bar_total** rises with Spk at 3 of 4 load points (R² 1.00)"),
         "{}",
-        md.lines().find(|l| l.contains("**fmep_bar_total**")).unwrap_or("no finding line")
+        md.lines()
+            .find(|l| l.contains("**fmep_bar_total**"))
+            .unwrap_or("no finding line")
     );
     // h_min falls with Spk (slope −0.8 µm/µm plus noise of 0.01 µm).
     assert!(md.contains("**h_min_um_top** falls with Spk"), "h_min finding");
@@ -454,4 +456,91 @@ print("OK", t.height, ok.height)
         return;
     }
     assert!(stdout.starts_with("OK"), "{stdout}");
+}
+
+// ---- the polars reader on a real summary ----
+
+#[test]
+fn polars_reader_reads_a_real_summary_like_arrow_rs() {
+    // A summary.parquet written by `topo run` (tests/fixtures/README.md). polars reads it for the analysis;
+    // arrow-rs (topo::tables, the writer's library) is an independent reader of the same file: every output
+    // and predictor value must agree bit for bit, and units must be the `topo:unit` metadata.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/summary_15_liners.parquet");
+    let s = topo::analyse::read_summary(&path, Path::new("/nonexistent/surfaces.parquet")).unwrap();
+    let b = topo::tables::read_parquet(&path).unwrap();
+    assert_eq!(s.surface_id.len(), 105, "15 surfaces × 7 load points");
+    assert_eq!(s.surface_id.len(), b.num_rows());
+    let ids = topo::tables::column_str(&b, "surface_id", &path).unwrap();
+    assert_eq!(s.surface_id, ids);
+    let lp = b
+        .column_by_name("load_point")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<Int64Array>()
+        .unwrap();
+    assert_eq!(s.load_point, lp.values().to_vec());
+    let arrow_f64 = |name: &str| -> Vec<f64> {
+        let a = b
+            .column_by_name(name)
+            .unwrap()
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .unwrap();
+        a.iter().map(|v| v.unwrap_or(f64::NAN)).collect()
+    };
+    for c in s.outputs.iter().chain(&s.predictors).chain(&s.conditions) {
+        let want = arrow_f64(&c.name);
+        assert!(
+            c.values.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "column {} differs between polars and arrow-rs",
+            c.name
+        );
+        let unit = b
+            .schema()
+            .field_with_name(&c.name)
+            .unwrap()
+            .metadata()
+            .get("topo:unit")
+            .cloned();
+        assert_eq!(Some(&c.unit), unit.as_ref(), "unit of {}", c.name);
+    }
+    // Load-point descriptors and solver diagnostics are not outputs; the thesis' outputs are.
+    let names: Vec<&str> = s.outputs.iter().map(|o| o.name.as_str()).collect();
+    for not in [
+        "speed_rpm",
+        "load_pct",
+        "p_cyl_peak_bar",
+        "mean_newton_iterations",
+        "oil_balance",
+        "Sa_um",
+    ] {
+        assert!(!names.contains(&not), "{not} is not an output");
+    }
+    for out in [
+        "fmep_bar_total",
+        "wear_rate_um_h_liner",
+        "oil_consumption_g_h_total",
+        "blowby_l_min",
+    ] {
+        assert!(names.contains(&out), "{out} is an output");
+    }
+    // Groups (polars group_by_stable): 7 load points of 15 surfaces each, then the pooled group of all 105.
+    let sizes: Vec<(Option<i64>, usize)> = s.groups.iter().map(|g| (g.load_point, g.rows.len())).collect();
+    let want: Vec<(Option<i64>, usize)> = [1, 2, 3, 4, 5, 7, 8]
+        .iter()
+        .map(|&l| (Some(l), 15))
+        .chain([(None, 105)])
+        .collect();
+    assert_eq!(sizes, want);
+    for g in &s.groups {
+        assert!(g
+            .rows
+            .iter()
+            .all(|&r| g.load_point.is_none_or(|l| s.load_point[r] == l)));
+    }
+    assert_eq!(
+        s.condition_label(&s.groups[0]),
+        "1200 rpm, 25 % load",
+        "thesis table 4.1, load point 1"
+    );
 }
