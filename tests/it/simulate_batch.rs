@@ -66,7 +66,10 @@ fn cases_skip_when_up_to_date_and_failures_are_listed() {
     for what in ["film", "friction", "land_pressure"] {
         let svg = std::fs::read_to_string(trace_plot_path(&out, &ok, what)).unwrap();
         assert!(svg.contains("<svg") && svg.contains("load point 3"), "{what}");
+        let png = std::fs::read(trace_plot_path(&out, &ok, what).with_extension("png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{what}: PNG next to the SVG");
     }
+    assert!(r1.plot_warnings.is_empty(), "{:?}", r1.plot_warnings);
     // unchanged inputs: skipped; force: redone
     let r2 = run_cases(&cfg, &[ok.clone()], &inputs, &|_, _| {}).unwrap();
     assert_eq!((r2.done.len(), r2.skipped.len()), (0, 1));
@@ -76,6 +79,17 @@ fn cases_skip_when_up_to_date_and_failures_are_listed() {
     };
     let r3 = run_cases(&cfg, &[ok.clone()], &forced, &|_, _| {}).unwrap();
     assert_eq!((r3.done.len(), r3.skipped.len()), (1, 0));
+    // A PNG that cannot be written (a directory in its place) is a warning naming the file; the case
+    // completes and the other figures are written.
+    let film_png = trace_plot_path(&out, &ok, "film").with_extension("png");
+    std::fs::remove_file(&film_png).unwrap();
+    std::fs::create_dir(&film_png).unwrap();
+    let r4 = run_cases(&cfg, &[ok.clone()], &forced, &|_, _| {}).unwrap();
+    assert_eq!((r4.done.len(), r4.failures.len()), (1, 0));
+    assert_eq!(r4.plot_warnings.len(), 1, "{:?}", r4.plot_warnings);
+    assert!(r4.plot_warnings[0].contains("lp3_film.png"), "{}", r4.plot_warnings[0]);
+    assert!(trace_plot_path(&out, &ok, "friction").with_extension("png").exists());
+    std::fs::remove_dir(&film_png).unwrap();
     // a changed model file (here: its hash) re-runs the case
     let mut changed = cfg.clone();
     changed.hash.push('x');
