@@ -203,7 +203,9 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             s,
             "### Findings\n\nGenerated from the single-parameter fits below (a slope counts at p < 0.05, two-sided; \
              {} parameters × {} load points are tested per output, so about one significant slope in 20 is \
-             expected by chance alone).\n",
+             expected by chance alone). For comparison, the thesis (section 4.3.1, Figures \
+             4.11–4.14: 2D ring dynamics at 1200 rpm) finds the pack friction rising with Spk and roughly \
+             constant with Sa, Sk and Svk.\n",
             summary.predictors.len(),
             lp_groups.len()
         );
@@ -211,6 +213,9 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             let _ = writeln!(s, "- {}", finding(summary, trends, d, o, &lp_groups));
         }
         let _ = writeln!(s);
+        if let Some(v) = vif_sentence(summary, trends, d) {
+            let _ = writeln!(s, "{v}\n");
+        }
         let _ = writeln!(
             s,
             "### Trend overview per load point and pooled\n\nEach cell: direction of the single-parameter slope \
@@ -476,13 +481,10 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             let _ = writeln!(s, "#### {}\n", md_escape(&o.name));
             for p in &summary.predictors {
                 if let Some(l) = plot_link(d, &o.name, &p.name) {
-                    let _ = writeln!(
-                        s,
-                        "![{} vs {} ({d})]({l})\n{}\n",
-                        o.name,
-                        p.name,
-                        figure_links(d, &o.name, &p.name)
-                    );
+                    let svg = plot_file(d, &o.name, &p.name)
+                        .map(|f| format!("[svg]({})", rel_link(&f.path)))
+                        .unwrap_or_default();
+                    let _ = writeln!(s, "![{} vs {} ({d})]({l})\n{svg}\n", o.name, p.name);
                 }
             }
         }
@@ -547,7 +549,7 @@ fn short(p: &str) -> &str {
 /// One sentence on output `o` for dynamics `d`, computed from the single-parameter fits per load point and
 /// pooled and from the standardised multiple fits: which parameter's slope is significant at the most load
 /// points (ties: larger median R²), its sign, R² range and pooled slope; how often the others are; the
-/// multiple fit's R² range and largest VIF.
+/// multiple fit's R² range.
 pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_groups: &[&Group]) -> String {
     struct Stat<'a> {
         name: &'a str,
@@ -638,11 +640,16 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
         if let Some(r) = find(trends, &o.name, d, None, &p.name, &p.name).filter(|r| r.status == "ok") {
             let _ = write!(
                 text,
-                "; pooled over load points {} {} (R² {:.2}, p {}).",
+                "; pooled over load points: slope {} {}, R² {:.2}, p {}{}.",
                 sig(r.estimate),
                 md_escape(&super::display_unit(&r.estimate_unit)),
                 r.r_squared,
-                fmt_p(r.p_value)
+                fmt_p(r.p_value),
+                if r.p_value < 0.05 {
+                    ""
+                } else {
+                    " (not significant when pooled)"
+                }
             );
         } else {
             text.push('.');
@@ -653,7 +660,11 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
             .filter(|(i, _)| *i != best_i)
             .map(|(_, st)| format!("{} {}", st.name, nsig(st)))
             .collect();
-        let _ = write!(text, " Significant load points for the others: {}.", others.join(", "));
+        let _ = write!(
+            text,
+            " Load points with p < 0.05 for the others: {}.",
+            others.join(", ")
+        );
     }
     let multi: Vec<&TrendRow> = trends
         .rows
@@ -671,21 +682,57 @@ pub fn finding(summary: &Summary, trends: &Trends, d: &str, o: &NamedColumn, lp_
         .filter(|r| r.term == "intercept")
         .map(|r| r.r_squared)
         .collect();
-    let vif = multi
-        .iter()
-        .filter(|r| r.term != "intercept")
-        .map(|r| r.vif)
-        .fold(f64::NAN, f64::max);
     if !r2.is_empty() {
         let _ = write!(
             text,
-            " All four together (standardised): R² {} over {} load points, largest VIF {}.",
+            " All four together (standardised): R² {} over {} load points.",
             range(&r2),
-            r2.len(),
-            sig(vif)
+            r2.len()
         );
     }
     text
+}
+
+/// One sentence on how the parameters correlate in the multiple fits of dynamics `d` (VIF depends on the
+/// predictors only, so it is the same for every output): the largest VIF per parameter over load points.
+fn vif_sentence(summary: &Summary, trends: &Trends, d: &str) -> Option<String> {
+    let parts: Vec<(String, f64)> = summary
+        .predictors
+        .iter()
+        .map(|p| {
+            let v = trends
+                .rows
+                .iter()
+                .filter(|r| {
+                    r.dynamics == d
+                        && r.load_point.is_some()
+                        && r.predictor_set == MULTIPLE
+                        && r.term == p.name
+                        && r.status == "ok"
+                })
+                .map(|r| r.vif)
+                .fold(f64::NAN, f64::max);
+            (short(&p.name).to_string(), v)
+        })
+        .filter(|(_, v)| v.is_finite())
+        .collect();
+    if parts.is_empty() {
+        return None;
+    }
+    let worst = parts.iter().map(|p| p.1).fold(f64::NAN, f64::max);
+    Some(format!(
+        "The parameters correlate across the surfaces; largest VIF over load points: {}. {}",
+        parts
+            .iter()
+            .map(|(n, v)| format!("{n} {}", sig(*v)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if worst > 10.0 {
+            "Above 10 a parameter's slope in the multiple fit is poorly determined; read the single-parameter trends for it."
+        } else {
+            "All are below 10, so the multiple-fit slopes are usable."
+        }
+    ))
 }
 
 /// Links to the crank-angle figures of every surface at its lowest load point, where the PNGs exist under
