@@ -182,7 +182,11 @@ pub fn write_plots(out_dir: &Path, summary: &Summary, trends: &Trends) -> (Vec<P
                     continue;
                 }
                 let fig = plots::TrendFigure {
-                    title: format!("{} vs {} ({d} ring dynamics), OLS fit and 95 % band", out.name, p.name),
+                    title: format!(
+                        "{} vs {} ({d} ring dynamics): OLS fit, 95 % band; pooled points coloured by load point",
+                        out.name,
+                        p.name.strip_suffix("_um").unwrap_or(&p.name)
+                    ),
                     x_label: label(p.name.strip_suffix("_um").unwrap_or(&p.name), &p.unit),
                     y_label: label(&out.name, &out.unit),
                     panels,

@@ -8,6 +8,21 @@ use plotters::prelude::*;
 
 /// Panel grid: up to 9 panels (8 load points + pooled) in 3 columns.
 const COLS: usize = 3;
+/// Marker colour per load point (matplotlib tab10 without its blue, which is the fit's colour), in order
+/// of the figure's load points; the pooled panel colours each surface's marker by its load point, so the
+/// per-load-point panels are its key.
+const LP_COLOURS: [RGBColor; 9] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
 /// Points along the fit line and band.
 const LINE_POINTS: usize = 60;
 
@@ -56,8 +71,12 @@ impl Figure for TrendFigure<'_> {
             .titled(&self.title, (FONT_FAMILY, text_size::TITLE))
             .map_err(|x| e(&x))?;
         let areas = root.split_evenly((rows, cols));
+        let mut lps: Vec<i64> = self.panels.iter().filter_map(|p| p.load_point).collect();
+        lps.sort_unstable();
+        lps.dedup();
+        let colour = |lp: i64| LP_COLOURS[lps.iter().position(|&l| l == lp).unwrap_or(0) % LP_COLOURS.len()];
         for (area, sf) in areas.iter().zip(&self.panels) {
-            draw_panel(area, sf, &self.x_label, &self.y_label).map_err(|x| e(&x))?;
+            draw_panel(area, sf, &self.x_label, &self.y_label, &colour).map_err(|x| e(&x))?;
         }
         Ok(())
     }
@@ -79,6 +98,7 @@ fn draw_panel<DB: DrawingBackend>(
     sf: &SingleFit,
     x_label: &str,
     y_label: &str,
+    colour: &dyn Fn(i64) -> RGBColor,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (mut x0, mut x1) = sf
         .points
@@ -144,7 +164,12 @@ fn draw_panel<DB: DrawingBackend>(
         blue.stroke_width(2),
     ))?;
     let red = RGBColor(214, 39, 40);
-    chart.draw_series(sf.points.iter().map(|&pt| Circle::new(pt, 3, red.filled())))?;
+    chart.draw_series(
+        sf.points
+            .iter()
+            .enumerate()
+            .map(|(i, &pt)| Circle::new(pt, 3, sf.point_load_points.get(i).map_or(red, |&l| colour(l)).filled())),
+    )?;
     Ok(())
 }
 

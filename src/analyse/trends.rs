@@ -74,6 +74,8 @@ pub struct SingleFit {
     pub load_point: Option<i64>,
     /// (x, y) points used.
     pub points: Vec<(f64, f64)>,
+    /// Load point of each point (all equal except in the pooled fit).
+    pub point_load_points: Vec<i64>,
     /// The fit (coefficients intercept, slope).
     pub fit: OlsFit,
 }
@@ -213,6 +215,7 @@ pub fn compute_trends(summary: &Summary) -> Trends {
                             dynamics: group.dynamics.clone(),
                             load_point: group.load_point,
                             points: xv.iter().copied().zip(y.iter().copied()).collect(),
+                            point_load_points: keep.iter().map(|&i| summary.load_point[group.rows[i]]).collect(),
                             fit,
                         });
                     }
