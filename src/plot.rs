@@ -324,17 +324,23 @@ impl Figure for LinePlot {
             .margin(12)
             .x_label_area_size(44)
             .y_label_area_size(70);
+        // Headroom above the data for the legend (upper right), so it never hides a curve: the legend's
+        // height over the plotting area's, as a fraction of the data range (linear) or decades (log).
+        let (_, h) = self.size();
+        let legend_px = 18.0 * self.series.len() as f64 + 14.0;
+        let plot_px = f64::from(h) - 24.0 - 30.0 - 44.0;
+        let head = legend_px / (plot_px - legend_px).max(1.0);
         if self.log_y {
+            let top = y1 * (y1 / y0).powf(head);
             let chart = builder
-                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .build_cartesian_2d(x0..x1, (y0..top).log_scale())
                 .map_err(|x| e(&x))?;
             self.draw_on(chart, x1 - x0, None)
         } else {
             let pad = 0.05 * (y1 - y0);
-            let chart = builder
-                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-                .map_err(|x| e(&x))?;
-            self.draw_on(chart, x1 - x0, Some(y1 - y0 + 2.0 * pad))
+            let top = y1 + pad + head * (y1 - y0 + pad);
+            let chart = builder.build_cartesian_2d(x0..x1, (y0 - pad)..top).map_err(|x| e(&x))?;
+            self.draw_on(chart, x1 - x0, Some(top - y0 + pad))
         }
     }
 }

@@ -285,7 +285,7 @@ fn write_trace_plots(out: &Path, c: &Case, r: &crate::physics::ring_pack::RingPa
             LinePlot {
                 title: title("Minimum film"),
                 x_label: "crank angle [deg], 0 = firing TDC".into(),
-                y_label: "h_min [um]".into(),
+                y_label: "h_min [µm]".into(),
                 series: per_ring(&|t| t.h_min * 1e6),
                 log_y: false,
             },
