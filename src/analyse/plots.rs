@@ -1,11 +1,28 @@
-//! Trend figures (plotters, SVG): one file per dynamics × output × roughness parameter, one panel per load
+//! Trend figures (plotters, SVG and PNG from one [`Figure`] implementation): one file per dynamics × output × roughness parameter, one panel per load
 //! point plus the pooled fit; each panel shows the surfaces as markers, the OLS line and its 95 %
 //! confidence band of the mean response ŷ ± t_{0.975,n−2} s √(x0ᵀ(XᵀX)⁻¹x0).
 use super::trends::SingleFit;
+use crate::plot::{draw_err, text_size, tick_label, Figure, FONT_FAMILY};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Panel grid: up to 9 panels (8 load points + pooled) in 3 columns.
 const COLS: usize = 3;
+/// Marker colour per load point (matplotlib tab10 without its blue, which is the fit's colour), in order
+/// of the figure's load points; the pooled panel colours each surface's marker by its load point, so the
+/// per-load-point panels are its key.
+const LP_COLOURS: [RGBColor; 9] = [
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
 /// Points along the fit line and band.
 const LINE_POINTS: usize = 60;
 
@@ -22,30 +39,47 @@ pub struct TrendFigure<'a> {
     pub panels: Vec<&'a SingleFit>,
 }
 
-/// Render to an SVG document (about 330 px per panel).
-///
-/// # Errors
-/// A message when there is no panel or plotters fails.
-pub fn trend_svg(fig: &TrendFigure<'_>) -> Result<String, String> {
-    if fig.panels.is_empty() {
-        return Err(format!("plot {:?}: no fits to draw", fig.title));
+impl TrendFigure<'_> {
+    /// Render to an SVG document (360 × 280 px per panel); [`crate::plot::write_figure`] writes SVG + PNG.
+    ///
+    /// # Errors
+    /// A message when there is no panel or plotters fails.
+    pub fn to_svg(&self) -> Result<String, String> {
+        crate::plot::to_svg(self)
     }
-    let rows = fig.panels.len().div_ceil(COLS);
-    let cols = fig.panels.len().min(COLS);
-    let (w, h) = (330 * cols as u32, 60 + 270 * rows as u32);
-    let e = |x: &dyn std::fmt::Display| format!("plot {:?}: {x}", fig.title);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = root.titled(&fig.title, ("sans-serif", 18)).map_err(|x| e(&x))?;
-        let areas = root.split_evenly((rows, cols));
-        for (area, sf) in areas.iter().zip(&fig.panels) {
-            draw_panel(area, sf, &fig.x_label, &fig.y_label).map_err(|x| e(&x))?;
+}
+
+impl Figure for TrendFigure<'_> {
+    fn name(&self) -> &str {
+        &self.title
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let rows = self.panels.len().max(1).div_ceil(COLS);
+        let cols = self.panels.len().clamp(1, COLS);
+        (360 * cols as u32, 60 + 280 * rows as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        if self.panels.is_empty() {
+            return Err(format!("plot {:?}: no fits to draw", self.title));
         }
-        root.present().map_err(|x| e(&x))?;
+        let rows = self.panels.len().div_ceil(COLS);
+        let cols = self.panels.len().min(COLS);
+        let e = draw_err(&self.title);
+        let root = root
+            .titled(&self.title, (FONT_FAMILY, text_size::TITLE))
+            .map_err(|x| e(&x))?;
+        let areas = root.split_evenly((rows, cols));
+        let mut lps: Vec<i64> = self.panels.iter().filter_map(|p| p.load_point).collect();
+        lps.sort_unstable();
+        lps.dedup();
+        let colour = |lp: i64| LP_COLOURS[lps.iter().position(|&l| l == lp).unwrap_or(0) % LP_COLOURS.len()];
+        for (area, sf) in areas.iter().zip(&self.panels) {
+            draw_panel(area, sf, &self.x_label, &self.y_label, &colour).map_err(|x| e(&x))?;
+        }
+        Ok(())
     }
-    Ok(svg)
 }
 
 /// The fit line and band over [x0, x1]: (x, ŷ, half-width) at [`LINE_POINTS`] abscissae.
@@ -64,6 +98,7 @@ fn draw_panel<DB: DrawingBackend>(
     sf: &SingleFit,
     x_label: &str,
     y_label: &str,
+    colour: &dyn Fn(i64) -> RGBColor,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (mut x0, mut x1) = sf
         .points
@@ -100,7 +135,7 @@ fn draw_panel<DB: DrawingBackend>(
         fmt_p(p)
     );
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 13))
+        .caption(caption, (FONT_FAMILY, text_size::CAPTION))
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(56)
@@ -111,8 +146,10 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(y_label)
         .x_labels(5)
         .y_labels(5)
-        .label_style(("sans-serif", 11))
-        .axis_desc_style(("sans-serif", 12))
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0 + 2.0 * ypad))
+        .label_style((FONT_FAMILY, text_size::LABEL))
+        .axis_desc_style((FONT_FAMILY, text_size::LABEL))
         .draw()?;
     let blue = RGBColor(31, 119, 180);
     let band_poly: Vec<(f64, f64)> = line
@@ -127,7 +164,12 @@ fn draw_panel<DB: DrawingBackend>(
         blue.stroke_width(2),
     ))?;
     let red = RGBColor(214, 39, 40);
-    chart.draw_series(sf.points.iter().map(|&pt| Circle::new(pt, 3, red.filled())))?;
+    chart.draw_series(
+        sf.points
+            .iter()
+            .enumerate()
+            .map(|(i, &pt)| Circle::new(pt, 3, sf.point_load_points.get(i).map_or(red, |&l| colour(l)).filled())),
+    )?;
     Ok(())
 }
 
