@@ -2,26 +2,25 @@
 //! point plus the pooled fit; each panel shows the surfaces as markers, the OLS line and its 95 %
 //! confidence band of the mean response ŷ ± t_{0.975,n−2} s √(x0ᵀ(XᵀX)⁻¹x0).
 use super::trends::SingleFit;
-use crate::plot::{draw_err, text_size, tick_label, Figure, FONT_FAMILY};
+use crate::plot::{draw_err, text_size, tick_label, Figure, FONT_FAMILY, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Panel grid: up to 9 panels (8 load points + pooled) in 3 columns.
 const COLS: usize = 3;
-/// Marker colour per load point (matplotlib tab10 without its blue, which is the fit's colour), in order
-/// of the figure's load points; the pooled panel colours each surface's marker by its load point, so the
-/// per-load-point panels are its key.
-const LP_COLOURS: [RGBColor; 9] = [
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
+/// Marker colour of the k-th load point of a figure: matplotlib's tab10 without its blue (the fit's
+/// colour), i.e. [`PALETTE`] from its second entry, then tab10's last two. The pooled panel colours each
+/// surface's marker by its load point, so the per-load-point panels are its key.
+fn lp_colour(k: usize) -> RGBColor {
+    const TAB10_TAIL: [RGBColor; 2] = [RGBColor(188, 189, 34), RGBColor(23, 190, 207)];
+    let n = PALETTE.len() - 1 + TAB10_TAIL.len();
+    let k = k % n;
+    if k + 1 < PALETTE.len() {
+        PALETTE[k + 1]
+    } else {
+        TAB10_TAIL[k + 1 - PALETTE.len()]
+    }
+}
 
 /// Points along the fit line and band.
 const LINE_POINTS: usize = 60;
@@ -74,7 +73,7 @@ impl Figure for TrendFigure<'_> {
         let mut lps: Vec<i64> = self.panels.iter().filter_map(|p| p.load_point).collect();
         lps.sort_unstable();
         lps.dedup();
-        let colour = |lp: i64| LP_COLOURS[lps.iter().position(|&l| l == lp).unwrap_or(0) % LP_COLOURS.len()];
+        let colour = |lp: i64| lp_colour(lps.iter().position(|&l| l == lp).unwrap_or(0));
         for (area, sf) in areas.iter().zip(&self.panels) {
             draw_panel(area, sf, &self.x_label, &self.y_label, &colour).map_err(|x| e(&x))?;
         }

@@ -196,7 +196,10 @@ fn characterise_writes_both_tables_and_reports_a_flat_surface() {
         assert!(m.windows(2).all(|w| w[1] <= w[0]), "{m:?}");
     }
     assert!(out.join("plots").join("gauss_contact.svg").exists());
-    assert!(out.join("plots").join("gauss_contact.png").exists() && out.join("plots").join("gauss_flow_factors.png").exists());
+    assert!(
+        out.join("plots").join("gauss_contact.png").exists()
+            && out.join("plots").join("gauss_flow_factors.png").exists()
+    );
     // A missing key names it.
     let e = CharacteriseSettings::from_toml_str(&toml.replace("hardness = \"2.45 GPa\"", ""))
         .unwrap_err()

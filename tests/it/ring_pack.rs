@@ -243,14 +243,34 @@ fn default_engine_against_physics_md_bands() {
     }
 }
 
+/// Conditions of a single-ring test step: flooded at both edges, square face, oil at 10 mPa s.
+fn ring_conditions(
+    liner_speed: f64,
+    p_above: f64,
+    p_below: f64,
+    p_behind: f64,
+) -> topo::physics::ring_cycle::RingConditions {
+    topo::physics::ring_cycle::RingConditions {
+        liner_speed,
+        p_above,
+        p_below,
+        p_behind,
+        mu: 0.01,
+        supply_top: topo::physics::reynolds::Supply::Flooded,
+        supply_bottom: topo::physics::reynolds::Supply::Flooded,
+        tilt: 0.0,
+        extra_load: 0.0,
+    }
+}
+
 /// Second-ring collapse (Tian 2002): a ring held on its upper flank has the groove open to the land below,
 /// so only the tension pushes it out, while the gas above pushes the face in. At a large gap the face
 /// pressure falls from p_above to p_below across the face, a load of about (p_above − p_below) b / 2: a
 /// tension below that cannot hold the ring on the liner, one well above it can.
 #[test]
 fn a_ring_whose_face_gas_outweighs_the_tension_collapses() {
-    use topo::physics::reynolds::{GapProfile, ReynoldsParams, Supply};
-    use topo::physics::ring_cycle::{RingConditions, RingFilm, COLLAPSED_GAP};
+    use topo::physics::reynolds::{GapProfile, ReynoldsParams};
+    use topo::physics::ring_cycle::{RingFilm, COLLAPSED_GAP};
     let b = 3.9e-3;
     let (p_above, p_below) = (30e5, 1e5);
     let face_gas = 0.5 * (p_above - p_below) * b; // 5655 N/m
@@ -261,17 +281,7 @@ fn a_ring_whose_face_gas_outweighs_the_tension_collapses() {
         max_iter: 60,
         ..Default::default()
     };
-    let cond = |p_behind: f64| RingConditions {
-        liner_speed: 1.0,
-        p_above,
-        p_below,
-        p_behind,
-        mu: 0.01,
-        supply_top: Supply::Flooded,
-        supply_bottom: Supply::Flooded,
-        tilt: 0.0,
-        extra_load: 0.0,
-    };
+    let cond = |p_behind: f64| ring_conditions(1.0, p_above, p_below, p_behind);
     let dt = 2e-5;
     let run = |tension: f64| {
         let profile = GapProfile::from_fn(60, b, |x| 4e-6 * ((x - 0.5 * b) / (0.5 * b)).powi(2)).unwrap();
@@ -304,8 +314,8 @@ fn a_ring_whose_face_gas_outweighs_the_tension_collapses() {
 
 #[test]
 fn a_ring_whose_radial_load_turns_inward_collapses_and_returns() {
-    use topo::physics::reynolds::{GapProfile, ReynoldsParams, Supply};
-    use topo::physics::ring_cycle::{RingConditions, RingFilm, COLLAPSED_GAP};
+    use topo::physics::reynolds::{GapProfile, ReynoldsParams};
+    use topo::physics::ring_cycle::{RingFilm, COLLAPSED_GAP};
     // Top-ring face and tension; the gas below the face above the groove gas by 10 bar gives a radial load
     // (p_behind - p_below) b + 2F_t/D = -3900 + 460 N/m < 0: no film can hold the ring on the liner.
     let b = 3.9e-3;
@@ -318,17 +328,7 @@ fn a_ring_whose_radial_load_turns_inward_collapses_and_returns() {
         max_iter: 60,
         ..Default::default()
     };
-    let cond = |p_below: f64, p_behind: f64| RingConditions {
-        liner_speed: 5.0,
-        p_above: 20e5,
-        p_below,
-        p_behind,
-        mu: 0.01,
-        supply_top: Supply::Flooded,
-        supply_bottom: Supply::Flooded,
-        tilt: 0.0,
-        extra_load: 0.0,
-    };
+    let cond = |p_below: f64, p_behind: f64| ring_conditions(5.0, 20e5, p_below, p_behind);
     let dt = 2e-5;
     let seated = cond(10e5, 20e5);
     ring.start(&seated, dt, 0.4e-6, &Smooth, &cached, &params).unwrap();
