@@ -37,7 +37,8 @@ pub trait GasPressures: Send + Sync {
 }
 
 /// A simple fired cylinder until the gas network lands: polytropic compression/expansion of the trapped
-/// charge from `p_bdc` with exponent `gamma`, times a Gaussian combustion factor `1 + boost exp(-((phi -
+/// charge from `p_bdc` with exponent `gamma` on the compression and expansion strokes (the exhaust and
+/// intake strokes held at `p_bdc`), times a Gaussian combustion factor `1 + boost exp(-((phi -
 /// phi_peak)/width)²)`; second land at `land_fraction` of the cylinder gauge pressure above `p_crankcase`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimpleFiredCylinder {
@@ -83,9 +84,13 @@ impl SimpleFiredCylinder {
         let s = self.crank.stroke();
         let clearance = s / (self.compression_ratio - 1.0);
         let v = clearance + self.crank.position(phi);
-        let p = self.p_bdc * ((clearance + s) / v).powf(self.gamma);
-        // wrap to [-pi, pi) around firing TDC for the combustion bump (fires once per 720 deg)
+        // wrap to [-2pi, 2pi) around firing TDC (fires once per 720 deg)
         let w = (phi + 2.0 * std::f64::consts::PI).rem_euclid(4.0 * std::f64::consts::PI) - 2.0 * std::f64::consts::PI;
+        // gas exchange: exhaust and intake strokes (|w| > pi) at the BDC pressure, continuous at both BDCs
+        if w.abs() > std::f64::consts::PI {
+            return self.p_bdc;
+        }
+        let p = self.p_bdc * ((clearance + s) / v).powf(self.gamma);
         p * (1.0 + self.boost * (-((w - self.phi_peak) / self.width).powi(2)).exp())
     }
 }
