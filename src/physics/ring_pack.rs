@@ -200,8 +200,9 @@ struct LinerExtrapolation {
 }
 
 impl LinerExtrapolation {
-    /// Record the film at the end of a cycle; returns true if the film was moved to the estimated limit.
-    fn after_cycle(&mut self, liner: &mut LinerFilm) -> bool {
+    /// Record the film at the end of a cycle (every cycle, so the three samples are consecutive) and, if
+    /// `allow`, move it to the estimated limit; returns whether it was moved.
+    fn after_cycle(&mut self, liner: &mut LinerFilm, allow: bool) -> bool {
         let (dz, cells) = (liner.dz(), (liner.length() / liner.dz()).round() as usize);
         let v: Vec<f64> = (0..cells)
             .map(|c| liner.read(c as f64 * dz, (c + 1) as f64 * dz))
@@ -220,7 +221,7 @@ impl LinerExtrapolation {
         let r = if den > 0.0 { num / den } else { 0.0 };
         // Only a clean slow mode is extrapolated (a fast or oscillating drift settles by itself); the factor
         // r/(1 − r) is capped at 10 (r ≤ 10/11).
-        let moved = (0.2..=10.0 / 11.0).contains(&r);
+        let moved = allow && (0.2..=10.0 / 11.0).contains(&r);
         if moved {
             let f = r / (1.0 - r);
             let limit: Vec<f64> = c
@@ -862,10 +863,10 @@ pub fn run_ring_pack(
         // after. At most two jumps, and only while the drift is well above the tolerance: closer in, the drift
         // is no longer one clean mode and a jump would only restart the approach.
         jumped = model.film_extrapolation
-            && cycle + 1 < model.max_cycles
-            && jumps < 2
-            && !(periodic_change <= 4.0 * model.periodic_tolerance)
-            && extrapolation.after_cycle(&mut liner);
+            && extrapolation.after_cycle(
+                &mut liner,
+                cycle + 1 < model.max_cycles && jumps < 2 && !(periodic_change <= 4.0 * model.periodic_tolerance),
+            );
         jumps += usize::from(jumped);
     }
     let period = 4.0 * PI / omega;
@@ -926,7 +927,7 @@ pub fn run_ring_pack(
         oil_throw_off: books.thrown * rho_ref / t_sim,
         oil_blow_up: books.blown_up * rho_ref / t_sim,
         liner_wear_rate: liner_depth.depth.iter().cloned().fold(0.0, f64::max),
-        liner_wear_profile: liner_depth.clone(),
+        liner_wear_profile: liner_depth,
         period,
         liner_wear_volume_rate: liner_wear.volume(1.0, model.bore),
         oil_balance,
@@ -1018,7 +1019,7 @@ mod tests {
             for cycle in 0..3 {
                 let film: Vec<f64> = (0..cells).map(|k| limit(k) + f64::powi(r, cycle) * error(k)).collect();
                 liner.set_cells(&film);
-                moved = ex.after_cycle(&mut liner);
+                moved = ex.after_cycle(&mut liner, true);
             }
             assert_eq!(moved, expect_move, "r = {r}");
             if expect_move {
