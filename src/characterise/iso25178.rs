@@ -415,9 +415,9 @@ pub struct SpatialParams {
 /// autocorrelation of the mask), then normalised to 1 at zero lag. The decay region is the 4-connected region
 /// around zero lag where ACF > s; along the ray from zero lag to every pixel just outside it the first crossing
 /// of s is located by bilinear interpolation; Sal = the shortest of these decay lengths, Str = shortest/longest.
-/// Std: amplitude |F| of the same padded spectrum, at every other frequency (the DFT grid of the unpadded
-/// data when the padded size is even), summed in 0.5° bins of direction (ISO 25178-2 §4.2.3, angular
-/// amplitude density); Std = angle of the maximum + 90° (the lay is perpendicular to the wave vector), mod 180.
+/// Std: amplitude |F| of the DFT of the (unpadded) mean-removed heights, summed in 0.5° bins of direction
+/// (ISO 25178-2 §4.2.3, angular amplitude density); Std = angle of the maximum + 90° (the lay is
+/// perpendicular to the wave vector), mod 180.
 ///
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] for fewer than 2×2 points or fewer than 4 valid ones;
@@ -444,36 +444,39 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
         .iter()
         .map(|&z| if z.is_finite() { z - mean } else { 0.0 })
         .collect();
-    let (my, mx) = (next_fast_len(2 * ny - 1), next_fast_len(2 * nx - 1));
     let mut planner = FftPlanner::<f64>::new();
-    let mut spec = half_spectrum(&f, ny, nx, my, mx, &mut planner);
-    let std_deg = texture_direction(&spec, my, mx, map.dx(), map.dy());
-    for c in spec.iter_mut() {
-        *c = Complex64::new(c.norm_sqr(), 0.0);
-    }
-    inverse_columns(&mut spec, my, &mut planner);
-    let mut mspec = if map.is_complete() {
-        None
-    } else {
-        let m: Vec<f64> = map.valid().iter().map(|&v| if v { 1.0 } else { 0.0 }).collect();
-        let mut ms = half_spectrum(&m, ny, nx, my, mx, &mut planner);
-        for c in ms.iter_mut() {
-            *c = Complex64::new(c.norm_sqr(), 0.0);
-        }
-        inverse_columns(&mut ms, my, &mut planner);
-        Some(ms)
-    };
-    // Lags cropped to a quarter of the field first (the rows of the other lags are never transformed); when
-    // the decay region reaches the crop border, again with every lag. Same result: the region, its rays and
-    // the border test only read lags inside the array they are given.
+    // Std from the DFT of the data itself (no padding).
+    let std_deg = texture_direction(
+        &half_spectrum(&f, ny, nx, ny, nx, &mut planner),
+        ny,
+        nx,
+        map.dx(),
+        map.dy(),
+    );
+    let mask: Option<Vec<f64>> =
+        (!map.is_complete()).then(|| map.valid().iter().map(|&v| if v { 1.0 } else { 0.0 }).collect());
+    // Lags cropped to a quarter of the field first; when the decay region reaches the crop border, again with
+    // every lag. Same result: the region, its rays and the border test only read lags inside the array they
+    // are given. Lags up to r need a padding to n + r only (the circular correlation of the padded arrays is
+    // the linear one for |τ| ≤ m − n), so the cropped pass transforms (n + n/4)² instead of (2n)² points.
     let (mut ry, mut rx) = (
         (ny - 1).min(((ny - 1) / 4).max(32)),
         (nx - 1).min(((nx - 1) / 4).max(32)),
     );
     let (short, long, touches) = loop {
         let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
-        let mut acf = correlation_rows(&spec, ry, rx, my, mx, &mut planner);
-        match mspec.as_mut() {
+        let (my, mx) = (next_fast_len(ny + ry), next_fast_len(nx + rx));
+        // |F|² inverted: the (unnormalised) autocorrelation of the padded field, for the kept lags
+        let correlation = |g: &[f64], planner: &mut FftPlanner<f64>| {
+            let mut spec = half_spectrum(g, ny, nx, my, mx, planner);
+            for c in spec.iter_mut() {
+                *c = Complex64::new(c.norm_sqr(), 0.0);
+            }
+            inverse_columns(&mut spec, my, planner);
+            correlation_rows(&spec, ry, rx, my, mx, planner)
+        };
+        let mut acf = correlation(&f, &mut planner);
+        match mask.as_deref() {
             None => {
                 for (r, row) in acf.chunks_mut(lx).enumerate() {
                     let cy = (ny - (r as isize - ry as isize).unsigned_abs()) as f64;
@@ -483,8 +486,8 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
                     }
                 }
             }
-            Some(ms) => {
-                let counts = correlation_rows(ms, ry, rx, my, mx, &mut planner);
+            Some(m) => {
+                let counts = correlation(m, &mut planner);
                 // Counts are integers computed in floating point; lags with (almost) no overlapping pair are
                 // undefined.
                 for (v, &c) in acf.iter_mut().zip(&counts) {
@@ -674,12 +677,8 @@ fn texture_direction(spec: &[Complex64], my: usize, mx: usize, dx: f64, dy: f64)
         .fold(
             || [0.0f64; NB],
             |mut bins, (k, col)| {
-                // Every other padded frequency = the DFT of the unpadded data (the padding oversamples 2x).
-                if k % 2 == 1 {
-                    return bins;
-                }
                 let fx = k as f64 / (mx as f64 * dx);
-                for (ky, c) in col.iter().enumerate().step_by(2) {
+                for (ky, c) in col.iter().enumerate() {
                     if k == 0 && ky == 0 {
                         continue;
                     }
@@ -1071,6 +1070,55 @@ mod tests {
                     assert!((got - d).abs() < 1e-9, "lag ({ty},{tx}): {got} vs {d}");
                 }
             }
+        }
+    }
+
+    /// Cropped lags need a padding to n + r only: with (my, mx) = fast lengths ≥ (ny + ry, nx + rx) the
+    /// correlation rows equal the direct linear sum for every |τy| ≤ ry, |τx| ≤ rx (and a padding one short
+    /// of that would wrap: checked on a field whose ends differ).
+    #[test]
+    fn cropped_correlation_needs_padding_to_n_plus_r_only() {
+        for &(ny, nx, ry, rx) in &[(13usize, 17usize, 4usize, 5usize), (16, 9, 3, 8), (7, 7, 6, 6)] {
+            let f: Vec<f64> = (0..ny * nx)
+                .map(|k| ((k * 7 + 3) % 11) as f64 - 4.5 + 0.1 * k as f64)
+                .collect();
+            let rows = |my: usize, mx: usize| {
+                let mut pl = FftPlanner::new();
+                let mut s = half_spectrum(&f, ny, nx, my, mx, &mut pl);
+                for c in s.iter_mut() {
+                    *c = Complex64::new(c.norm_sqr(), 0.0);
+                }
+                inverse_columns(&mut s, my, &mut pl);
+                correlation_rows(&s, ry, rx, my, mx, &mut pl)
+            };
+            let acf = rows(next_fast_len(ny + ry), next_fast_len(nx + rx));
+            let short = rows(ny + ry - 1, nx + rx - 1);
+            let mut wrapped = 0.0f64;
+            let lx = 2 * rx + 1;
+            for ty in -(ry as isize)..=ry as isize {
+                for tx in -(rx as isize)..=rx as isize {
+                    let mut d = 0.0;
+                    for i in 0..ny as isize {
+                        for j in 0..nx as isize {
+                            let (i2, j2) = (i + ty, j + tx);
+                            if i2 >= 0 && j2 >= 0 && i2 < ny as isize && j2 < nx as isize {
+                                d += f[(i * nx as isize + j) as usize] * f[(i2 * nx as isize + j2) as usize];
+                            }
+                        }
+                    }
+                    let k = ((ty + ry as isize) as usize) * lx + (tx + rx as isize) as usize;
+                    assert!(
+                        (acf[k] - d).abs() < 1e-8 * d.abs().max(1.0),
+                        "{ny}x{nx} lag ({ty},{tx}): {} vs {d}",
+                        acf[k]
+                    );
+                    wrapped = wrapped.max((short[k] - d).abs());
+                }
+            }
+            assert!(
+                wrapped > 1e-3,
+                "{ny}x{nx}: one point less padding should wrap the largest lags"
+            );
         }
     }
 
