@@ -466,16 +466,7 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
     let (short, long, touches) = loop {
         let (ly, lx) = (2 * ry + 1, 2 * rx + 1);
         let (my, mx) = (next_fast_len(ny + ry), next_fast_len(nx + rx));
-        // |F|² inverted: the (unnormalised) autocorrelation of the padded field, for the kept lags
-        let correlation = |g: &[f64], planner: &mut FftPlanner<f64>| {
-            let mut spec = half_spectrum(g, ny, nx, my, mx, planner);
-            for c in spec.iter_mut() {
-                *c = Complex64::new(c.norm_sqr(), 0.0);
-            }
-            inverse_columns(&mut spec, my, planner);
-            correlation_rows(&spec, ry, rx, my, mx, planner)
-        };
-        let mut acf = correlation(&f, &mut planner);
+        let mut acf = padded_autocorrelation(&f, ny, nx, my, mx, ry, rx, &mut planner);
         match mask.as_deref() {
             None => {
                 for (r, row) in acf.chunks_mut(lx).enumerate() {
@@ -487,7 +478,7 @@ pub fn spatial_parameters(map: &HeightMap, s: f64) -> Result<SpatialParams, Surf
                 }
             }
             Some(m) => {
-                let counts = correlation(m, &mut planner);
+                let counts = padded_autocorrelation(m, ny, nx, my, mx, ry, rx, &mut planner);
                 // Counts are integers computed in floating point; lags with (almost) no overlapping pair are
                 // undefined.
                 for (v, &c) in acf.iter_mut().zip(&counts) {
@@ -589,21 +580,27 @@ fn half_spectrum(
     t
 }
 
-/// Inverse of a real, even power spectrum in [`half_spectrum`] layout (overwritten): the circular correlation
-/// of the padded arrays, unnormalised by the FFT length, returned for lags τy in -(ny-1)..ny, τx in -(nx-1)..nx
-/// as a row-major (2ny-1, 2nx-1) array with zero lag at (ny-1, nx-1). Exact linear correlation because
-/// my ≥ 2ny-1, mx ≥ 2nx-1. Divided by my·mx here.
-#[cfg(test)]
-fn correlation_from_power(
-    p: &mut [Complex64],
+/// Linear autocorrelation of the real (ny, nx) array `g` for the lags |τy| ≤ ry, |τx| ≤ rx, through the
+/// power spectrum of `g` zero-padded to (my, mx): row-major (2ry+1, 2rx+1) with zero lag at (ry, rx),
+/// unnormalised by the pair count. Exact (no wrap-around) when my ≥ ny + ry and mx ≥ nx + rx: the circular
+/// correlation of the padded arrays is the linear one for |τ| ≤ m − n.
+#[allow(clippy::too_many_arguments)]
+fn padded_autocorrelation(
+    g: &[f64],
     ny: usize,
     nx: usize,
     my: usize,
     mx: usize,
+    ry: usize,
+    rx: usize,
     planner: &mut FftPlanner<f64>,
 ) -> Vec<f64> {
-    inverse_columns(p, my, planner);
-    correlation_rows(p, ny - 1, nx - 1, my, mx, planner)
+    let mut spec = half_spectrum(g, ny, nx, my, mx, planner);
+    for c in spec.iter_mut() {
+        *c = Complex64::new(c.norm_sqr(), 0.0);
+    }
+    inverse_columns(&mut spec, my, planner);
+    correlation_rows(&spec, ry, rx, my, mx, planner)
 }
 
 /// First half of the inverse 2-D DFT of a [`half_spectrum`]-layout array: the inverse DFT of every column, in
@@ -1042,30 +1039,32 @@ mod tests {
         assert_eq!(next_fast_len(4095), 4096);
     }
 
-    /// The FFT correlation equals the direct sum on a small, non-symmetric array (both parities of ny).
+    /// Direct linear autocorrelation Σ f(i, j) f(i + ty, j + tx) over the overlapping points.
+    fn direct_correlation(f: &[f64], ny: usize, nx: usize, ty: isize, tx: isize) -> f64 {
+        let mut d = 0.0;
+        for i in 0..ny as isize {
+            for j in 0..nx as isize {
+                let (i2, j2) = (i + ty, j + tx);
+                if i2 >= 0 && j2 >= 0 && i2 < ny as isize && j2 < nx as isize {
+                    d += f[(i * nx as isize + j) as usize] * f[(i2 * nx as isize + j2) as usize];
+                }
+            }
+        }
+        d
+    }
+
+    /// The FFT correlation equals the direct sum on a small, non-symmetric array (both parities of ny), for
+    /// every lag with the full 2n − 1 padding.
     #[test]
     fn fft_correlation_matches_direct_sum() {
         for &(ny, nx) in &[(3usize, 4usize), (4, 5)] {
             let f: Vec<f64> = (0..ny * nx).map(|k| ((k * 7 + 3) % 11) as f64 - 4.5).collect();
             let (my, mx) = (next_fast_len(2 * ny - 1), next_fast_len(2 * nx - 1));
-            let mut pl = FftPlanner::new();
-            let mut s = half_spectrum(&f, ny, nx, my, mx, &mut pl);
-            for c in s.iter_mut() {
-                *c = Complex64::new(c.norm_sqr(), 0.0);
-            }
-            let acf = correlation_from_power(&mut s, ny, nx, my, mx, &mut pl);
+            let acf = padded_autocorrelation(&f, ny, nx, my, mx, ny - 1, nx - 1, &mut FftPlanner::new());
             let lx = 2 * nx - 1;
             for ty in -(ny as isize - 1)..ny as isize {
                 for tx in -(nx as isize - 1)..nx as isize {
-                    let mut d = 0.0;
-                    for i in 0..ny as isize {
-                        for j in 0..nx as isize {
-                            let (i2, j2) = (i + ty, j + tx);
-                            if i2 >= 0 && j2 >= 0 && i2 < ny as isize && j2 < nx as isize {
-                                d += f[(i * nx as isize + j) as usize] * f[(i2 * nx as isize + j2) as usize];
-                            }
-                        }
-                    }
+                    let d = direct_correlation(&f, ny, nx, ty, tx);
                     let got = acf[((ty + ny as isize - 1) as usize) * lx + (tx + nx as isize - 1) as usize];
                     assert!((got - d).abs() < 1e-9, "lag ({ty},{tx}): {got} vs {d}");
                 }
@@ -1082,30 +1081,14 @@ mod tests {
             let f: Vec<f64> = (0..ny * nx)
                 .map(|k| ((k * 7 + 3) % 11) as f64 - 4.5 + 0.1 * k as f64)
                 .collect();
-            let rows = |my: usize, mx: usize| {
-                let mut pl = FftPlanner::new();
-                let mut s = half_spectrum(&f, ny, nx, my, mx, &mut pl);
-                for c in s.iter_mut() {
-                    *c = Complex64::new(c.norm_sqr(), 0.0);
-                }
-                inverse_columns(&mut s, my, &mut pl);
-                correlation_rows(&s, ry, rx, my, mx, &mut pl)
-            };
+            let rows = |my, mx| padded_autocorrelation(&f, ny, nx, my, mx, ry, rx, &mut FftPlanner::new());
             let acf = rows(next_fast_len(ny + ry), next_fast_len(nx + rx));
             let short = rows(ny + ry - 1, nx + rx - 1);
             let mut wrapped = 0.0f64;
             let lx = 2 * rx + 1;
             for ty in -(ry as isize)..=ry as isize {
                 for tx in -(rx as isize)..=rx as isize {
-                    let mut d = 0.0;
-                    for i in 0..ny as isize {
-                        for j in 0..nx as isize {
-                            let (i2, j2) = (i + ty, j + tx);
-                            if i2 >= 0 && j2 >= 0 && i2 < ny as isize && j2 < nx as isize {
-                                d += f[(i * nx as isize + j) as usize] * f[(i2 * nx as isize + j2) as usize];
-                            }
-                        }
-                    }
+                    let d = direct_correlation(&f, ny, nx, ty, tx);
                     let k = ((ty + ry as isize) as usize) * lx + (tx + rx as isize) as usize;
                     assert!(
                         (acf[k] - d).abs() < 1e-8 * d.abs().max(1.0),

@@ -461,11 +461,9 @@ impl RingFilm {
         let w = inp.load.unwrap_or(0.0);
         if w <= 0.0 || self.collapsed {
             if let Some((out, iters)) = self.open_gap(&inp, w, params)? {
-                self.collapsed = true;
                 return Ok((out, iters, 1));
             }
             self.collapsed = false;
-            self.n_last = 0;
         }
         // Predictor: the offset moves smoothly with crank angle, so extrapolate the last two steps.
         let off0 = self.solver.offset();
@@ -498,11 +496,7 @@ impl RingFilm {
                     Ok(r) => r,
                     // No balance at any gap: the ring collapses if the open face holds it off the liner.
                     Err(_) => match self.open_gap(&inp, w, params) {
-                        Ok(Some((out, iters))) => {
-                            self.collapsed = true;
-                            self.n_last = 0;
-                            return Ok((out, iters, 1));
-                        }
+                        Ok(Some((out, iters))) => return Ok((out, iters, 1)),
                         _ => return Err(err),
                     },
                 }
@@ -521,8 +515,9 @@ impl RingFilm {
     }
 
     /// The collapsed ring: the film at an open gap of at least [`COLLAPSED_GAP`] without a load balance.
-    /// Returns its outputs if the ring stays off the liner there (w <= 0, or the face load at the open gap
-    /// is at least w), else restores the state and returns None.
+    /// Returns its outputs and marks the ring collapsed (the offset predictor restarts when it returns) if it
+    /// stays off the liner there (w <= 0, or the face load at the open gap is at least w); else restores
+    /// the state and returns None.
     fn open_gap(
         &mut self,
         inp: &FilmInput,
@@ -537,6 +532,8 @@ impl RingFilm {
             Ok(info) => {
                 let out = self.solver.outputs(&open);
                 if w <= 0.0 || out.load_hydro + out.load_asperity >= w {
+                    self.collapsed = true;
+                    self.n_last = 0;
                     Ok(Some((out, info.iterations)))
                 } else {
                     self.solver.clone_from(&start);
