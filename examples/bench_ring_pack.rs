@@ -48,7 +48,7 @@ fn main() {
     let r = run_ring_pack(&model, cyl.as_ref(), &Smooth, &contact).expect("run");
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);
     println!(
-        "load point {lp_index} ({:.0} rpm, {:.0} %): {} cycles ({}), change {:.2e}; {:.3} s CPU/cycle ({:.3} s wall/cycle); {:.2} Newton its per ring step",
+        "load point {lp_index} ({:.0} rpm, {:.0} %): {} cycles ({}), change {:.2e}; {:.3} s CPU/cycle ({:.3} s wall/cycle); {:.2} Newton its per land step, {:.2} film solves per ring step",
         lp.rpm(),
         lp.load * 100.0,
         r.cycles,
@@ -56,7 +56,8 @@ fn main() {
         r.periodic_change,
         cpu / r.cycles as f64,
         wall / r.cycles as f64,
-        r.mean_iterations
+        r.mean_iterations,
+        r.mean_twist_evaluations
     );
     for ring in &r.rings {
         println!(

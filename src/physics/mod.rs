@@ -16,6 +16,23 @@
 //!
 //! Implementations come from the characterisation stage (`characterise::flow_factors`,
 //! `characterise::contact`); the simulator only sees these traits.
+/// `Clone` whose `clone_from` copies field by field into the target's buffers (a derived `Clone` allocates
+/// afresh in `clone_from`): for solver states saved and restored every crank step (the twist search).
+/// Listing a field twice or leaving one out does not compile.
+macro_rules! clone_by_fields {
+    ($t:ident { $($f:ident),* $(,)? }) => {
+        impl Clone for $t {
+            fn clone(&self) -> Self {
+                $t { $($f: self.$f.clone()),* }
+            }
+            fn clone_from(&mut self, other: &Self) {
+                $(self.$f.clone_from(&other.$f);)*
+            }
+        }
+    };
+}
+pub(crate) use clone_by_fields;
+
 pub mod flow_factors;
 pub mod contact;
 pub mod lubricant;

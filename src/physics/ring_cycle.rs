@@ -228,7 +228,7 @@ pub struct RingCycleResult {
 }
 
 /// The film of one ring with its load balance: one call per crank step.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct RingFilm {
     solver: FilmSolver,
     /// Per-width load from the tension, N/m.
@@ -878,3 +878,16 @@ impl RingCycleConfig {
         }
     }
 }
+
+crate::physics::clone_by_fields!(RingFilm {
+    solver,
+    elastic,
+    height,
+    last_offsets,
+    n_last,
+    p_prev,
+    th_prev,
+    p_cur,
+    th_cur,
+    collapsed
+});

@@ -605,6 +605,11 @@ impl RingGeometry {
         -m_up + m_low + l.face_load * (0.5 * self.height - xc) + l.friction * 0.5 * self.width + l.extra_moment
     }
 
+    /// Largest twist a ring can take in its groove, rad: both diagonal corners on the flanks, c/w.
+    pub fn max_twist(&self) -> f64 {
+        self.groove_clearance / self.flank_overlap()
+    }
+
     /// Static twist from thesis 2.30: K_ξ (ξ − ξ_pre) = Σ F_i h_i (K_ξ = [`Self::twist_stiffness`]).
     ///
     /// Flank contact (rigid ring, rigid flat flank): a ring pressed on a flank with reaction N can receive
@@ -635,13 +640,143 @@ impl RingGeometry {
                 limited: mr != 0.0,
             };
         }
-        let lim = self.groove_clearance / self.flank_overlap();
+        let lim = self.max_twist();
         Twist {
             angle: xi_free.clamp(-lim, lim),
             moment: m,
             reaction_moment: 0.0,
             limited: xi_free.abs() > lim,
         }
+    }
+}
+
+/// Tolerance of the twist solve, rad: 1e-6 rad moves a face edge by b/2 × 1e-6, about 2 nm, far below any
+/// film the face runs on.
+pub const TWIST_TOLERANCE: f64 = 1e-6;
+
+/// Most film solves of one ring step the twist search takes before it settles for its best trial.
+pub const MAX_TWIST_EVALUATIONS: usize = 10;
+
+/// Root search for the static twist ξ of a ring inside one crank step, solved with its film: the residual
+/// r(ξ) = ξ − Φ(M(ξ)), where M is the moment the face film and contact exert at the trial twist and Φ the
+/// twist balance of [`RingGeometry::twist`] (thesis 2.30) at that moment.
+///
+/// Twisting the bottom edge toward the liner moves the face load down the face, so M falls as ξ rises, and
+/// Φ is non-decreasing in M (slope 1/K_ξ, or 0 while a flank holds the ring flat): r rises with slope ≥ 1,
+/// and has one root. Near contact the film's moment changes a hundred times faster than the section's
+/// (slope of r ≫ 1), which is why a twist lagged by one step flips between two states. The search takes
+/// secant steps with the slope bounded below by 1, kept inside the bracket once it has one (false position
+/// otherwise), starting from the slope the ring's last step ended with; trials stay within ±`bound`.
+#[derive(Debug, Clone)]
+pub struct TwistSearch {
+    slope: f64,
+    bound: f64,
+    /// Largest trial with r < 0 and smallest with r > 0, (ξ, r).
+    lo: Option<(f64, f64)>,
+    hi: Option<(f64, f64)>,
+    last: Option<(f64, f64)>,
+    /// Trial with the smallest |r|: (ξ, |r|).
+    best: (f64, f64),
+    evaluations: usize,
+    finishing: bool,
+    /// Side (r < 0) of the last trial and how many trials before it fell on the same side.
+    last_side: Option<bool>,
+    same_side: usize,
+}
+
+impl TwistSearch {
+    /// A search whose first step uses `slope` (dr/dξ, at least 1; e.g. the last step's [`Self::slope`]),
+    /// with trials limited to |ξ| ≤ `bound` rad (e.g. [`RingGeometry::max_twist`]).
+    pub fn new(slope: f64, bound: f64) -> Self {
+        TwistSearch {
+            slope: if slope.is_finite() { slope.max(1.0) } else { 1.0 },
+            bound: bound.abs(),
+            lo: None,
+            hi: None,
+            last: None,
+            best: (0.0, f64::INFINITY),
+            evaluations: 0,
+            finishing: false,
+            last_side: None,
+            same_side: 0,
+        }
+    }
+
+    /// Trials recorded so far.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    /// The latest secant slope of the residual (≥ 1).
+    pub fn slope(&self) -> f64 {
+        self.slope
+    }
+
+    /// Record the residual `r` (rad) of the trial twist `xi` (rad) just evaluated. Returns the next trial,
+    /// or None when `xi` is accepted: |r| ≤ [`TWIST_TOLERANCE`], the bracket is narrower than that, or the
+    /// trials are used up (then the best trial is returned once more as the last one to evaluate, unless it
+    /// is `xi`).
+    pub fn next(&mut self, xi: f64, r: f64) -> Option<f64> {
+        self.evaluations += 1;
+        if self.finishing || !r.is_finite() {
+            return None;
+        }
+        if r.abs() < self.best.1 {
+            self.best = (xi, r.abs());
+        }
+        if r.abs() <= TWIST_TOLERANCE {
+            return None;
+        }
+        if let Some((x0, r0)) = self.last {
+            let s = (r - r0) / (xi - x0);
+            if s.is_finite() && s >= 1.0 {
+                self.slope = s;
+            }
+        }
+        self.last = Some((xi, r));
+        // the bracket; a side kept twice in a row has its residual halved for the false position (Illinois:
+        // a convex residual would otherwise leave one end fixed and crawl)
+        let side = r < 0.0;
+        if side {
+            if self.lo.is_none_or(|(x, _)| xi > x) {
+                self.lo = Some((xi, r));
+            }
+        } else if self.hi.is_none_or(|(x, _)| xi < x) {
+            self.hi = Some((xi, r));
+        }
+        if self.last_side == Some(side) {
+            self.same_side += 1;
+            let other = if side { &mut self.hi } else { &mut self.lo };
+            if let Some((_, ro)) = other {
+                *ro *= 0.5;
+            }
+        } else {
+            self.same_side = 0;
+        }
+        self.last_side = Some(side);
+        let mut x = (xi - r / self.slope).clamp(-self.bound, self.bound);
+        if let (Some((xl, rl)), Some((xh, rh))) = (self.lo, self.hi) {
+            if xh - xl <= TWIST_TOLERANCE {
+                return self.finish(xi);
+            }
+            // the secant step while it stays inside and the bracket shrinks from both sides; false position
+            // after one end moved twice, bisection after three times
+            if !(x > xl && x < xh) || self.same_side >= 1 {
+                x = xl - rl * (xh - xl) / (rh - rl);
+                if !(x > xl && x < xh) || self.same_side >= 2 {
+                    x = 0.5 * (xl + xh);
+                }
+            }
+        }
+        if self.evaluations >= MAX_TWIST_EVALUATIONS || x == xi {
+            return self.finish(xi);
+        }
+        Some(x)
+    }
+
+    fn finish(&mut self, xi: f64) -> Option<f64> {
+        self.finishing = true;
+        (self.best.0 != xi).then_some(self.best.0)
     }
 }
 
@@ -1055,5 +1190,75 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// Run a twist search on `r` from `x0` with slope memory `s0`: (accepted twist, evaluations).
+    fn search(r: impl Fn(f64) -> f64, x0: f64, s0: f64, bound: f64) -> (f64, usize) {
+        let mut s = TwistSearch::new(s0, bound);
+        let mut x = x0;
+        while let Some(next) = s.next(x, r(x)) {
+            x = next;
+        }
+        (x, s.evaluations())
+    }
+
+    /// The twist residual ξ − Φ(M(ξ)) of a flank-held ring: the face moment M falls linearly with the twist
+    /// (film stiffness `c`, N m/rad, far above the section's K), the flank gives any moment in [−cap, cap],
+    /// so the ring lies flat while |M| ≤ cap and twists by the excess over K beyond (thesis 2.30 with the
+    /// flank rule of [`RingGeometry::twist`]). Roots in closed form below.
+    fn flank_held(c: f64, m0: f64, cap: f64, k: f64) -> impl Fn(f64) -> f64 {
+        move |xi: f64| {
+            let m = m0 - c * xi;
+            let phi = if m.abs() <= cap {
+                0.0
+            } else {
+                (m - cap * m.signum()) / k
+            };
+            xi - phi
+        }
+    }
+
+    #[test]
+    fn twist_search_finds_the_flank_held_and_the_twisted_root() {
+        // K = 200 N m/rad, film 15 K, M(0) = 6 N m, flank cap 1 N m: ξ = (6 − 1 − 3000 ξ)/200, ξ = 5/3200
+        let (x, n) = search(flank_held(3000.0, 6.0, 1.0, 200.0), 0.0, 1.0, 0.02);
+        assert!((x - 5.0 / 3200.0).abs() <= TWIST_TOLERANCE, "{x} after {n}");
+        assert!(n <= 6, "{n} evaluations");
+        // a cap above the moment holds the ring flat: exactly 0 from a start on either side
+        for x0 in [-1e-3, 0.0, 2e-3] {
+            let (x, n) = search(flank_held(3000.0, 6.0, 7.0, 200.0), x0, 16.0, 0.02);
+            assert!(x.abs() <= TWIST_TOLERANCE, "{x} from {x0} after {n}");
+        }
+        // the slope the last step ended with makes the next, nearby root a one-step search
+        let mut s = TwistSearch::new(1.0, 0.02);
+        let r = flank_held(3000.0, 6.0, 1.0, 200.0);
+        let mut x = 0.0;
+        while let Some(next) = s.next(x, r(x)) {
+            x = next;
+        }
+        let (_, n) = search(flank_held(3000.0, 6.2, 1.0, 200.0), x, s.slope(), 0.02);
+        assert!(n <= 2, "{n} evaluations with the remembered slope {}", s.slope());
+    }
+
+    #[test]
+    fn twist_search_on_a_stiff_nonlinear_film_and_at_the_bound() {
+        // a film moment that stiffens exponentially toward the edge (contact): r = ξ − (M0 e^{−ξ/ξ0} − M1)/K;
+        // reference root by bisection on the same function
+        let r = |xi: f64| xi - (8.0 * (-xi / 2e-4).exp() - 2.0) / 200.0;
+        let (mut lo, mut hi) = (-0.02, 0.02);
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if r(m) < 0.0 {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        let (x, n) = search(r, 0.0, 1.0, 0.02);
+        assert!((x - lo).abs() <= 2.0 * TWIST_TOLERANCE, "{x} vs {lo} after {n}");
+        assert!(n <= MAX_TWIST_EVALUATIONS);
+        // a root beyond the groove's limit: the search ends on the limit
+        let (x, _) = search(|xi: f64| xi - 0.05, 0.0, 1.0, 0.02);
+        assert_eq!(x, 0.02);
     }
 }

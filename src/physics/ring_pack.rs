@@ -2,7 +2,7 @@
 //! (2.20–2.21) gives the land and groove pressures, each ring's film with its radial load balance
 //! (2.2–2.12, 2.16–2.17) gives film, contact and friction (2.26–2.28), the axial groove dynamics (2.25,
 //! 2.29) give ring lift (which opens and closes the flank paths of the gas network), the static twist
-//! (2.30–2.31) tilts the face, Archard wear (2.18–2.19) and oil consumption (2.22–2.24) are accumulated,
+//! (2.30–2.31), solved with the ring's film inside the step ([`TwistSearch`]), tilts the face, Archard wear (2.18–2.19) and oil consumption (2.22–2.24) are accumulated,
 //! and the film each ring leaves on the liner is the next ring's supply.
 //!
 //! Optional effects are values composed here, not branches in the solvers: [`AxialModel`] (rigid or
@@ -21,9 +21,9 @@ use crate::physics::kinematics::SliderCrank;
 use crate::physics::liner_film::LinerFilm;
 use crate::physics::lubricant::{LinerTemperature, Lubricant};
 use crate::physics::oil_consumption::{BlowUp, Evaporation, ThrowOff};
-use crate::physics::reynolds::{GapProfile, ReynoldsError, ReynoldsParams, Supply};
+use crate::physics::reynolds::{FilmOutputs, GapProfile, ReynoldsError, ReynoldsParams, Supply};
 use crate::physics::ring_cycle::{RingConditions, RingFilm};
-use crate::physics::ring_dynamics::{AxialForces, AxialState, RingGeometry, TwistLoads};
+use crate::physics::ring_dynamics::{AxialForces, AxialState, RingGeometry, TwistLoads, TwistSearch};
 use crate::physics::wear::{ArchardLaw, LinerProfile, LinerWear, RingWear};
 use crate::physics::{ContactCurve, FlowFactors};
 use std::f64::consts::PI;
@@ -387,6 +387,8 @@ pub struct RingPackResult {
     pub oil_in: f64,
     /// Mean Newton iterations per ring step.
     pub mean_iterations: f64,
+    /// Film solves per ring step of the last cycle (1 without twist; the twist search's trials with it).
+    pub mean_twist_evaluations: f64,
 }
 
 /// Oil inventories of the pack, m³ (per whole bore).
@@ -498,9 +500,34 @@ pub fn run_ring_pack(
             )
         })
         .collect();
+    // The films at the start of a step, restored before each further trial of the twist search.
+    let mut film_start = films.clone();
     let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
     let mut lift = [0.0f64; 3];
     let mut tilt = [0.0f64; 3];
+    // Each ring's slope of the twist residual from its last solve: the first step of the next search.
+    let mut twist_slope = [1.0f64; 3];
+    // Each ring's lands: f0..f1 of `lands`.
+    let ring_lands: Vec<(usize, usize)> = (0..n_rings)
+        .map(|i| {
+            let f0 = lands.iter().position(|(r, _)| *r == i).unwrap_or(0);
+            (f0, f0 + model.rings[i].lands.len())
+        })
+        .collect();
+    // Each land's conditions and accepted film outputs of the step (filled ring by ring).
+    let no_conditions = RingConditions {
+        liner_speed: 0.0,
+        p_above: 0.0,
+        p_below: 0.0,
+        p_behind: 0.0,
+        mu: 0.0,
+        supply_top: Supply::Film(0.0),
+        supply_bottom: Supply::Film(0.0),
+        tilt: 0.0,
+        extra_load: 0.0,
+    };
+    let mut conds = vec![no_conditions; n_lands];
+    let mut solved = vec![(FilmOutputs::default(), no_conditions); n_lands];
     // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
     let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
 
@@ -571,6 +598,7 @@ pub fn run_ring_pack(
     let mut liner_wear = new_liner_wear(model, stroke + pack_depth)?;
     let mut inventory_start = 0.0;
     let mut iterations = 0usize;
+    let mut twist_evaluations = 0usize;
     let mut contact_p: Vec<f64> = Vec::new();
     let mut extrapolation = LinerExtrapolation::default();
     let mut jumped = false;
@@ -598,6 +626,7 @@ pub fn run_ring_pack(
         liner_wear = new_liner_wear(model, stroke + pack_depth)?;
         inventory_start = inventory(&liner, &films, &books, circ);
         iterations = 0;
+        twist_evaluations = 0;
         let mut z_old = model.crank.position(phi0);
         for k in 0..steps {
             let phi = phi0 + (k + 1) as f64 * model.step;
@@ -612,20 +641,19 @@ pub fn run_ring_pack(
                 h_min: f64::INFINITY,
                 ..RingTrace::default()
             }; 3];
-            let mut outs = [None; MAX_LANDS];
-            // Lands in the order they pass a liner point: the lowest first on the downstroke.
-            for step_f in 0..n_lands {
-                let f = if down { n_lands - 1 - step_f } else { step_f };
-                let i = lands[f].0;
-                let (pa, pb, pbh) = land_gas(&p, f);
-                let (top_old, bot_old) = edges(f, z_old);
-                let (top, bot) = edges(f, z);
-                let l_len = bot - top;
+            // Rings in the order they pass a liner point: the lowest first on the downstroke.
+            for step_r in 0..n_rings {
+                let i = if down { n_rings - 1 - step_r } else { step_r };
+                let ring = &model.rings[i];
+                let (f0, f1) = ring_lands[i];
+                let pass = |k: usize| if down { f1 - 1 - k } else { f0 + k };
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
                 // Inflow edge reads (and takes) the liner film it sweeps; the lowest land's downstroke
                 // inflow is the crankcase supply. The film solver turns a supply film into the flux |U| h
                 // with the step-end speed U, so the film passed is scaled by swept length / (|U| dt): the
                 // volume entering is then exactly the volume taken off the liner, also across a reversal.
+                // (A land's outflow is laid on the liner after the ring is solved: it is where the ring has
+                // just been, away from any land's inflow edge within one step.)
                 let passed = |h: f64, len: f64| {
                     let u_dt = v.abs() * dt;
                     if u_dt > 0.0 {
@@ -634,146 +662,189 @@ pub fn run_ring_pack(
                         0.0
                     }
                 };
-                let (supply_top, supply_bottom) = if down {
-                    let s = if f + 1 == n_lands {
-                        model.oil_ring_supply
-                    } else {
-                        let h = liner.read(bot_old, bot);
-                        liner.deposit(bot_old, bot, 0.0);
-                        Supply::Film(passed(h, (bot - bot_old).abs()))
-                    };
-                    (Supply::Film(0.0), s)
-                } else {
-                    let h = liner.read(top, top_old);
-                    liner.deposit(top, top_old, 0.0);
-                    (Supply::Film(passed(h, (top_old - top).abs())), Supply::Film(0.0))
-                };
-                let c = RingConditions {
-                    liner_speed: -v,
-                    p_above: pa,
-                    p_below: pb,
-                    p_behind: pbh,
-                    mu,
-                    supply_top,
-                    supply_bottom,
-                    // rotation about the ring's centre: the land's constant part goes into its offset
-                    tilt: tilt[i] - worn_slope(model.worn_liner.as_ref(), top, l_len),
-                    extra_load: 0.0,
-                };
-                let (o, it) = films[f]
-                    .step(
-                        &c,
-                        Some(dt),
-                        model.sigma,
-                        model.boundary_friction,
-                        flow,
-                        contact,
-                        &model.params,
-                    )
-                    .map_err(|e| RingPackError::Film {
-                        ring: model.rings[i].name.clone(),
-                        crank_angle_deg: phi.to_degrees(),
-                        cycle: cycles,
-                        source: e,
-                    })?;
-                iterations += it;
-                // Outflow edge lays what left the gap this step on the liner it uncovers (by volume: the
-                // film is outflow dt / swept length; a sliver at a reversal is merged by the liner record).
-                let (out, a, b) = if down {
-                    (-o.flux_left, top_old, top)
-                } else {
-                    (o.flux_right, bot, bot_old)
-                };
-                liner.add(a, b, out.max(0.0) * dt);
-                // Gas pressure can push oil into the gap at the trailing edge: it comes from the oil
-                // standing on the piston land behind the ring.
-                books.drawn += (-out).max(0.0) * circ * dt;
-                // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the
-                // piston on that side; what an inner edge scrapes goes to the relief and drains.
-                let scraped = o.scraped * circ * dt;
-                if f + 1 == n_lands && down {
-                    // from the crankcase splash; a negative flux is oil pushed back down to the sump
-                    let q = -o.flux_right * circ * dt;
-                    books.inflow += q.max(0.0);
-                    books.drained += (-q).max(0.0);
-                }
-                match (i, down, is_first(f), is_last(f)) {
-                    (0, false, true, _) => books.top_land += scraped,
-                    (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
-                    _ => books.drained += scraped,
-                }
-                // Wear: asperity pressure per face cell at the solved gap.
-                let l = lands[f].1;
-                let prof = l.profile.at_cells();
-                let dx = l.profile.length() / prof.len() as f64;
-                let xc = 0.5 * l.profile.length();
-                let off = films[f].solver().offset();
-                contact_p.clear();
-                contact_p.extend(
-                    prof.iter()
-                        .enumerate()
-                        .map(|(j, &h)| contact.pressure(off + h - c.tilt * ((j as f64 + 0.5) * dx - xc))),
-                );
-                ring_wear[f].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
-                liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
-                let r = &mut rt[i];
-                r.h_min = r.h_min.min(o.h_min);
-                r.friction += o.friction * circ;
-                r.power += o.power * circ;
-                r.load_hydro += o.load_hydro * circ;
-                r.load_asperity += o.load_asperity * circ;
-                r.iterations += it;
-                summary_work[i][0] += o.power * circ * dt;
-                summary_work[i][1] += o.friction_asperity * (-v) * circ * dt;
-                outs[f] = Some((o.load_hydro + o.load_asperity, o.load_centre, l.offset));
-            }
-            for (i, ring) in model.rings.iter().enumerate() {
-                let (pa, pb, pbh) = around(&p, i);
-                let friction = rt[i].friction;
-                // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
-                let forces = AxialForces {
-                    p_above: pa,
-                    p_below: pb,
-                    p_behind: pbh,
-                    piston_acceleration: accel,
-                    friction: -friction,
-                    gravity: model.gravity,
-                    mu_oil: model.lubricant.mu(ring.groove_temperature, 0.0),
-                    oil_film: GROOVE_OIL_FILM,
-                    extra: 0.0,
-                };
-                let (new_lift, reaction) = axial[i].step(&forces, dt);
-                lift[i] = new_lift;
-                // Face load and its centre over the ring's lands (from the ring's top edge).
-                let (mut w, mut m) = (0.0, 0.0);
-                for (f, _) in lands.iter().enumerate().filter(|(_, (r, _))| *r == i) {
-                    if let Some((load, centre, offset)) = outs[f] {
-                        let c = if centre.is_finite() {
-                            centre
+                for k in 0..f1 - f0 {
+                    let f = pass(k);
+                    let (pa, pb, pbh) = land_gas(&p, f);
+                    let (top_old, bot_old) = edges(f, z_old);
+                    let (top, bot) = edges(f, z);
+                    let (supply_top, supply_bottom) = if down {
+                        let s = if f + 1 == n_lands {
+                            model.oil_ring_supply
                         } else {
-                            0.5 * lands[f].1.profile.length()
+                            let h = liner.read(bot_old, bot);
+                            liner.deposit(bot_old, bot, 0.0);
+                            Supply::Film(passed(h, (bot - bot_old).abs()))
                         };
-                        w += load;
-                        m += load * (offset + c);
+                        (Supply::Film(0.0), s)
+                    } else {
+                        let h = liner.read(top, top_old);
+                        liner.deposit(top, top_old, 0.0);
+                        (Supply::Film(passed(h, (top_old - top).abs())), Supply::Film(0.0))
+                    };
+                    conds[f] = RingConditions {
+                        liner_speed: -v,
+                        p_above: pa,
+                        p_below: pb,
+                        p_behind: pbh,
+                        mu,
+                        supply_top,
+                        supply_bottom,
+                        // the ring's twist is added below; rotation about the ring's centre: the land's
+                        // constant part goes into its offset
+                        tilt: -worn_slope(model.worn_liner.as_ref(), top, bot - top),
+                        extra_load: 0.0,
+                    };
+                }
+                // The ring at a trial twist: its lands' films, then its axial step with their friction, then
+                // the twist the loads give (thesis 2.30). The twist is solved with the film, inside the step
+                // (the film's moment changes far faster with the twist than the section's, so a twist lagged
+                // by a step would flip between the flank and the film every step).
+                let (pa, pb, pbh) = around(&p, i);
+                let twisting = ring.twist != TwistModel::Off;
+                if twisting {
+                    for f in f0..f1 {
+                        film_start[f].clone_from(&films[f]);
                     }
                 }
-                tilt[i] = match ring.twist {
+                let axial_start = axial[i].clone();
+                let bound = ring.geometry.max_twist();
+                let mut search = TwistSearch::new(twist_slope[i], bound);
+                let mut xi = match ring.twist {
                     TwistModel::Off => 0.0,
-                    TwistModel::Static => {
-                        ring.geometry
-                            .twist(&TwistLoads {
-                                p_above: pa - pb,
-                                p_below: 0.0,
-                                p_behind: pbh - pb,
-                                face_load: w * circ,
-                                face_load_centre: if w > 0.0 { m / w } else { 0.5 * ring.height },
-                                friction: -friction,
-                                flank_reaction: reaction,
-                                extra_moment: 0.0,
-                            })
-                            .angle
+                    // (the last step's: extrapolating it jumps off the flat flank-held twist)
+                    TwistModel::Static => tilt[i],
+                };
+                let new_lift = loop {
+                    if twisting && search.evaluations() > 0 {
+                        for f in f0..f1 {
+                            films[f].clone_from(&film_start[f]);
+                        }
+                        axial[i].clone_from(&axial_start);
+                    }
+                    let mut friction = 0.0;
+                    let (mut w, mut m) = (0.0, 0.0);
+                    for k in 0..f1 - f0 {
+                        let f = pass(k);
+                        let c = RingConditions {
+                            tilt: conds[f].tilt + xi,
+                            ..conds[f]
+                        };
+                        let (o, it) = films[f]
+                            .step(
+                                &c,
+                                Some(dt),
+                                model.sigma,
+                                model.boundary_friction,
+                                flow,
+                                contact,
+                                &model.params,
+                            )
+                            .map_err(|e| RingPackError::Film {
+                                ring: ring.name.clone(),
+                                crank_angle_deg: phi.to_degrees(),
+                                cycle: cycles,
+                                source: e,
+                            })?;
+                        iterations += it;
+                        rt[i].iterations += it;
+                        friction += o.friction * circ;
+                        // face load and its moment about the ring's top edge over the ring's lands: film and
+                        // asperity loads each at their own centre
+                        let off = lands[f].1.offset;
+                        let moment = |load: f64, centre: f64| if load != 0.0 { load * (off + centre) } else { 0.0 };
+                        w += o.load_hydro + o.load_asperity;
+                        m += moment(o.load_hydro, o.load_centre) + moment(o.load_asperity, o.asperity_centre);
+                        solved[f] = (o, c);
+                    }
+                    // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
+                    let forces = AxialForces {
+                        p_above: pa,
+                        p_below: pb,
+                        p_behind: pbh,
+                        piston_acceleration: accel,
+                        friction: -friction,
+                        gravity: model.gravity,
+                        mu_oil: model.lubricant.mu(ring.groove_temperature, 0.0),
+                        oil_film: GROOVE_OIL_FILM,
+                        extra: 0.0,
+                    };
+                    let (new_lift, reaction) = axial[i].step(&forces, dt);
+                    if ring.twist == TwistModel::Off {
+                        break new_lift;
+                    }
+                    let balance = ring.geometry.twist(&TwistLoads {
+                        p_above: pa - pb,
+                        p_below: 0.0,
+                        p_behind: pbh - pb,
+                        face_load: w * circ,
+                        face_load_centre: if w != 0.0 { m / w } else { 0.5 * ring.height },
+                        friction: -friction,
+                        flank_reaction: reaction,
+                        extra_moment: 0.0,
+                    });
+                    match search.next(xi, xi - balance.angle) {
+                        Some(x) => xi = x,
+                        None => break new_lift,
                     }
                 };
+                twist_slope[i] = search.slope();
+                twist_evaluations += search.evaluations().max(1);
+                lift[i] = new_lift;
+                tilt[i] = xi;
+                // The accepted films: outflow on the liner, oil books, wear, the ring's trace.
+                for k in 0..f1 - f0 {
+                    let f = pass(k);
+                    let (o, c) = solved[f];
+                    let (top_old, bot_old) = edges(f, z_old);
+                    let (top, bot) = edges(f, z);
+                    // Outflow edge lays what left the gap this step on the liner it uncovers (by volume: the
+                    // film is outflow dt / swept length; a sliver at a reversal is merged by the liner record).
+                    let (out, a, b) = if down {
+                        (-o.flux_left, top_old, top)
+                    } else {
+                        (o.flux_right, bot, bot_old)
+                    };
+                    liner.add(a, b, out.max(0.0) * dt);
+                    // Gas pressure can push oil into the gap at the trailing edge: it comes from the oil
+                    // standing on the piston land behind the ring.
+                    books.drawn += (-out).max(0.0) * circ * dt;
+                    // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the
+                    // piston on that side; what an inner edge scrapes goes to the relief and drains.
+                    let scraped = o.scraped * circ * dt;
+                    if f + 1 == n_lands && down {
+                        // from the crankcase splash; a negative flux is oil pushed back down to the sump
+                        let q = -o.flux_right * circ * dt;
+                        books.inflow += q.max(0.0);
+                        books.drained += (-q).max(0.0);
+                    }
+                    match (i, down, is_first(f), is_last(f)) {
+                        (0, false, true, _) => books.top_land += scraped,
+                        (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
+                        _ => books.drained += scraped,
+                    }
+                    // Wear: asperity pressure per face cell at the solved gap.
+                    let l = lands[f].1;
+                    let prof = l.profile.at_cells();
+                    let dx = l.profile.length() / prof.len() as f64;
+                    let xc = 0.5 * l.profile.length();
+                    let off = films[f].solver().offset();
+                    contact_p.clear();
+                    contact_p.extend(
+                        prof.iter()
+                            .enumerate()
+                            .map(|(j, &h)| contact.pressure(off + h - c.tilt * ((j as f64 + 0.5) * dx - xc))),
+                    );
+                    ring_wear[f].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
+                    liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
+                    let r = &mut rt[i];
+                    r.h_min = r.h_min.min(o.h_min);
+                    r.friction += o.friction * circ;
+                    r.power += o.power * circ;
+                    r.load_hydro += o.load_hydro * circ;
+                    r.load_asperity += o.load_asperity * circ;
+                    summary_work[i][0] += o.power * circ * dt;
+                    summary_work[i][1] += o.friction_asperity * (-v) * circ * dt;
+                }
                 let r = &mut rt[i];
                 r.lift = lift[i];
                 r.twist = tilt[i];
@@ -933,6 +1004,7 @@ pub fn run_ring_pack(
         oil_balance,
         oil_in: books.inflow * rho_ref,
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
+        mean_twist_evaluations: twist_evaluations as f64 / (n_rings as f64 * steps as f64),
         trace,
     })
 }

@@ -369,3 +369,89 @@ fn a_ring_whose_radial_load_turns_inward_collapses_and_returns() {
     let (h_back, h_ref) = (steady(&mut ring), steady(&mut reference));
     assert!((h_back - h_ref).abs() <= 0.01 * h_ref, "{h_back} vs {h_ref}");
 }
+
+/// The twist solved with the film (issue 5, thesis 2.30–2.31): a stiffer section twists less and the pack
+/// converges on the square-faced run as K_ξ → ∞. With every ring's K_ξ 10x and 100x its own (the top ring's
+/// is ~226 N m/rad) the twist falls tenfold per decade of K (ξ ≈ M/K once the film's moment is set by the
+/// load) and the pack's friction work approaches the twist-off run's (measured: 1.1e-4 -> 1.1e-5 rad,
+/// 3.1e-4 -> 6.0e-5 relative); the trial twists of each step are solved from the same start (the search
+/// restores the films), so the runs differ only by the twist.
+#[test]
+fn a_stiff_section_twists_less_and_converges_on_the_square_face() {
+    use topo::physics::ring_pack::TwistModel;
+    let cfg = config();
+    let mut off = model(&cfg, 5, 0.5, 40);
+    off.max_cycles = 1;
+    off.rings.iter_mut().for_each(|r| r.twist = TwistModel::Off);
+    let stiff = |factor: f64| {
+        let mut m = off.clone();
+        for r in &mut m.rings {
+            r.twist = TwistModel::Static;
+            r.geometry.pre_twist = 0.0;
+            r.geometry.twist_stiffness_override = Some(factor * r.geometry.twist_stiffness());
+        }
+        m
+    };
+    let base = run(&cfg, &off, 5);
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    let work = |r: &RingPackResult| r.rings.iter().map(|x| x.friction_work).sum::<f64>();
+    for factor in [10.0, 100.0] {
+        let r = run(&cfg, &stiff(factor), 5);
+        let twist = r
+            .trace
+            .iter()
+            .flat_map(|t| t.rings.iter().map(|x| x.twist.abs()))
+            .fold(0.0, f64::max);
+        let diff = crate::common::rel(work(&r), work(&base));
+        println!("K x {factor}: |twist| <= {twist:.3e} rad, pack friction work {diff:.2e} from the square face");
+        assert!(twist > 0.0, "the twist must be exercised");
+        assert!(twist < 0.3 * last.0, "twist {twist:e} after {:e}", last.0);
+        assert!(diff < 0.5 * last.1, "difference {diff:e} after {:e}", last.1);
+        last = (twist, diff);
+    }
+}
+
+/// The twist on the default engine at all 8 load points (2 cycles each): every run finishes, the twist stays
+/// within the groove's geometric limit c/w, and near firing TDC the top ring, pressed on its lower flank by
+/// the firing pressure, lies flat (the flank takes the face moment: ξ = 0 exactly, thesis 2.30 with the flank
+/// rule) while it twists elsewhere in the cycle.
+#[test]
+fn twist_on_runs_the_load_map_and_the_fired_top_ring_lies_flat() {
+    use topo::physics::ring_pack::TwistModel;
+    let cfg = config();
+    for lp in 1..=8 {
+        let mut m = model(&cfg, lp, 0.5, 40);
+        m.max_cycles = 2;
+        m.rings.iter_mut().for_each(|r| r.twist = TwistModel::Static);
+        let r = run(&cfg, &m, lp);
+        for (i, ring) in m.rings.iter().enumerate() {
+            let lim = ring.geometry.max_twist();
+            let worst = r.trace.iter().map(|t| t.rings[i].twist.abs()).fold(0.0, f64::max);
+            assert!(
+                worst <= lim * (1.0 + 1e-12),
+                "lp {lp} {}: twist {worst:e} > {lim:e}",
+                ring.name
+            );
+        }
+        let peak = r
+            .trace
+            .iter()
+            .max_by(|a, b| a.p_cylinder.total_cmp(&b.p_cylinder))
+            .unwrap();
+        let near_peak = r
+            .trace
+            .iter()
+            .filter(|t| (t.crank_angle_deg - peak.crank_angle_deg).abs() <= 10.0)
+            .map(|t| t.rings[0].twist.abs())
+            .fold(0.0, f64::max);
+        let anywhere = r.trace.iter().map(|t| t.rings[0].twist.abs()).fold(0.0, f64::max);
+        println!(
+            "lp {lp}: top ring |twist| {near_peak:.2e} within 10 deg of the {:.0} bar peak, up to {anywhere:.2e} rad",
+            peak.p_cylinder * 1e-5
+        );
+        if cfg.load_map[lp - 1].load >= 1.0 {
+            assert!(near_peak <= 1e-6, "lp {lp}: fired top ring twists {near_peak:e}");
+        }
+        assert!(anywhere > 1e-5, "lp {lp}: the top ring never twists");
+    }
+}

@@ -118,7 +118,7 @@ pub enum ReynoldsError {
 }
 
 /// Gap profile on the finite-volume grid: values at cell centres and one-sided limits at faces, metres.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct GapProfile {
     length: f64,
     cell: Vec<f64>,
@@ -313,7 +313,8 @@ pub struct FilmInput<'a> {
 pub struct FilmOutputs {
     /// Hydrodynamic load int (p - p_cav) dx, N/m (relative to the cavitation pressure of the right part).
     pub load_hydro: f64,
-    /// Centre of the hydrodynamic load from the left edge, m (NaN if the load is zero).
+    /// Centre of the hydrodynamic load from the left edge, m: its moment over the load, NaN if the load is
+    /// zero (outside the face when the load relative to p_cav is small or negative).
     pub load_centre: f64,
     /// Asperity load int p_a dx, N/m.
     pub load_asperity: f64,
@@ -346,7 +347,7 @@ pub struct FilmOutputs {
 }
 
 /// Reused buffers: sized once at construction, no allocation in a solve.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 struct Workspace {
     g: Vec<f64>,    // face conductance G_j, m²/(Pa s)
     a: Vec<f64>,    // face Couette coefficient A_j, m²/s
@@ -609,7 +610,7 @@ impl<'t, 'a> SideCtx<'t, 'a> {
 }
 
 /// The film solver for one ring face: state (p, theta, offset) plus the workspace. See the module doc.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct FilmSolver {
     profile: GapProfile,
     n: usize,
@@ -1624,7 +1625,9 @@ impl FilmSolver {
         hmin = self.offset + self.rel_min();
         o.h_min = hmin;
         o.p_max += inp.p_cav;
-        o.load_centre = if o.load_hydro > 0.0 {
+        // (the load relative to p_cav may be negative where the gas above is below it: the centre is then
+        // the moment's lever all the same, outside the face)
+        o.load_centre = if o.load_hydro != 0.0 {
             moment / o.load_hydro
         } else {
             f64::NAN
@@ -1683,6 +1686,71 @@ impl FilmSolver {
             + self.q_offset
     }
 }
+
+crate::physics::clone_by_fields!(Workspace {
+    g,
+    a,
+    dg,
+    da,
+    c,
+    dc,
+    hc,
+    pc,
+    dpc,
+    flux,
+    res,
+    fb,
+    ca,
+    ct,
+    sa,
+    st,
+    lo,
+    di,
+    up,
+    rhs,
+    col,
+    cp,
+    cq,
+    dp,
+    dth,
+    p_save,
+    th_save,
+    cbar,
+    wt,
+    split_dl,
+    split_dr,
+    p_start,
+    th_start
+});
+crate::physics::clone_by_fields!(FilmSolver {
+    profile,
+    n,
+    dx,
+    offset,
+    tilt,
+    offset_start,
+    p,
+    theta,
+    content_old,
+    content_old2,
+    q_offset,
+    min_mode,
+    history,
+    p_scale,
+    f_scale,
+    w_scale,
+    cell_key,
+    slope_key,
+    geom,
+    pc_cut,
+    ws
+});
+crate::physics::clone_by_fields!(GapProfile {
+    length,
+    cell,
+    face_l,
+    face_r
+});
 
 #[cfg(test)]
 mod tests {

@@ -190,7 +190,7 @@ impl LoadPoint {
 pub struct Effects {
     /// Axial ring dynamics in the groove (lift, flutter).
     pub ring_lift: bool,
-    /// Static twist acting on the film.
+    /// Static twist solved with the face film every step (default false: it costs 1.3–2x the CPU time).
     pub twist: bool,
     /// End gaps from thermal expansion.
     pub end_gap_thermal: bool,
@@ -579,7 +579,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
         effects: Effects {
             ring_lift: e.flag_or("ring_lift", true)?,
-            twist: e.flag_or("twist", true)?,
+            twist: e.flag_or("twist", false)?,
             end_gap_thermal: e.flag_or("end_gap_thermal", true)?,
             ring_temperature_z: e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 2.0)?,
             liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
