@@ -48,7 +48,7 @@ fn main() {
     let r = run_ring_pack(&model, cyl.as_ref(), &Smooth, &contact).expect("run");
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);
     println!(
-        "load point {lp_index} ({:.0} rpm, {:.0} %): {} cycles ({}), change {:.2e}; {:.3} s CPU/cycle ({:.3} s wall/cycle); {:.2} Newton its per land step, {:.2} film solves per ring step",
+        "load point {lp_index} ({:.0} rpm, {:.0} %): {} cycles ({}), change {:.2e}; {:.3} s CPU/cycle ({:.3} s wall/cycle); {:.2} Newton its per land step, {:.2} film solves per ring step, {} unbalanced twist steps",
         lp.rpm(),
         lp.load * 100.0,
         r.cycles,
@@ -57,18 +57,22 @@ fn main() {
         cpu / r.cycles as f64,
         wall / r.cycles as f64,
         r.mean_iterations,
-        r.mean_twist_evaluations
+        r.mean_twist_evaluations,
+        r.twist_unbalanced_steps
     );
-    for ring in &r.rings {
+    for (i, ring) in r.rings.iter().enumerate() {
+        let its = r.trace.iter().map(|t| t.rings[i].iterations as f64).sum::<f64>() / r.trace.len() as f64;
+        let twist = r.trace.iter().map(|t| t.rings[i].twist.abs()).fold(0.0, f64::max);
         println!(
-            "  {:>6}: h_min {:.3} um, FMEP {:.4} bar, power {:.1} W, asperity share {:.2}, wear {:.2e} um/h, max lift {:.2}",
+            "  {:>6}: h_min {:.3} um, FMEP {:.4} bar, power {:.1} W, asperity share {:.2}, wear {:.2e} um/h, max lift {:.2}, |twist| <= {:.3} mrad, {its:.2} Newton its per step",
             ring.name,
             ring.h_min * 1e6,
             ring.fmep * 1e-5,
             ring.mean_power,
             ring.asperity_share,
             ring.wear_rate * 3.6e9,
-            ring.max_lift
+            ring.max_lift,
+            twist * 1e3
         );
     }
     println!(

@@ -434,6 +434,52 @@ impl RingFilm {
         contact: &dyn ContactCurve,
         params: &ReynoldsParams,
     ) -> Result<(FilmOutputs, usize, usize), ReynoldsError> {
+        self.step_inner(c, dt, sigma, boundary_friction, flow, contact, params, None)
+    }
+
+    /// As [`RingFilm::step`] (transient), with the Newton iteration started from `guess`'s solution instead
+    /// of the extrapolation of the last steps: for a repeat of the same step at slightly different
+    /// conditions (the twist search's next trial, started from the last trial's film).
+    ///
+    /// # Errors
+    /// The film solver's error.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_near(
+        &mut self,
+        c: &RingConditions,
+        dt: f64,
+        sigma: f64,
+        boundary_friction: f64,
+        flow: &dyn FlowFactors,
+        contact: &dyn ContactCurve,
+        params: &ReynoldsParams,
+        guess: &RingFilm,
+    ) -> Result<(FilmOutputs, usize), ReynoldsError> {
+        self.step_inner(
+            c,
+            Some(dt),
+            sigma,
+            boundary_friction,
+            flow,
+            contact,
+            params,
+            Some(guess),
+        )
+        .map(|(o, it, _)| (o, it))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step_inner(
+        &mut self,
+        c: &RingConditions,
+        dt: Option<f64>,
+        sigma: f64,
+        boundary_friction: f64,
+        flow: &dyn FlowFactors,
+        contact: &dyn ContactCurve,
+        params: &ReynoldsParams,
+        guess: Option<&RingFilm>,
+    ) -> Result<(FilmOutputs, usize, usize), ReynoldsError> {
         self.solver.set_tilt(c.tilt);
         let inp = self.input(c, dt, sigma, boundary_friction, flow, contact);
         let Some(dt_full) = dt else {
@@ -469,7 +515,10 @@ impl RingFilm {
         let off0 = self.solver.offset();
         self.p_cur.copy_from_slice(self.solver.pressure());
         self.th_cur.copy_from_slice(self.solver.theta());
-        if self.n_last == 2 && PREDICT {
+        if let Some(g) = guess.filter(|g| !g.collapsed && g.solver.cells() == self.solver.cells()) {
+            self.solver.set_offset(g.solver.offset());
+            self.solver.set_state(g.solver.pressure(), g.solver.theta());
+        } else if self.n_last == 2 && PREDICT {
             let guess = 2.0 * self.last_offsets[1] - self.last_offsets[0];
             // never predict more than halving the film (the Newton step limits do the rest)
             self.solver.set_offset(guess.max(0.5 * off0));

@@ -682,6 +682,10 @@ pub struct TwistSearch {
     /// Side (r < 0) of the last trial and how many trials before it fell on the same side.
     last_side: Option<bool>,
     same_side: usize,
+    /// The last trial whose film failed, and how many did.
+    failed_at: Option<f64>,
+    failures: usize,
+    bracket_closed: bool,
 }
 
 impl TwistSearch {
@@ -699,6 +703,9 @@ impl TwistSearch {
             finishing: false,
             last_side: None,
             same_side: 0,
+            failed_at: None,
+            failures: 0,
+            bracket_closed: false,
         }
     }
 
@@ -755,8 +762,15 @@ impl TwistSearch {
         }
         self.last_side = Some(side);
         let mut x = (xi - r / self.slope).clamp(-self.bound, self.bound);
+        // never at or past a twist whose film failed: halfway to it
+        if let Some(xf) = self.failed_at {
+            if (x - xi) * (xf - xi) > 0.0 && (x - xi).abs() >= 0.5 * (xf - xi).abs() {
+                x = 0.5 * (xi + xf);
+            }
+        }
         if let (Some((xl, rl)), Some((xh, rh))) = (self.lo, self.hi) {
             if xh - xl <= TWIST_TOLERANCE {
+                self.bracket_closed = true;
                 return self.finish(xi);
             }
             // the secant step while it stays inside and the bracket shrinks from both sides; false position
@@ -772,6 +786,35 @@ impl TwistSearch {
             return self.finish(xi);
         }
         Some(x)
+    }
+
+    /// Record that the film could not be solved at the trial `xi` (rad). Returns the next trial: halfway back
+    /// to the best trial so far (to 0, the square face, before any trial succeeded), or None when the trials
+    /// are used up or there is nowhere to go back to. Later trials stay short of `xi`.
+    pub fn failed(&mut self, xi: f64) -> Option<f64> {
+        self.evaluations += 1;
+        self.failures += 1;
+        self.failed_at = Some(xi);
+        let anchor = if self.best.1.is_finite() { self.best.0 } else { 0.0 };
+        if self.finishing || self.evaluations >= MAX_TWIST_EVALUATIONS || (xi - anchor).abs() <= TWIST_TOLERANCE {
+            if self.best.1.is_finite() && self.best.0 != xi && !self.finishing {
+                self.finishing = true;
+                return Some(self.best.0);
+            }
+            return None;
+        }
+        Some(0.5 * (xi + anchor))
+    }
+
+    /// Trials whose film failed.
+    pub fn failures(&self) -> usize {
+        self.failures
+    }
+
+    /// Whether the accepted twist balances the face moment (|r| ≤ [`TWIST_TOLERANCE`] or the bracket closed),
+    /// rather than being the best of the trials allowed.
+    pub fn balanced(&self) -> bool {
+        self.best.1 <= TWIST_TOLERANCE || self.bracket_closed
     }
 
     fn finish(&mut self, xi: f64) -> Option<f64> {

@@ -389,6 +389,9 @@ pub struct RingPackResult {
     pub mean_iterations: f64,
     /// Film solves per ring step of the last cycle (1 without twist; the twist search's trials with it).
     pub mean_twist_evaluations: f64,
+    /// Ring steps of the last cycle whose twist search ended on its best trial without balancing the face
+    /// moment (trials used up, or the film failed on the twisted face beyond it).
+    pub twist_unbalanced_steps: usize,
 }
 
 /// Oil inventories of the pack, m³ (per whole bore).
@@ -502,6 +505,8 @@ pub fn run_ring_pack(
         .collect();
     // The films at the start of a step, restored before each further trial of the twist search.
     let mut film_start = films.clone();
+    // The last trial's films: the Newton start of the next trial.
+    let mut film_trial = films.clone();
     let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
     let mut lift = [0.0f64; 3];
     let mut tilt = [0.0f64; 3];
@@ -599,6 +604,7 @@ pub fn run_ring_pack(
     let mut inventory_start = 0.0;
     let mut iterations = 0usize;
     let mut twist_evaluations = 0usize;
+    let mut twist_unbalanced = 0usize;
     let mut contact_p: Vec<f64> = Vec::new();
     let mut extrapolation = LinerExtrapolation::default();
     let mut jumped = false;
@@ -627,6 +633,7 @@ pub fn run_ring_pack(
         inventory_start = inventory(&liner, &films, &books, circ);
         iterations = 0;
         twist_evaluations = 0;
+        twist_unbalanced = 0;
         let mut z_old = model.crank.position(phi0);
         for k in 0..steps {
             let phi = phi0 + (k + 1) as f64 * model.step;
@@ -714,37 +721,43 @@ pub fn run_ring_pack(
                     // (the last step's: extrapolating it jumps off the flat flank-held twist)
                     TwistModel::Static => tilt[i],
                 };
+                // whether the last trial's film was solved, and whether `film_trial` holds a solved trial
+                let (mut last_ok, mut have_guess) = (false, false);
                 let new_lift = loop {
-                    if twisting && search.evaluations() > 0 {
+                    // a further trial: from the step's start again, its Newton started from a solved trial's film
+                    let retrial = twisting && search.evaluations() > 0;
+                    if retrial {
                         for f in f0..f1 {
+                            if last_ok {
+                                std::mem::swap(&mut film_trial[f], &mut films[f]);
+                            }
                             films[f].clone_from(&film_start[f]);
                         }
+                        have_guess |= last_ok;
                         axial[i].clone_from(&axial_start);
                     }
                     let mut friction = 0.0;
                     let (mut w, mut m) = (0.0, 0.0);
+                    let mut failure = None;
                     for k in 0..f1 - f0 {
                         let f = pass(k);
                         let c = RingConditions {
                             tilt: conds[f].tilt + xi,
                             ..conds[f]
                         };
-                        let (o, it) = films[f]
-                            .step(
-                                &c,
-                                Some(dt),
-                                model.sigma,
-                                model.boundary_friction,
-                                flow,
-                                contact,
-                                &model.params,
-                            )
-                            .map_err(|e| RingPackError::Film {
-                                ring: ring.name.clone(),
-                                crank_angle_deg: phi.to_degrees(),
-                                cycle: cycles,
-                                source: e,
-                            })?;
+                        let (sigma, bf, params) = (model.sigma, model.boundary_friction, &model.params);
+                        let solved_film = if retrial && have_guess {
+                            films[f].step_near(&c, dt, sigma, bf, flow, contact, params, &film_trial[f])
+                        } else {
+                            films[f].step(&c, Some(dt), sigma, bf, flow, contact, params)
+                        };
+                        let (o, it) = match solved_film {
+                            Ok(r) => r,
+                            Err(e) => {
+                                failure = Some(e);
+                                break;
+                            }
+                        };
                         iterations += it;
                         rt[i].iterations += it;
                         friction += o.friction * circ;
@@ -755,6 +768,24 @@ pub fn run_ring_pack(
                         w += o.load_hydro + o.load_asperity;
                         m += moment(o.load_hydro, o.load_centre) + moment(o.load_asperity, o.asperity_centre);
                         solved[f] = (o, c);
+                    }
+                    last_ok = failure.is_none();
+                    if let Some(e) = failure {
+                        // a twisted face the film cannot carry: the search backs off toward a solved twist
+                        match twisting.then(|| search.failed(xi)).flatten() {
+                            Some(x) => {
+                                xi = x;
+                                continue;
+                            }
+                            None => {
+                                return Err(RingPackError::Film {
+                                    ring: ring.name.clone(),
+                                    crank_angle_deg: phi.to_degrees(),
+                                    cycle: cycles,
+                                    source: e,
+                                })
+                            }
+                        }
                     }
                     // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
                     let forces = AxialForces {
@@ -789,6 +820,7 @@ pub fn run_ring_pack(
                 };
                 twist_slope[i] = search.slope();
                 twist_evaluations += search.evaluations().max(1);
+                twist_unbalanced += usize::from(twisting && !search.balanced());
                 lift[i] = new_lift;
                 tilt[i] = xi;
                 // The accepted films: outflow on the liner, oil books, wear, the ring's trace.
@@ -1005,6 +1037,7 @@ pub fn run_ring_pack(
         oil_in: books.inflow * rho_ref,
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         mean_twist_evaluations: twist_evaluations as f64 / (n_rings as f64 * steps as f64),
+        twist_unbalanced_steps: twist_unbalanced,
         trace,
     })
 }
