@@ -1304,4 +1304,36 @@ mod tests {
         let (x, _) = search(|xi: f64| xi - 0.05, 0.0, 1.0, 0.02);
         assert_eq!(x, 0.02);
     }
+
+    /// A film that cannot be solved beyond ξ = 1 mrad (None): the search backs off from a failed trial,
+    /// finds a root short of the failure, and ends unbalanced on its best trial when the root lies beyond.
+    #[test]
+    fn twist_search_backs_off_from_a_failed_film() {
+        let run = |root: f64, x0: f64| {
+            let r = |xi: f64| (xi <= 1e-3).then(|| 50.0 * (xi - root));
+            let mut s = TwistSearch::new(1.0, 0.02);
+            let mut x = x0;
+            loop {
+                let next = match r(x) {
+                    Some(v) => s.next(x, v),
+                    None => s.failed(x),
+                };
+                match next {
+                    Some(n) => x = n,
+                    None => break,
+                }
+            }
+            assert!(x <= 1e-3, "accepted a failed twist {x}");
+            (x, s.balanced(), s.failures())
+        };
+        // first trial fails; the root at 0.5 mrad is then found from the square face
+        let (x, balanced, failures) = run(5e-4, 3e-3);
+        assert!(
+            (x - 5e-4).abs() <= TWIST_TOLERANCE && balanced && failures >= 1,
+            "{x} {balanced} {failures}"
+        );
+        // the root at 2 mrad is out of the film's reach: the best trial stands, flagged unbalanced
+        let (x, balanced, _) = run(2e-3, 0.0);
+        assert!(!balanced && x > 5e-4, "{x} {balanced}");
+    }
 }
