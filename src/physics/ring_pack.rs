@@ -444,6 +444,26 @@ pub fn run_ring_pack(
     let evap_flux: Vec<f64> = (0..evap_cells)
         .map(|k| model.evaporation.flux(liner_t((k as f64 + 0.5) * liner.dz())))
         .collect();
+    // Exposure time (s) of each liner cell above the crown not yet evaporated, weighted by the cell's
+    // exposed fraction; `evaporate` takes the oil off cells [lo, hi] (2.22 flux × exposure / ρ, m² per
+    // circumference, never below zero film) and returns the volume removed.
+    let mut exposure = vec![0.0f64; evap_cells];
+    // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
+    let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
+    let evaporate = |liner: &mut LinerFilm, exposure: &mut [f64], lo: f64, hi: f64| -> f64 {
+        let dz = liner.dz();
+        let k0 = (lo / dz).floor().max(0.0) as usize;
+        let k1 = ((hi / dz).ceil() as usize).min(exposure.len());
+        let mut removed = 0.0;
+        for k in k0..k1 {
+            if exposure[k] > 0.0 {
+                let want = evap_flux[k] * exposure[k] / rho_ref * dz;
+                removed += liner.remove(k as f64 * dz, (k + 1) as f64 * dz, want);
+                exposure[k] = 0.0;
+            }
+        }
+        removed
+    };
     let t_liner_ring = |i: usize, z: f64| liner_t(z + model.rings[i].position + 0.5 * model.rings[i].height);
     // Every land of every ring, with the ring it belongs to, in pack order (top to bottom).
     let lands: Vec<(usize, &Land)> = model
@@ -533,8 +553,6 @@ pub fn run_ring_pack(
     };
     let mut conds = vec![no_conditions; n_lands];
     let mut solved = vec![(FilmOutputs::default(), no_conditions); n_lands];
-    // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
-    let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
 
     // Gas pressures around ring i from the network's chamber pressures.
     let around = |p: &[f64; 8], i: usize| -> (f64, f64, f64) {
@@ -885,20 +903,24 @@ pub fn run_ring_pack(
                 r.p_behind = pbh;
             }
             liner_wear.advance(dt);
-            // Oil consumption: evaporation from the liner above the crown (exposed to the combustion gas).
+            // Oil consumption: evaporation from the liner above the crown (exposed to the combustion gas),
+            // booked as exposure time per liner cell and taken off when the crown covers the cell again (or at
+            // the end of the cycle): nothing else touches the liner above the crown, so this removes what a
+            // removal every step would, at the cost of the cells covered instead of every exposed cell.
             let rho_top = rho_ref;
             let (a, b) = (s_top_tdc, z);
             if b > a {
-                let k0 = (a / liner.dz()).floor() as usize;
-                let k1 = ((b / liner.dz()).ceil() as usize).min(evap_flux.len());
-                for (k, &flux) in evap_flux.iter().enumerate().take(k1).skip(k0) {
-                    let lo = (k as f64 * liner.dz()).max(a);
-                    let hi = ((k + 1) as f64 * liner.dz()).min(b);
-                    if hi > lo {
-                        let want = flux * dt / rho_top * (hi - lo); // m² per circumference
-                        books.evaporated += liner.remove(lo, hi, want) * circ;
-                    }
+                let dz = liner.dz();
+                let k0 = (a / dz).floor() as usize;
+                let k1 = ((b / dz).ceil() as usize).min(exposure.len());
+                for (k, e) in exposure.iter_mut().enumerate().take(k1).skip(k0) {
+                    let lo = (k as f64 * dz).max(a);
+                    let hi = ((k + 1) as f64 * dz).min(b);
+                    *e += dt * (hi - lo).max(0.0) / dz;
                 }
+            }
+            if z < z_old {
+                books.evaporated += evaporate(&mut liner, &mut exposure, z, z_old) * circ;
             }
             // Throw-off of the oil the top ring pushed onto the top land (2.23).
             let thrown = throw_off.step(books.top_land * rho_top - throw_off.accumulated(), accel, rho_top, dt);
@@ -939,6 +961,8 @@ pub fn run_ring_pack(
             });
             z_old = z;
         }
+        let whole = liner.length();
+        books.evaporated += evaporate(&mut liner, &mut exposure, 0.0, whole) * circ;
         // Periodicity on the cycle figures the tables report: each ring's friction work and smallest
         // film, and the blow-by (a step-by-step film comparison never settles where rings flutter).
         let hm: Vec<f64> = (0..3)
