@@ -10,6 +10,9 @@ pub struct Pchip {
     x: Vec<f64>,
     y: Vec<f64>,
     d: Vec<f64>,
+    /// (n − 1) / (x_last − x_0): the interval of t if the nodes were uniform, the start of the search
+    /// (the flow-factor levels are uniform or nearly, so the search is a step or two instead of a bisection)
+    inv_mean_step: f64,
 }
 
 impl Pchip {
@@ -58,17 +61,15 @@ impl Pchip {
             d[0] = end(h[0], h[1], del[0], del[1]);
             d[n - 1] = end(h[n - 2], h[n - 3], del[n - 2], del[n - 3]);
         }
-        Ok(Self { x, y, d })
+        let inv_mean_step = (n - 1) as f64 / (x[n - 1] - x[0]);
+        Ok(Self { x, y, d, inv_mean_step })
     }
 
     /// Value and derivative at `t`, clamped to the node range.
     pub fn eval_with_slope(&self, t: f64) -> (f64, f64) {
         let n = self.x.len();
         let t = t.clamp(self.x[0], self.x[n - 1]);
-        let k = match self.x.partition_point(|&v| v <= t) {
-            0 => 0,
-            p => (p - 1).min(n - 2),
-        };
+        let k = self.interval(t);
         let h = self.x[k + 1] - self.x[k];
         let s = (t - self.x[k]) / h;
         let (y0, y1, d0, d1) = (self.y[k], self.y[k + 1], self.d[k] * h, self.d[k + 1] * h);
@@ -82,6 +83,19 @@ impl Pchip {
             + (3.0 * s2 - 2.0 * s) * d1)
             / h;
         (v, dv)
+    }
+
+    /// The interval k with x_k <= t < x_{k+1} of a `t` within the nodes (k = n − 2 at the last node).
+    fn interval(&self, t: f64) -> usize {
+        let n = self.x.len();
+        let mut k = (((t - self.x[0]) * self.inv_mean_step) as usize).min(n - 2);
+        while k > 0 && self.x[k] > t {
+            k -= 1;
+        }
+        while k + 2 < n && self.x[k + 1] <= t {
+            k += 1;
+        }
+        k
     }
 
     /// Value at `t` (clamped to the node range).
@@ -105,6 +119,10 @@ struct Column {
     tail: f64,
     /// whether below the table the factor goes to 0 at the percolation node (else held constant)
     to_zero: bool,
+    /// the interpolant at the first and the last node (the extensions start from them: most of a ring
+    /// face's gap lies above the table, so they are read on every film solve)
+    at_lo: f64,
+    at_hi: f64,
 }
 
 impl Column {
@@ -129,24 +147,27 @@ impl Column {
         } else {
             hi
         };
+        let (lo, _) = p.range();
+        let at_lo = p.eval(lo);
         Ok(Self {
             p,
             limit,
             tail,
             to_zero,
+            at_lo,
+            at_hi: v,
         })
     }
 
     fn eval(&self, h: f64) -> f64 {
         let (lo, hi) = self.p.range();
         if h > hi {
-            let v = self.p.eval(hi);
-            self.limit + (v - self.limit) * (-(h - hi) / self.tail).exp()
+            self.limit + (self.at_hi - self.limit) * (-(h - hi) / self.tail).exp()
         } else if h < lo {
             if self.to_zero {
                 0.0
             } else {
-                self.p.eval(lo)
+                self.at_lo
             }
         } else {
             self.p.eval(h)
@@ -240,5 +261,38 @@ impl FlowFactors for FlowFactorTable {
     }
     fn phi_fp(&self, h: f64) -> f64 {
         self.cols[5].eval(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The guessed-and-stepped interval search equals a bisection (largest k with x_k <= t, at most n − 2)
+    /// on uniform, nearly uniform and badly non-uniform nodes, at the nodes themselves, between them and at
+    /// the ends.
+    #[test]
+    fn interval_search_matches_bisection() {
+        let grids: [Vec<f64>; 4] = [
+            (0..15).map(|k| 0.5 + k as f64 * 5.5 / 14.0).collect(),
+            vec![0.0, 0.5, 0.8929, 1.2857, 1.6786, 2.0714, 6.0],
+            vec![0.0, 0.01, 0.5, 0.51, 3.0, 10.0],
+            vec![1.0, 2.0],
+        ];
+        for x in grids {
+            let n = x.len();
+            let y: Vec<f64> = x.iter().map(|v| v * v).collect();
+            let p = Pchip::new(x.clone(), y).unwrap();
+            let mut ts: Vec<f64> = x.clone();
+            ts.extend(
+                x.windows(2)
+                    .flat_map(|w| [0.5 * (w[0] + w[1]), w[0] + 1e-12, w[1] - 1e-12]),
+            );
+            for t in ts {
+                let t = t.clamp(x[0], x[n - 1]);
+                let expect = x.partition_point(|&v| v <= t).saturating_sub(1).min(n - 2);
+                assert_eq!(p.interval(t), expect, "t = {t} on {x:?}");
+            }
+        }
     }
 }
