@@ -427,25 +427,31 @@ fn step_balance(before: f64, s: &FilmSolver, dt: f64, floor: f64) -> f64 {
     (dc - net).abs() / dc.abs().max(net.abs()).max(floor)
 }
 
+/// Parallel plates of 10 mm on 200 cells, no sliding, 10 mPa s, edges at 0.1 MPa, cavitation at 0, the gap
+/// 2 ± 0.5 µm at 50 Hz over 400 steps of one period: (solver full at t = 0, gap(t), steps, dt, input with
+/// dt set).
+fn squeeze_plates() -> (FilmSolver, impl Fn(f64) -> f64, usize, f64, FilmInput<'static>) {
+    let (h_m, amp, omega) = (2e-6, 0.5e-6, 2.0 * std::f64::consts::PI * 50.0);
+    let hgap = move |t: f64| h_m + amp * (omega * t).sin();
+    let mut s = FilmSolver::new(GapProfile::from_fn(200, 0.01, |_| 0.0).unwrap(), hgap(0.0));
+    s.set_uniform_state(1.0, 0.0);
+    let steps = 400;
+    let dt = 1.0 / 50.0 / steps as f64;
+    let mut inp = steady_input(0.01, 0.0);
+    inp.p_left = 0.1e6;
+    inp.p_right = 0.1e6;
+    inp.dt = Some(dt);
+    (s, hgap, steps, dt, inp)
+}
+
 #[test]
 fn transient_squeeze_cavity_grows_and_collapses() {
     // Parallel plates, L = 10 mm, no sliding, edges at 0.1 MPa, cavitation at 0: the plates first
     // separate (oil is sucked in from the edges, a cavity opens in the middle and grows), then approach
     // (the cavity fills and collapses, then the film is squeezed out).
-    let length = 0.01;
-    let n = 200;
-    let (h_m, amp, omega) = (2e-6, 0.5e-6, 2.0 * std::f64::consts::PI * 50.0);
-    let hgap = |t: f64| h_m + amp * (omega * t).sin();
-    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), hgap(0.0));
-    s.set_uniform_state(1.0, 0.0);
-    let mu = 0.01;
-    let steps = 400;
-    let dt = 1.0 / 50.0 / steps as f64;
-    let mut inp = steady_input(mu, 0.0);
-    inp.p_left = 0.1e6;
-    inp.p_right = 0.1e6;
-    inp.dt = Some(dt);
-    // 1e-14: the per-step balance is the Newton residual, so converge to round-off
+    let (mut s, hgap, steps, dt, inp) = squeeze_plates();
+    let (length, mu, n) = (0.01f64, inp.mu, s.cells()); // the plates of `squeeze_plates`
+                                                        // 1e-14: the per-step balance is the Newton residual, so converge to round-off
     let params = ReynoldsParams {
         tol: 1e-14,
         max_iter: 80,
@@ -1037,17 +1043,7 @@ fn bdf2_squeeze_with_substepped_steps_conserves_every_step() {
     // ring's retry does (RingFilm::substeps). Every step, BDF2 or sub-stepped, must change the conserved
     // content by dt x the (sub-step mean) net edge inflow.
     use topo::physics::reynolds::TimeScheme;
-    let length = 0.01;
-    let n = 200;
-    let (h_m, amp, omega) = (2e-6, 0.5e-6, 2.0 * std::f64::consts::PI * 50.0);
-    let hgap = |t: f64| h_m + amp * (omega * t).sin();
-    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), hgap(0.0));
-    s.set_uniform_state(1.0, 0.0);
-    let steps = 400;
-    let dt = 1.0 / 50.0 / steps as f64;
-    let mut inp = steady_input(0.01, 0.0);
-    inp.p_left = 0.1e6;
-    inp.p_right = 0.1e6;
+    let (mut s, hgap, steps, dt, inp) = squeeze_plates();
     // converge to round-off: the per-step balance is then the scheme's bookkeeping alone
     let bdf2 = ReynoldsParams {
         tol: 1e-13,
