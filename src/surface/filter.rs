@@ -359,29 +359,68 @@ fn axes(map: &HeightMap, cutoff: f64, what: &'static str) -> Result<(Axis, Axis)
     Ok((ax, ay))
 }
 
-/// Columns per work item of the column pass of [`plane_regression_complete`]: 8 f64 = one cache line of each
-/// output row, 8 complex = two lines of each intermediate row.
-const COL_BLOCK: usize = 8;
+/// Columns per work item of the column pass of [`plane_regression_complete`]: the block's results (1 MB at
+/// 2048 rows) are written back row by row, 512 contiguous bytes per row (strided rows of fewer bytes cost a
+/// TLB and cache miss each).
+const COL_BLOCK: usize = 64;
 
-/// First-order Gaussian regression of a complete map with FFT-mode axes, without transposes or per-point
-/// closures (same equations as the general path of [`regression`], see the module doc):
+/// Rows per work item of the row pass of [`plane_regression_complete`]: one tile of the intermediate
+/// array, `ROW_BLOCK` consecutive complex values (512 bytes) per slot.
+const ROW_BLOCK: usize = 32;
+
+/// One column line of the column pass of [`plane_regression_complete`].
+#[derive(Clone, Copy)]
+enum Slot {
+    /// Column `j` as `(g*z)(j) + i (g1*z)(j)`: an edge column, where the x slope term is needed.
+    Single(usize),
+    /// Columns `j` and `j + 1` as `(g*z)(j) + i (g*z)(j + 1)`: interior columns (full x window, first
+    /// x moment 0), where `g1*z` is not needed.
+    Pair(usize),
+}
+
+/// The slots of the column block `c0..c1` (x window half-width `h`, `nx` columns): interior columns in
+/// pairs (an odd one left over is a single), edge columns single.
+fn block_slots(c0: usize, c1: usize, h: usize, nx: usize, out: &mut Vec<Slot>) {
+    let interior = |j: usize| j >= h && j + h < nx;
+    let mut j = c0;
+    while j < c1 {
+        if interior(j) && j + 1 < c1 && interior(j + 1) {
+            out.push(Slot::Pair(j));
+            j += 2;
+        } else {
+            out.push(Slot::Single(j));
+            j += 1;
+        }
+    }
+}
+
+/// The spectrum of the real part of a complex line from the line's spectrum `s` (length L):
+/// `Re`-part spectrum `(S[k] + conj S[-k]) / 2`.
+#[inline]
+fn real_part_spectrum(s: &[C], k: usize) -> C {
+    let l = s.len();
+    (s[k] + s[(l - k) % l].conj()) * 0.5
+}
+
+/// First-order Gaussian regression of a complete map with FFT-mode axes (same equations as the general
+/// path of [`regression`], see the module doc), returning `z - w` instead of `w` when `highpass`:
 /// * rows, two at a time as one complex line `z_r + i z_(r+1)`: one forward FFT, two inverse FFTs give the
-///   x-convolutions with `g` and `g1` of both rows; stored row-major as `(g*z) + i (g1*z)`;
-/// * columns, in blocks of [`COL_BLOCK`] read straight from that array: one forward FFT of the complex
-///   column and two inverse FFTs give `F00 + i F10` (with `g`) and `F01` (real part, with `g1`);
+///   x-convolutions `A = g*z` and `B = g1*z` of both rows. They are stored column-major by [`Slot`]: an
+///   edge column as `A + i B`, two interior columns as `A_j + i A_(j+1)` (there the first x moment of the
+///   window is 0, so `B` is not needed), written in blocks of [`ROW_BLOCK`] rows;
+/// * columns, in blocks of [`COL_BLOCK`]: an interior pair needs one forward and two inverse FFTs for
+///   `F00` (with `g`) and `F01` (with `g1`) of both columns; two edge columns need two forward FFTs, one
+///   inverse each for `F00 + i F10`, and one shared inverse for both `F01` (the spectra of their real parts,
+///   paired): 2.5 FFTs per edge column, 1.5 per interior column;
 /// * the weight moments are products of 1-D edge profiles (all weights 1), and the 3x3 local-plane system is
-///   solved per point as it is written. In the interior the profiles are those of a full window and the
-///   result is the plain Gaussian convolution.
-fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis) -> Array2<f64> {
+///   solved per point; the block is written back row by row. In the interior the profiles are those of a
+///   full window and the result is the plain Gaussian convolution.
+fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bool) -> Array2<f64> {
     let (ny, nx) = (map.ny(), map.nx());
     let zstd = map.heights().as_standard_layout();
     let z = zstd.as_slice().expect("standard layout after as_standard_layout");
-    // (z - mean) / rms, as the general path: O(1) values in the FFT lines.
-    let n = z.len() as f64;
-    let mean = z.par_iter().sum::<f64>() / n;
-    let var = z.par_iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
-    let rms = if var > 0.0 { var.sqrt() } else { 1.0 };
-    let inv_rms = 1.0 / rms;
+    // z - mean in the FFT lines: the rounding is then relative to the roughness, not to an offset.
+    let mean = z.par_iter().sum::<f64>() / z.len() as f64;
     let profile = |a: &Axis, k: usize| -> Vec<f64> {
         let bl = a.buf_len();
         let mut spec = vec![C::new(0.0, 0.0); bl];
@@ -392,95 +431,206 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis) -> Array2<f6
         a.apply(k, &spec, &mut out, &mut scratch);
         out[..a.n].iter().map(|c| c.re).collect()
     };
-    let (x0, x1, x2) = (profile(ax, K_G0), profile(ax, K_G1), profile(ax, K_G2));
+    let (x0, mut x1, x2) = (profile(ax, K_G0), profile(ax, K_G1), profile(ax, K_G2));
     let (y0, y1, y2) = (profile(ay, K_G0), profile(ay, K_G1), profile(ay, K_G2));
+    // Full x window: the first moment of the (antisymmetric) g1 is 0 exactly; the FFT leaves ~1e-16 of p0.
+    let hx = ax.h;
+    for (j, v) in x1.iter_mut().enumerate() {
+        if j >= hx && j + hx < nx {
+            *v = 0.0;
+        }
+    }
     // Per-row factors of the 3x3 solution (see the column pass): q0 q2 - q1², 1/(q0 (q0 q2 - q1²)), the
     // conditioning ratio (q0 q2 - q1²)/(q0 q2) (plane_constant's fallback test, factorised).
     let dqs: Vec<f64> = (0..ny).map(|i| y0[i] * y2[i] - y1[i] * y1[i]).collect();
     let inv_qs: Vec<f64> = (0..ny).map(|i| 1.0 / (y0[i] * dqs[i])).collect();
     let rqs: Vec<f64> = (0..ny).map(|i| dqs[i] / (y0[i] * y2[i])).collect();
-    // Row pass: t[i * nx + j] = (g * z_i)(j) + i (g1 * z_i)(j).
-    let mut t = vec![C::new(0.0, 0.0); ny * nx];
-    let (bl, sl) = (ax.buf_len(), ax.scratch_len());
-    t.par_chunks_mut(2 * nx).enumerate().for_each_init(
-        || {
-            (
-                vec![C::new(0.0, 0.0); bl],
-                vec![C::new(0.0, 0.0); bl],
-                vec![C::new(0.0, 0.0); bl],
-                vec![C::new(0.0, 0.0); sl],
-            )
-        },
-        |(spec, w0, w1, scratch), (p, dst)| {
-            let r0 = 2 * p;
-            let two = dst.len() == 2 * nx;
-            let a = &z[r0 * nx..(r0 + 1) * nx];
-            if two {
-                let b = &z[(r0 + 1) * nx..(r0 + 2) * nx];
-                for ((s, &u), &v) in spec.iter_mut().zip(a).zip(b) {
-                    *s = C::new((u - mean) * inv_rms, (v - mean) * inv_rms);
+    // Slots, block by block: block b owns slots blk[b]..blk[b + 1].
+    let mut slots = Vec::with_capacity(nx);
+    let mut blk = vec![0usize];
+    for c0 in (0..nx).step_by(COL_BLOCK) {
+        block_slots(c0, (c0 + COL_BLOCK).min(nx), hx, nx, &mut slots);
+        blk.push(slots.len());
+    }
+    // Row pass, tiled: slot s of row i = rb * ROW_BLOCK + q is t[(rb * nslots + s) * ROW_BLOCK + q]; a work
+    // item writes one tile (its rows of every slot), contiguous.
+    let nslots = slots.len();
+    let mut t = vec![C::new(0.0, 0.0); ny.div_ceil(ROW_BLOCK) * nslots * ROW_BLOCK];
+    {
+        let (bl, sl) = (ax.buf_len(), ax.scratch_len());
+        let slots = &slots[..];
+        t.par_chunks_mut(nslots * ROW_BLOCK).enumerate().for_each_init(
+            || {
+                (
+                    vec![C::new(0.0, 0.0); bl],
+                    vec![C::new(0.0, 0.0); bl],
+                    vec![C::new(0.0, 0.0); bl],
+                    vec![C::new(0.0, 0.0); sl],
+                    vec![0.0f64; nx * ROW_BLOCK],
+                    vec![0.0f64; nx * ROW_BLOCK],
+                )
+            },
+            |(spec, w0, w1, scratch, la, lb), (item, tile)| {
+                let r0 = item * ROW_BLOCK;
+                let r1 = (r0 + ROW_BLOCK).min(ny);
+                let nr = r1 - r0;
+                // la[j * nr + q] = (g*z)(row r0 + q, column j), lb the same with g1.
+                for q in (0..nr).step_by(2) {
+                    let two = q + 1 < nr;
+                    let a = &z[(r0 + q) * nx..(r0 + q + 1) * nx];
+                    if two {
+                        let b = &z[(r0 + q + 1) * nx..(r0 + q + 2) * nx];
+                        for ((s, &u), &v) in spec.iter_mut().zip(a).zip(b) {
+                            *s = C::new(u - mean, v - mean);
+                        }
+                    } else {
+                        for (s, &u) in spec.iter_mut().zip(a) {
+                            *s = C::new(u - mean, 0.0);
+                        }
+                    }
+                    ax.forward(spec, scratch);
+                    ax.apply(K_G0, spec, w0, scratch);
+                    ax.apply(K_G1, spec, w1, scratch);
+                    for j in 0..nx {
+                        la[j * nr + q] = w0[j].re;
+                        lb[j * nr + q] = w1[j].re;
+                        if two {
+                            la[j * nr + q + 1] = w0[j].im;
+                            lb[j * nr + q + 1] = w1[j].im;
+                        }
+                    }
                 }
-            } else {
-                for (s, &u) in spec.iter_mut().zip(a) {
-                    *s = C::new((u - mean) * inv_rms, 0.0);
+                for (s, slot) in slots.iter().enumerate() {
+                    let dst = &mut tile[s * ROW_BLOCK..s * ROW_BLOCK + nr];
+                    match *slot {
+                        Slot::Single(j) => {
+                            for ((d, &a), &b) in dst.iter_mut().zip(&la[j * nr..(j + 1) * nr]).zip(&lb[j * nr..]) {
+                                *d = C::new(a, b);
+                            }
+                        }
+                        Slot::Pair(j) => {
+                            let (p, q) = (&la[j * nr..(j + 1) * nr], &la[(j + 1) * nr..(j + 2) * nr]);
+                            for ((d, &a), &b) in dst.iter_mut().zip(p).zip(q) {
+                                *d = C::new(a, b);
+                            }
+                        }
+                    }
                 }
-            }
-            ax.forward(spec, scratch);
-            ax.apply(K_G0, spec, w0, scratch);
-            ax.apply(K_G1, spec, w1, scratch);
-            let (d0, d1) = dst.split_at_mut(nx);
-            for ((d, a0), a1) in d0.iter_mut().zip(&w0[..nx]).zip(&w1[..nx]) {
-                *d = C::new(a0.re, a1.re);
-            }
-            for ((d, a0), a1) in d1.iter_mut().zip(&w0[..nx]).zip(&w1[..nx]) {
-                *d = C::new(a0.im, a1.im);
-            }
-        },
-    );
+            },
+        );
+    }
     // Column pass straight into the row-major result: disjoint column blocks of one array.
     let mut out = Array2::<f64>::zeros((ny, nx));
     let blocks: Vec<_> = out.axis_chunks_iter_mut(ndarray::Axis(1), COL_BLOCK).collect();
     let (bl, sl) = (ay.buf_len(), ay.scratch_len());
-    let t = &t[..];
+    let (t, slots, blk) = (&t[..], &slots[..], &blk[..]);
+    let g1spec = match &ay.mode {
+        Mode::Fft { .. } => &ay.spec[K_G1][..],
+        Mode::Direct => unreachable!("plane_regression_complete needs FFT-mode axes"),
+    };
     blocks.into_par_iter().enumerate().for_each_init(
         || {
             (
-                vec![C::new(0.0, 0.0); bl * COL_BLOCK],
-                vec![C::new(0.0, 0.0); bl],
+                [vec![C::new(0.0, 0.0); bl], vec![C::new(0.0, 0.0); bl]],
+                [vec![C::new(0.0, 0.0); bl], vec![C::new(0.0, 0.0); bl]],
                 vec![C::new(0.0, 0.0); bl],
                 vec![C::new(0.0, 0.0); sl],
+                vec![0.0f64; ny * COL_BLOCK],
             )
         },
-        |(lines, c0, c1, scratch), (b, mut view)| {
+        |(lines, c0s, c1, scratch, cols), (b, mut view)| {
             let j0 = b * COL_BLOCK;
             let nb = view.ncols();
-            for i in 0..ny {
-                let row = &t[i * nx + j0..i * nx + j0 + nb];
-                for (q, &v) in row.iter().enumerate() {
-                    lines[q * bl + i] = v;
+            let prof = Profiles {
+                y0: &y0,
+                y1: &y1,
+                y2: &y2,
+                dqs: &dqs,
+                inv_qs: &inv_qs,
+                rqs: &rqs,
+            };
+            let px = |j: usize| [x0[j], x1[j], x2[j]];
+            let col = |j: usize| (j - j0) * ny..(j - j0 + 1) * ny;
+            let load = |s: usize, line: &mut [C], scratch: &mut [C]| {
+                for (rb, part) in line[..ny].chunks_mut(ROW_BLOCK).enumerate() {
+                    let o = (rb * nslots + s) * ROW_BLOCK;
+                    part.copy_from_slice(&t[o..o + part.len()]);
+                }
+                ay.forward(line, scratch);
+            };
+            let mut pending: Option<(usize, usize)> = None; // (slot, column) of a single waiting for a partner
+            for s in blk[b]..blk[b + 1] {
+                match slots[s] {
+                    Slot::Pair(j) => {
+                        load(s, &mut lines[0], scratch);
+                        ay.apply(K_G0, &lines[0], &mut c0s[0], scratch);
+                        ay.apply(K_G1, &lines[0], c1, scratch);
+                        let (o0, o1) = (&c0s[0][..ny], &c1[..ny]);
+                        solve_column(
+                            px(j),
+                            &prof,
+                            &mut cols[col(j)],
+                            o0.iter().zip(o1).map(|(a, c)| (a.re, 0.0, c.re)),
+                        );
+                        solve_column(
+                            px(j + 1),
+                            &prof,
+                            &mut cols[col(j + 1)],
+                            o0.iter().zip(o1).map(|(a, c)| (a.im, 0.0, c.im)),
+                        );
+                    }
+                    Slot::Single(j) => match pending.take() {
+                        None => {
+                            load(s, &mut lines[1], scratch);
+                            pending = Some((s, j));
+                        }
+                        Some((_, jp)) => {
+                            load(s, &mut lines[0], scratch);
+                            // F01 of both: inverse of g1 times the spectra of the real parts as one line.
+                            let (la, lb) = (&lines[1], &lines[0]);
+                            for (k, (o, g)) in c1.iter_mut().zip(g1spec).enumerate() {
+                                let (ra, rb) = (real_part_spectrum(la, k), real_part_spectrum(lb, k));
+                                *o = (ra + C::new(-rb.im, rb.re)) * g;
+                            }
+                            if let Mode::Fft { inv, .. } = &ay.mode {
+                                inv.process_with_scratch(c1, scratch);
+                            }
+                            for q in 0..2 {
+                                ay.apply(K_G0, &lines[1 - q], &mut c0s[q], scratch);
+                            }
+                            let (oa, ob, o1) = (&c0s[0][..ny], &c0s[1][..ny], &c1[..ny]);
+                            solve_column(
+                                px(jp),
+                                &prof,
+                                &mut cols[col(jp)],
+                                oa.iter().zip(o1).map(|(a, c)| (a.re, a.im, c.re)),
+                            );
+                            solve_column(
+                                px(j),
+                                &prof,
+                                &mut cols[col(j)],
+                                ob.iter().zip(o1).map(|(a, c)| (a.re, a.im, c.im)),
+                            );
+                        }
+                    },
                 }
             }
-            for q in 0..nb {
-                let j = j0 + q;
-                let line = &mut lines[q * bl..(q + 1) * bl];
-                ay.forward(line, scratch);
-                ay.apply(K_G0, line, c0, scratch);
-                ay.apply(K_G1, line, c1, scratch);
-                let (p0, p1, p2) = (x0[j], x1[j], x2[j]);
-                let dp = p0 * p2 - p1 * p1;
-                let (inv_p, rp) = (1.0 / (p0 * dp), dp / (p0 * p2));
-                let mut col = view.column_mut(q);
-                for (i, o) in col.iter_mut().enumerate() {
-                    let (f00, f10, f01) = (c0[i].re, c0[i].im, c1[i].re);
-                    let (q0, q1, q2, dq) = (y0[i], y1[i], y2[i], dqs[i]);
-                    // Separable moments: the determinant factorises, det = a00 (p0 p2 - p1²)(q0 q2 - q1²).
-                    let v = if rp * rqs[i] > 1e-9 {
-                        let m11 = p0 * p2 * q0 * q2 - p1 * p1 * q1 * q1;
-                        (f00 * m11 - f10 * p0 * p1 * dq - f01 * q0 * q1 * dp) * inv_p * inv_qs[i]
-                    } else {
-                        f00 / (p0 * q0)
-                    };
-                    *o = v * rms + mean;
+            if let Some((_, j)) = pending {
+                ay.apply(K_G0, &lines[1], &mut c0s[0], scratch);
+                ay.apply(K_G1, &lines[1], c1, scratch);
+                let (o0, o1) = (&c0s[0][..ny], &c1[..ny]);
+                solve_column(
+                    px(j),
+                    &prof,
+                    &mut cols[col(j)],
+                    o0.iter().zip(o1).map(|(a, c)| (a.re, a.im, c.re)),
+                );
+            }
+            // Back to the row-major result, row by row.
+            for (i, mut row) in view.rows_mut().into_iter().enumerate() {
+                for (q, o) in row.iter_mut().enumerate().take(nb) {
+                    let v = cols[q * ny + i] + mean;
+                    *o = if highpass { z[i * nx + j0 + q] - v } else { v };
                 }
             }
         },
@@ -488,12 +638,42 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis) -> Array2<f6
     out
 }
 
+/// The y edge profiles of [`plane_regression_complete`] and the per-row factors derived from them.
+struct Profiles<'a> {
+    y0: &'a [f64],
+    y1: &'a [f64],
+    y2: &'a [f64],
+    dqs: &'a [f64],
+    inv_qs: &'a [f64],
+    rqs: &'a [f64],
+}
+
+/// The constant of the local plane at every row of one column, from that column's x profiles
+/// `p = (p0, p1, p2)` and its `(F00, F10, F01)` per row (the 3x3 system of [`plane_constant`] with
+/// separable moments), into `col` (without the mean).
+#[inline]
+fn solve_column(p: [f64; 3], pr: &Profiles, col: &mut [f64], f: impl Iterator<Item = (f64, f64, f64)>) {
+    let [p0, p1, p2] = p;
+    let dp = p0 * p2 - p1 * p1;
+    let (inv_p, rp) = (1.0 / (p0 * dp), dp / (p0 * p2));
+    for (i, (o, (f00, f10, f01))) in col.iter_mut().zip(f).enumerate() {
+        let (q0, q1, q2, dq) = (pr.y0[i], pr.y1[i], pr.y2[i], pr.dqs[i]);
+        // Separable moments: the determinant factorises, det = a00 (p0 p2 - p1²)(q0 q2 - q1²).
+        *o = if rp * pr.rqs[i] > 1e-9 {
+            let m11 = p0 * p2 * q0 * q2 - p1 * p1 * q1 * q1;
+            (f00 * m11 - f10 * p0 * p1 * dq - f01 * q0 * q1 * dp) * inv_p * pr.inv_qs[i]
+        } else {
+            f00 / (p0 * q0)
+        };
+    }
+}
+
 /// Gaussian regression of `z` with point weights `w` (`None`: 1 on measured points, 0 elsewhere).
 /// Returns the reference surface, NaN where not measured (or where the window holds no weight).
 fn regression(map: &HeightMap, w: Option<&[f64]>, order: RegressionOrder, ax: &Axis, ay: &Axis) -> Array2<f64> {
     if order == RegressionOrder::One && w.is_none() && map.is_complete() {
         if let (Mode::Fft { .. }, Mode::Fft { .. }) = (&ax.mode, &ay.mode) {
-            return plane_regression_complete(map, ax, ay);
+            return plane_regression_complete(map, ax, ay, false);
         }
     }
     let (ny, nx) = (map.ny(), map.nx());
@@ -675,6 +855,11 @@ pub fn gaussian_regression_lowpass(
 pub fn gaussian_highpass(map: &HeightMap, cutoff: f64) -> Result<HeightMap, SurfaceError> {
     let (ax, ay) = axes(map, cutoff, "Gaussian filter")?;
     // z - reference in place in the reference's buffer (NaN where either is NaN), one map_heights.
+    if map.is_complete() {
+        if let (Mode::Fft { .. }, Mode::Fft { .. }) = (&ax.mode, &ay.mode) {
+            return Ok(map.map_heights(plane_regression_complete(map, &ax, &ay, true)));
+        }
+    }
     let mut r = regression(map, None, RegressionOrder::One, &ax, &ay);
     match (r.as_slice_mut(), map.heights().as_slice()) {
         (Some(rs), Some(zs)) => rs.par_iter_mut().zip(zs).for_each(|(w, &zz)| *w = zz - *w),
@@ -917,11 +1102,13 @@ mod tests {
         }
     }
 
-    /// The complete-map fast path (separable weight moments, factorised 3x3 solution, no transposes) equals the
-    /// general weighted regression with all weights 1 to rounding, edges included, for both row parities.
+    /// The complete-map fast path (separable weight moments, factorised 3x3 solution, slot layout) equals the
+    /// general weighted regression with all weights 1 to rounding, edges included, for both row parities; the
+    /// 37 x 203 grid has 113 interior columns (paired slots, an odd one left over, blocks that start
+    /// mid-pair) and a last row block of 5 rows; the high-pass variant is z minus the same reference.
     #[test]
     fn complete_map_fast_path_matches_general_regression() {
-        for &(ny, nx) in &[(61usize, 80usize), (64, 57)] {
+        for &(ny, nx) in &[(61usize, 80usize), (64, 57), (37, 203), (203, 37)] {
             let z = Array2::from_shape_fn((ny, nx), |(i, j)| {
                 ((i * 31 + j * 17) % 23) as f64 * 1e-7 + (i as f64 * 0.3).sin() * 2e-7 + j as f64 * 1e-8
             });
@@ -934,6 +1121,11 @@ mod tests {
             for (a, b) in fast.iter().zip(general.iter()) {
                 // heights ~1e-6 m: rounding of FFT convolutions and Cramer's rule, ~1e-15 relative
                 assert!((a - b).abs() < 1e-17, "{a} vs {b}");
+            }
+            let hp = plane_regression_complete(&map, &ax, &ay, true);
+            for ((h, g), zz) in hp.iter().zip(general.iter()).zip(map.heights().iter()) {
+                // the same rounding as above
+                assert!((h - (zz - g)).abs() < 1e-17, "{h} vs {}", zz - g);
             }
         }
     }
