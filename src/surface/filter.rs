@@ -394,12 +394,21 @@ fn block_slots(c0: usize, c1: usize, h: usize, nx: usize, out: &mut Vec<Slot>) {
     }
 }
 
-/// The spectrum of the real part of a complex line from the line's spectrum `s` (length L):
-/// `Re`-part spectrum `(S[k] + conj S[-k]) / 2`.
-#[inline]
-fn real_part_spectrum(s: &[C], k: usize) -> C {
-    let l = s.len();
-    (s[k] + s[(l - k) % l].conj()) * 0.5
+/// `out = g (Ra + i Rb)`, where `Ra`, `Rb` are the spectra of the real parts of two complex lines given by
+/// their spectra `a`, `b` (all of one length L): `Ra[k] = (A[k] + conj A[-k]) / 2`. The inverse of `out` is
+/// then `g * Re(a) + i g * Re(b)` for a real kernel `g`.
+fn paired_real_parts(a: &[C], b: &[C], g: &[C], out: &mut [C]) {
+    let pair = |a: C, am: C, b: C, bm: C, g: C| {
+        let (ra, rb) = ((a + am.conj()) * 0.5, (b + bm.conj()) * 0.5);
+        (ra + C::new(-rb.im, rb.re)) * g
+    };
+    out[0] = pair(a[0], a[0], b[0], b[0], g[0]);
+    // k and -k = L - k for k >= 1: the tails run forwards and backwards (no index modulo per element)
+    let fwd = a[1..].iter().zip(&b[1..]);
+    let bwd = a[1..].iter().rev().zip(b[1..].iter().rev());
+    for ((o, &g), ((&ak, &bk), (&am, &bm))) in out[1..].iter_mut().zip(&g[1..]).zip(fwd.zip(bwd)) {
+        *o = pair(ak, am, bk, bm, g);
+    }
 }
 
 /// First-order Gaussian regression of a complete map with FFT-mode axes (same equations as the general
@@ -455,7 +464,9 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
     // Row pass, tiled: slot s of row i = rb * ROW_BLOCK + q is t[(rb * nslots + s) * ROW_BLOCK + q]; a work
     // item writes one tile (its rows of every slot), contiguous.
     let nslots = slots.len();
-    let mut t = vec![C::new(0.0, 0.0); ny.div_ceil(ROW_BLOCK) * nslots * ROW_BLOCK];
+    // Row stride of the row pass's local results: nx + 8 keeps the 32 rows read per slot in distinct L1 sets.
+    let ls = nx + 8;
+    let mut t = big_vec(ny.div_ceil(ROW_BLOCK) * nslots * ROW_BLOCK, C::new(0.0, 0.0));
     {
         let (bl, sl) = (ax.buf_len(), ax.scratch_len());
         let slots = &slots[..];
@@ -466,15 +477,15 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                     vec![C::new(0.0, 0.0); bl],
                     vec![C::new(0.0, 0.0); bl],
                     vec![C::new(0.0, 0.0); sl],
-                    vec![0.0f64; nx * ROW_BLOCK],
-                    vec![0.0f64; nx * ROW_BLOCK],
+                    vec![0.0f64; ls * ROW_BLOCK],
+                    vec![0.0f64; ls * ROW_BLOCK],
                 )
             },
             |(spec, w0, w1, scratch, la, lb), (item, tile)| {
                 let r0 = item * ROW_BLOCK;
                 let r1 = (r0 + ROW_BLOCK).min(ny);
                 let nr = r1 - r0;
-                // la[j * nr + q] = (g*z)(row r0 + q, column j), lb the same with g1.
+                // la[q * ls + j] = (g*z)(row r0 + q, column j), lb the same with g1.
                 for q in (0..nr).step_by(2) {
                     let two = q + 1 < nr;
                     let a = &z[(r0 + q) * nx..(r0 + q + 1) * nx];
@@ -492,11 +503,11 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                     ax.apply(K_G0, spec, w0, scratch);
                     ax.apply(K_G1, spec, w1, scratch);
                     for j in 0..nx {
-                        la[j * nr + q] = w0[j].re;
-                        lb[j * nr + q] = w1[j].re;
+                        la[q * ls + j] = w0[j].re;
+                        lb[q * ls + j] = w1[j].re;
                         if two {
-                            la[j * nr + q + 1] = w0[j].im;
-                            lb[j * nr + q + 1] = w1[j].im;
+                            la[(q + 1) * ls + j] = w0[j].im;
+                            lb[(q + 1) * ls + j] = w1[j].im;
                         }
                     }
                 }
@@ -504,14 +515,13 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                     let dst = &mut tile[s * ROW_BLOCK..s * ROW_BLOCK + nr];
                     match *slot {
                         Slot::Single(j) => {
-                            for ((d, &a), &b) in dst.iter_mut().zip(&la[j * nr..(j + 1) * nr]).zip(&lb[j * nr..]) {
-                                *d = C::new(a, b);
+                            for (q, d) in dst.iter_mut().enumerate() {
+                                *d = C::new(la[q * ls + j], lb[q * ls + j]);
                             }
                         }
                         Slot::Pair(j) => {
-                            let (p, q) = (&la[j * nr..(j + 1) * nr], &la[(j + 1) * nr..(j + 2) * nr]);
-                            for ((d, &a), &b) in dst.iter_mut().zip(p).zip(q) {
-                                *d = C::new(a, b);
+                            for (q, d) in dst.iter_mut().enumerate() {
+                                *d = C::new(la[q * ls + j], la[q * ls + j + 1]);
                             }
                         }
                     }
@@ -520,10 +530,13 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
         );
     }
     // Column pass straight into the row-major result: disjoint column blocks of one array.
-    let mut out = Array2::<f64>::zeros((ny, nx));
+    let mut out = Array2::from_shape_vec((ny, nx), big_vec(ny * nx, 0.0)).expect("ny * nx values");
     let blocks: Vec<_> = out.axis_chunks_iter_mut(ndarray::Axis(1), COL_BLOCK).collect();
     let (bl, sl) = (ay.buf_len(), ay.scratch_len());
     let (t, slots, blk) = (&t[..], &slots[..], &blk[..]);
+    // Column stride of the block's results: ny + 8, not ny, so that the 64 values read per output row do
+    // not all fall into one L1 cache set (a power-of-two ny would make the stride a multiple of 4 KB).
+    let cs = ny + 8;
     let g1spec = match &ay.mode {
         Mode::Fft { .. } => &ay.spec[K_G1][..],
         Mode::Direct => unreachable!("plane_regression_complete needs FFT-mode axes"),
@@ -535,7 +548,7 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                 [vec![C::new(0.0, 0.0); bl], vec![C::new(0.0, 0.0); bl]],
                 vec![C::new(0.0, 0.0); bl],
                 vec![C::new(0.0, 0.0); sl],
-                vec![0.0f64; ny * COL_BLOCK],
+                vec![0.0f64; cs * COL_BLOCK],
             )
         },
         |(lines, c0s, c1, scratch, cols), (b, mut view)| {
@@ -550,7 +563,7 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                 rqs: &rqs,
             };
             let px = |j: usize| [x0[j], x1[j], x2[j]];
-            let col = |j: usize| (j - j0) * ny..(j - j0 + 1) * ny;
+            let col = |j: usize| (j - j0) * cs..(j - j0) * cs + ny;
             let load = |s: usize, line: &mut [C], scratch: &mut [C]| {
                 for (rb, part) in line[..ny].chunks_mut(ROW_BLOCK).enumerate() {
                     let o = (rb * nslots + s) * ROW_BLOCK;
@@ -588,10 +601,7 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                             load(s, &mut lines[0], scratch);
                             // F01 of both: inverse of g1 times the spectra of the real parts as one line.
                             let (la, lb) = (&lines[1], &lines[0]);
-                            for (k, (o, g)) in c1.iter_mut().zip(g1spec).enumerate() {
-                                let (ra, rb) = (real_part_spectrum(la, k), real_part_spectrum(lb, k));
-                                *o = (ra + C::new(-rb.im, rb.re)) * g;
-                            }
+                            paired_real_parts(la, lb, g1spec, c1);
                             if let Mode::Fft { inv, .. } = &ay.mode {
                                 inv.process_with_scratch(c1, scratch);
                             }
@@ -629,12 +639,41 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
             // Back to the row-major result, row by row.
             for (i, mut row) in view.rows_mut().into_iter().enumerate() {
                 for (q, o) in row.iter_mut().enumerate().take(nb) {
-                    let v = cols[q * ny + i] + mean;
+                    let v = cols[q * cs + i] + mean;
                     *o = if highpass { z[i * nx + j0 + q] - v } else { v };
                 }
             }
         },
     );
+    out
+}
+
+/// A vector of `n` copies of `v` whose memory the kernel is asked to back with transparent huge pages
+/// (Linux `madvise(MADV_HUGEPAGE)`; a no-op elsewhere or when refused). The filter's intermediate arrays
+/// are tens of MB, written once and read once: with 4 KB pages a fifth of the filter's time went to page
+/// faults, and the strided tile reads of the column pass miss the TLB on every row.
+fn big_vec<T: Clone>(n: usize, v: T) -> Vec<T> {
+    let mut out: Vec<T> = Vec::with_capacity(n);
+    #[cfg(target_os = "linux")]
+    {
+        extern "C" {
+            fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: i32) -> i32;
+        }
+        const MADV_HUGEPAGE: i32 = 14;
+        const HUGE: usize = 2 << 20;
+        let start = out.as_mut_ptr() as usize;
+        let end = start + n * std::mem::size_of::<T>();
+        // the whole 2 MB pages inside the allocation (madvise wants a page-aligned start)
+        let (a, b) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+        if b > a {
+            // SAFETY: [a, b) lies inside the allocation just made, not yet touched; madvise only changes how
+            // the kernel backs those pages (a failure is harmless: ordinary pages).
+            unsafe {
+                madvise(a as *mut std::ffi::c_void, b - a, MADV_HUGEPAGE);
+            }
+        }
+    }
+    out.resize(n, v);
     out
 }
 
