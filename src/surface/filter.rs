@@ -637,10 +637,30 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
                 );
             }
             // Back to the row-major result, row by row.
-            for (i, mut row) in view.rows_mut().into_iter().enumerate() {
-                for (q, o) in row.iter_mut().enumerate().take(nb) {
-                    let v = cols[q * cs + i] + mean;
-                    *o = if highpass { z[i * nx + j0 + q] - v } else { v };
+            // In 8-row strips: each column's 8 values are one cache line of `cols`, read once per strip.
+            let mut strip = [[0.0f64; COL_BLOCK]; 8];
+            for i0 in (0..ny).step_by(8) {
+                let m = (ny - i0).min(8);
+                for q in 0..nb {
+                    let c = &cols[q * cs + i0..q * cs + i0 + m];
+                    for (r, &v) in c.iter().enumerate() {
+                        strip[r][q] = v + mean;
+                    }
+                }
+                for (r, st) in strip.iter().enumerate().take(m) {
+                    let i = i0 + r;
+                    let mut row = view.row_mut(i);
+                    let Some(dst) = row.as_slice_mut() else {
+                        unreachable!("rows of a column block of a standard-layout array are contiguous")
+                    };
+                    if highpass {
+                        let zr = &z[i * nx + j0..i * nx + j0 + nb];
+                        for ((d, &v), &zz) in dst.iter_mut().zip(st).zip(zr) {
+                            *d = zz - v;
+                        }
+                    } else {
+                        dst.copy_from_slice(&st[..nb]);
+                    }
                 }
             }
         },
@@ -652,7 +672,7 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
 /// (Linux `madvise(MADV_HUGEPAGE)`; a no-op elsewhere or when refused). The filter's intermediate arrays
 /// are tens of MB, written once and read once: with 4 KB pages a fifth of the filter's time went to page
 /// faults, and the strided tile reads of the column pass miss the TLB on every row.
-fn big_vec<T: Clone>(n: usize, v: T) -> Vec<T> {
+pub(crate) fn big_vec<T: Clone>(n: usize, v: T) -> Vec<T> {
     let mut out: Vec<T> = Vec::with_capacity(n);
     #[cfg(target_os = "linux")]
     {
