@@ -7,6 +7,7 @@
 //! * mask-aware: non-measured points (NaN) are skipped; a difference, cell or neighbourhood is used only when every
 //!   point it needs is measured;
 //! * heights are taken about the mean of the valid points (the reference plane of a levelled map).
+use crate::surface::filter::big_vec;
 use crate::surface::{HeightMap, SurfaceError};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
@@ -541,7 +542,7 @@ fn half_spectrum(
     let col_fft = planner.plan_fft_forward(my);
     let npairs = ny.div_ceil(2);
     // Row spectra, row-major (ny rows padded to even) × nh.
-    let mut rows = vec![Complex64::new(0.0, 0.0); 2 * npairs * nh];
+    let mut rows = big_vec(2 * npairs * nh, Complex64::new(0.0, 0.0));
     rows.par_chunks_mut(2 * nh).enumerate().for_each_init(
         || {
             (
@@ -567,14 +568,23 @@ fn half_spectrum(
             }
         },
     );
-    let mut t = vec![Complex64::new(0.0, 0.0); nh * my];
-    t.par_chunks_mut(my).enumerate().for_each_init(
+    let mut t = big_vec(nh * my, Complex64::new(0.0, 0.0));
+    // Columns in blocks of COLS: each row contributes COLS contiguous values (a column at a time would read
+    // one value per row, a cache and TLB miss each).
+    const COLS: usize = 16;
+    t.par_chunks_mut(my * COLS).enumerate().for_each_init(
         || vec![Complex64::new(0.0, 0.0); col_fft.get_inplace_scratch_len()],
-        |scratch, (k, col)| {
+        |scratch, (b, cols)| {
+            let k0 = b * COLS;
+            let nc = cols.len() / my;
             for r in 0..ny {
-                col[r] = rows[r * nh + k];
+                for (q, &v) in rows[r * nh + k0..r * nh + k0 + nc].iter().enumerate() {
+                    cols[q * my + r] = v;
+                }
             }
-            col_fft.process_with_scratch(col, scratch);
+            for col in cols.chunks_mut(my) {
+                col_fft.process_with_scratch(col, scratch);
+            }
         },
     );
     t
@@ -685,8 +695,10 @@ fn texture_direction(spec: &[Complex64], my: usize, mx: usize, dx: f64, dy: f64)
                     if th < 0.0 {
                         th += 180.0;
                     }
-                    let b = ((th / 0.5).round() as usize) % NB;
-                    bins[b] += c.norm();
+                    // th / 0.5 >= 0: floor(x + 0.5) rounds it half up, as round() does, without the libm call
+                    let b = ((th / 0.5 + 0.5) as usize) % NB;
+                    // |F| as sqrt(re² + im²) (no overflow at these magnitudes; hypot is several times slower)
+                    bins[b] += (c.re * c.re + c.im * c.im).sqrt();
                 }
                 bins
             },
