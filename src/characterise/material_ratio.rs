@@ -209,8 +209,11 @@ impl<'a> MaterialRatioCurve<'a> {
         }
         const NONE: u32 = u32::MAX;
         let mut slot = vec![NONE; nb];
+        // One bit per bin (8 KB at 65536 bins, in L1) tested first; the slot table only on a hit.
+        let mut wanted = vec![0u64; nb.div_ceil(64)];
         for (i, &b) in missing.iter().enumerate() {
             slot[b] = i as u32;
+            wanted[b / 64] |= 1 << (b % 64);
         }
         let (top, scale, mean) = (self.top, self.scale, self.mean);
         let parts = rayon::current_num_threads().max(1);
@@ -222,6 +225,9 @@ impl<'a> MaterialRatioCurve<'a> {
                 let mut out = vec![Vec::new(); missing.len()];
                 for &v in c {
                     let b = (((top - v) * scale) as usize).min(nb - 1);
+                    if wanted[b / 64] & (1 << (b % 64)) == 0 {
+                        continue;
+                    }
                     let s = slot[b];
                     if s != NONE {
                         out[s as usize].push(v - mean);
