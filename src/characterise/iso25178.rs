@@ -56,7 +56,7 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
         .par_chunks(CHUNK)
         .map(|c| {
             if complete {
-                (c.iter().sum::<f64>(), c.len())
+                (sum_lanes(c), c.len())
             } else {
                 sum_count(c)
             }
@@ -113,6 +113,18 @@ const CHUNK: usize = 1 << 16;
 const LANES: usize = 4;
 
 /// Sum and count of the finite values of `c`.
+/// Σ c over LANES independent accumulators (a single running sum is bound by the add latency).
+fn sum_lanes(c: &[f64]) -> f64 {
+    let mut s = [0.0f64; LANES];
+    let mut it = c.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            s[l] += b[l];
+        }
+    }
+    s.iter().sum::<f64>() + it.remainder().iter().sum::<f64>()
+}
+
 fn sum_count(c: &[f64]) -> (f64, usize) {
     let mut s = [0.0f64; LANES];
     let mut k = [0usize; LANES];
