@@ -198,7 +198,8 @@ impl LinerFilm {
             if w > 0.0 && len > 0.0 {
                 // thin the overlapped part, spread over the segment (resolution dz: exact in volume)
                 let take = (dh * w).min(self.h[k] * len);
-                self.h[k] -= take / len;
+                // (h len)/len can round to just above h: never leave a film below zero
+                self.h[k] = (self.h[k] - take / len).max(0.0);
                 removed += take;
             }
             k += 1;
@@ -251,6 +252,29 @@ mod tests {
         let got = f.remove(0.0, 0.05, 1.0);
         assert!((got - 0.05e-6).abs() < 1e-18);
         assert!(f.volume(0.0, 0.05).abs() < 1e-18 && (f.volume(0.05, 0.1) - 0.05e-6).abs() < 1e-18);
+    }
+
+    #[test]
+    fn removing_everything_leaves_no_negative_film() {
+        // (h len)/len rounds above h for some h and len: 2000 segments of awkward lengths and films, all
+        // removed, must leave no negative film (a ring fed a film of -1e-27 m stopped a run).
+        let mut f = LinerFilm::new(0.2, 100_000, 0.0);
+        let mut z = 0.0;
+        for k in 0..2000 {
+            let len = 1e-4 * (1.0 + (k as f64 * 0.7).sin().abs()) / 3.0;
+            f.deposit(z, z + len, 1e-7 * (1.0 + (k as f64 * 1.3).cos().abs()) / 7.0);
+            z += len;
+        }
+        let before = f.volume(0.0, 0.2);
+        f.remove(0.0, 0.2, 1.0);
+        // what rounding leaves is of the order of 1e-16 of each film, never below zero
+        assert!(
+            f.volume(0.0, 0.2) <= 1e-15 * before,
+            "{:e} of {before:e} left",
+            f.volume(0.0, 0.2)
+        );
+        let smallest = f.h.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        assert!(smallest >= 0.0, "smallest film {smallest:e}");
     }
 
     #[test]

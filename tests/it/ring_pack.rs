@@ -65,15 +65,15 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
     }
 }
 
-/// Issue 5's refinement study at the default numerics of pipelines/simulate.toml (0.25 deg, 100 face cells,
+/// Issue 5's refinement study at the default numerics of pipelines/simulate.toml (0.25 deg, 60 face cells,
 /// 4000 liner cells; rated point, 3 cycles from the same start):
 /// * halving the crank step together with the liner record's cells changes friction power and blow-by by
-///   less than 1 % (measured 0.6 % / 0.05 %; with the old 2000-cell liner record the step halving alone
+///   less than 1 % (measured 0.12 % / 0.04 %; with the old 2000-cell liner record the step halving alone
 ///   moved the top ring's friction 10 %: the record smeared the film laid at the reversals over 0.2 mm);
-/// * the face grid converges: doubling the cells twice (100 -> 200 -> 400: 808.7 / 796.1 / 792.3 W), the
-///   second change is well under the first (observed order 1.7) and the default's Richardson error
-///   estimate is printed (2.2 %). Doubling the face cells as well changes the friction power by 1.6 % at
-///   the default: that part of the criterion is not met (see the issue note).
+/// * the face grid converges: doubling the cells twice (60 -> 120 -> 240: 820.8 / 805.1 / 794.2 W) the
+///   second change is smaller than the first. It converges slowly (order 0.5–1.7 depending on the cells:
+///   first order at the film's reformation and starvation fronts), and doubling the face cells changes the
+///   friction power by 1.9 % at the default: that part of the criterion is not met (see the issue note).
 #[test]
 fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     let cfg = config();
