@@ -190,7 +190,7 @@ impl LoadPoint {
 pub struct Effects {
     /// Axial ring dynamics in the groove (lift, flutter).
     pub ring_lift: bool,
-    /// Static twist solved with the face film every step (default false: it costs 1.5–2.5x the CPU time).
+    /// Static twist solved with the face film every step (default false: it costs 1.2–2.4x the CPU time).
     pub twist: bool,
     /// End gaps from thermal expansion.
     pub end_gap_thermal: bool,
