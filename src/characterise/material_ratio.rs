@@ -71,6 +71,8 @@ impl PartialEq for MaterialRatioCurve<'_> {
 const EXACT_WINDOW_MAX: usize = 1 << 20;
 
 /// Points per parallel work item of the passes over the heights.
+/// Bins gathered either side of each estimated Smr level (see `sk_family`).
+const LEVEL_MARGIN: usize = 8;
 const CHUNK: usize = 1 << 16;
 
 /// Σv, max v, min v of finite values, in 4 independent lanes (vectorises).
@@ -440,7 +442,28 @@ impl<'a> MaterialRatioCurve<'a> {
         let ubest = runs.iter().map(|r| hi(r.2) - lo(r.3)).fold(f64::INFINITY, f64::min);
         let cand: Vec<_> = runs.into_iter().filter(|r| lo(r.2) - hi(r.3) <= ubest + tol).collect();
         let next_nonempty = |b: usize| (b + 1..nb).find(|&q| self.cnt[q + 1] > self.cnt[q]).unwrap_or(b);
-        self.ensure(cand.iter().flat_map(|r| [r.2, r.3, next_nonempty(r.3)]));
+        // The levels where the equivalent line will meet the curve (Smr1, Smr2) are only known after the
+        // secants; estimated from the histogram alone (window at the first candidate, bins by count and sum),
+        // a few bins either side of them are gathered in the same pass as the candidates. This only
+        // decides what is cached: a level outside the estimate costs a second pass, never accuracy.
+        let level_bins: Vec<usize> = cand
+            .first()
+            .map(|r| {
+                let (upper, lower) = self.line_estimate(r.0, w);
+                [upper, lower]
+                    .into_iter()
+                    .flat_map(|c| {
+                        let b = self.bin_of(c);
+                        b.saturating_sub(LEVEL_MARGIN)..(b + LEVEL_MARGIN + 1).min(nb)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        self.ensure(
+            cand.iter()
+                .flat_map(|r| [r.2, r.3, next_nonempty(r.3)])
+                .chain(level_bins),
+        );
         // Exact secants of the candidate runs, each run's two bins fetched once.
         let (mut dmin, mut ds) = (f64::INFINITY, Vec::with_capacity(cand.len()));
         for r in &cand {
@@ -516,6 +539,44 @@ impl<'a> MaterialRatioCurve<'a> {
             smr2,
             window_start: best as f64 / n as f64,
         }
+    }
+
+    /// The equivalent line's levels at mr = 0 and 1 (upper, lower; m about the mean) for the window of `w` + 1
+    /// points from rank `best`, from the histogram alone: each bin's points at its count-weighted mean rank
+    /// and their sum (a bin cut by the window at its centre height). An estimate for prefetching only.
+    fn line_estimate(&self, best: usize, w: usize) -> (f64, f64) {
+        let n = self.len() as f64;
+        let end = best + w + 1;
+        let centre = |b: usize| {
+            let h = if self.scale > 0.0 { 1.0 / self.scale } else { 0.0 };
+            self.top - self.mean - (b as f64 + 0.5) * h
+        };
+        let (b0, b1) = (self.bin_of_rank(best), self.bin_of_rank(end - 1));
+        // per bin: (count, mean rank, sum of heights) of its points inside the window
+        let part = |b: usize| {
+            let (k0, k1) = (self.cnt[b].max(best), self.cnt[b + 1].min(end));
+            let c = k1.saturating_sub(k0) as f64;
+            let whole = k0 == self.cnt[b] && k1 == self.cnt[b + 1];
+            let sum = if whole {
+                self.sum[b + 1] - self.sum[b]
+            } else {
+                c * centre(b)
+            };
+            (c, 0.5 * (k0 + k1) as f64, sum)
+        };
+        let mcount = (w + 1) as f64;
+        let xbar = (best as f64 + 0.5 * w as f64 + 0.5) / n;
+        let ybar = (b0..=b1).map(|b| part(b).2).sum::<f64>() / mcount;
+        let sxx = (mcount * mcount - 1.0) * mcount / (12.0 * n * n);
+        let sxy: f64 = (b0..=b1)
+            .map(|b| {
+                let (c, k, sum) = part(b);
+                (k / n - xbar) * (sum - c * ybar)
+            })
+            .sum();
+        let slope = sxy / sxx;
+        let upper = ybar - slope * xbar;
+        (upper, upper + slope)
     }
 
     /// ISO 13565-3 probability-plot parameters Spq, Svq, Smq.
