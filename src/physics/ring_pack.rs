@@ -2,8 +2,9 @@
 //! (2.20–2.21) gives the land and groove pressures, each ring's film with its radial load balance
 //! (2.2–2.12, 2.16–2.17) gives film, contact and friction (2.26–2.28), the axial groove dynamics (2.25,
 //! 2.29) give ring lift (which opens and closes the flank paths of the gas network), the static twist
-//! (2.30–2.31), solved with the ring's film inside the step ([`TwistSearch`]), tilts the face, Archard wear (2.18–2.19) and oil consumption (2.22–2.24) are accumulated,
-//! and the film each ring leaves on the liner is the next ring's supply.
+//! (2.30–2.31), solved with the ring's film inside the step ([`TwistSearch`]), tilts the face, Archard wear
+//! (2.18–2.19) and oil consumption (2.22–2.24) are accumulated, and the film each ring leaves on the liner
+//! is the next ring's supply.
 //!
 //! Optional effects are values composed here, not branches in the solvers: [`AxialModel`] (rigid or
 //! groove dynamics), [`TwistModel`] (off or static balance), [`EndGapModel`] (fixed or thermal), the
@@ -732,6 +733,18 @@ pub fn run_ring_pack(
                     }
                 }
                 let axial_start = axial[i].clone();
+                // the axial forces but the friction are the same for every trial
+                let mut forces = AxialForces {
+                    p_above: pa,
+                    p_below: pb,
+                    p_behind: pbh,
+                    piston_acceleration: accel,
+                    friction: 0.0,
+                    gravity: model.gravity,
+                    mu_oil: model.lubricant.mu(ring.groove_temperature, 0.0),
+                    oil_film: GROOVE_OIL_FILM,
+                    extra: 0.0,
+                };
                 let bound = ring.geometry.max_twist();
                 let mut search = TwistSearch::new(twist_slope[i], bound);
                 let mut xi = match ring.twist {
@@ -806,17 +819,7 @@ pub fn run_ring_pack(
                         }
                     }
                     // Axial dynamics: friction on the ring, positive upward, is -friction (+x = downward).
-                    let forces = AxialForces {
-                        p_above: pa,
-                        p_below: pb,
-                        p_behind: pbh,
-                        piston_acceleration: accel,
-                        friction: -friction,
-                        gravity: model.gravity,
-                        mu_oil: model.lubricant.mu(ring.groove_temperature, 0.0),
-                        oil_film: GROOVE_OIL_FILM,
-                        extra: 0.0,
-                    };
+                    forces.friction = -friction;
                     let (new_lift, reaction) = axial[i].step(&forces, dt);
                     if ring.twist == TwistModel::Off {
                         break new_lift;
