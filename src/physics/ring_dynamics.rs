@@ -679,8 +679,7 @@ pub struct TwistSearch {
     best: (f64, f64),
     evaluations: usize,
     finishing: bool,
-    /// Side (r < 0) of the last trial and how many trials before it fell on the same side.
-    last_side: Option<bool>,
+    /// How many trials before the last fell on its side (r < 0 or not) in a row.
     same_side: usize,
     /// The last trial whose film failed, and how many did.
     failed_at: Option<f64>,
@@ -701,7 +700,6 @@ impl TwistSearch {
             best: (0.0, f64::INFINITY),
             evaluations: 0,
             finishing: false,
-            last_side: None,
             same_side: 0,
             failed_at: None,
             failures: 0,
@@ -740,6 +738,7 @@ impl TwistSearch {
                 self.slope = s;
             }
         }
+        let last_side = self.last.map(|(_, r0)| r0 < 0.0);
         self.last = Some((xi, r));
         // the bracket; a side kept twice in a row has its residual halved for the false position (Illinois:
         // a convex residual would otherwise leave one end fixed and crawl)
@@ -751,7 +750,7 @@ impl TwistSearch {
         } else if self.hi.is_none_or(|(x, _)| xi < x) {
             self.hi = Some((xi, r));
         }
-        if self.last_side == Some(side) {
+        if last_side == Some(side) {
             self.same_side += 1;
             let other = if side { &mut self.hi } else { &mut self.lo };
             if let Some((_, ro)) = other {
@@ -760,7 +759,6 @@ impl TwistSearch {
         } else {
             self.same_side = 0;
         }
-        self.last_side = Some(side);
         let mut x = (xi - r / self.slope).clamp(-self.bound, self.bound);
         // never at or past a twist whose film failed: halfway to it
         if let Some(xf) = self.failed_at {
@@ -797,11 +795,11 @@ impl TwistSearch {
         self.failed_at = Some(xi);
         let anchor = if self.best.1.is_finite() { self.best.0 } else { 0.0 };
         if self.finishing || self.evaluations >= MAX_TWIST_EVALUATIONS || (xi - anchor).abs() <= TWIST_TOLERANCE {
-            if self.best.1.is_finite() && self.best.0 != xi && !self.finishing {
-                self.finishing = true;
-                return Some(self.best.0);
-            }
-            return None;
+            return if self.best.1.is_finite() && !self.finishing {
+                self.finish(xi)
+            } else {
+                None
+            };
         }
         Some(0.5 * (xi + anchor))
     }
