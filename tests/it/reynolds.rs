@@ -1336,3 +1336,79 @@ fn asperity_load_is_the_sum_of_the_contact_curve_over_the_face() {
     );
     assert!(rel(o.load_asperity, load) < 1e-12);
 }
+
+/// The top ring's barrel face (3.9 mm, 8 um drop, apex 0.3 mm below centre) under a 20 kN/m load at
+/// 10 m/s, sigma 0.4 um with Greenwood–Tripp contact, `supply` at both edges: (h_min m, friction N/m,
+/// scraped m²/s) on `cells` cells.
+fn barrel_ring(cells: usize, supply: Supply, u: f64) -> (f64, f64, f64) {
+    let gt = topo::characterise::contact::GreenwoodTripp::new(0.05, 0.01, 0.4e-6, 82.6e9).unwrap();
+    let (height, apex) = (3.9e-3, 0.5 * 3.9e-3 + 0.3e-3);
+    let k = 8e-6 / (apex * apex);
+    let prof = GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2)).unwrap();
+    let mut s = FilmSolver::new(prof, 1e-6);
+    let inp = FilmInput {
+        sigma: 0.4e-6,
+        contact: &gt,
+        boundary_friction: 0.1,
+        supply_left: supply,
+        supply_right: supply,
+        load: Some(2e4),
+        ..steady_input(0.01, u)
+    };
+    let params = ReynoldsParams {
+        tol: 1e-11,
+        max_iter: 300,
+        ..Default::default()
+    };
+    if let Err(e) = s.solve(&inp, &params) {
+        panic!("{cells} cells, {supply:?}, u {u}: {e}");
+    }
+    let o = s.outputs(&inp);
+    (o.h_min, o.friction, o.scraped)
+}
+
+/// A supply film thicker than the gap takes leaves the ring flooded: the same film as a flooded edge, and
+/// the surplus is scraped (exact: it is the supply minus the flooded intake). A supply below the intake
+/// starves the ring: thinner film, nothing scraped. Before the supply limited the net inflow (it limited
+/// the Couette part alone) a 3 um supply, 1.7x the intake's film, gave a film 0.5 % thinner than flooded
+/// and first-order grid convergence (2.1735 / 2.1830 / 2.1879 um at 60 / 120 / 240 cells).
+#[test]
+fn a_supply_above_the_intake_floods_the_ring_and_a_thin_one_starves_it() {
+    for u in [10.0, -10.0] {
+        let (h_f, f_f, _) = barrel_ring(60, Supply::Flooded, u);
+        let (h_s, f_s, scraped) = barrel_ring(60, Supply::Film(3e-6), u);
+        // same problem once the supply is not limiting: solver tolerance
+        assert!(rel(h_s, h_f) < 1e-9, "u {u}: h_min {h_s} vs flooded {h_f}");
+        assert!(rel(f_s, f_f) < 1e-9, "u {u}: friction {f_s} vs flooded {f_f}");
+        // intake of the flooded ring = supply - scraped, below the supply's 2|u_m| h_s = |u| 3 um
+        let supplied = u.abs() * 3e-6;
+        assert!(
+            scraped > 0.05 * supplied && scraped < supplied,
+            "u {u}: scraped {scraped}"
+        );
+        let (h_t, _, scraped_t) = barrel_ring(60, Supply::Film(0.8e-6), u);
+        assert!(h_t < 0.8 * h_f, "u {u}: a starved ring runs thinner: {h_t} vs {h_f}");
+        assert!(
+            scraped_t.abs() < 1e-9 * supplied,
+            "u {u}: starved ring scrapes {scraped_t}"
+        );
+    }
+}
+
+/// Grid refinement of the loaded barrel ring, flooded and starved (1 and 0.6 um supply films: an interior
+/// reformation front), against 960 cells: 60 cells give h_min to 5e-4 and friction to 3e-3 (measured
+/// <= 2.6e-4 and <= 1.9e-3; the interior front still sits at a cell centre, first order in the wetted
+/// length). Before the shear took the fill at the cell centre (the mean of its faces' upwind fills) the
+/// flooded friction at 60 cells was 0.4 % off: the upwind fill of a cavity cell is its downstream face's.
+#[test]
+fn loaded_barrel_ring_film_and_friction_converge_on_the_face_grid() {
+    for supply in [Supply::Flooded, Supply::Film(1.0e-6), Supply::Film(0.6e-6)] {
+        for u in [10.0, -10.0] {
+            let (h, f, _) = barrel_ring(60, supply, u);
+            let (h_ref, f_ref, _) = barrel_ring(960, supply, u);
+            println!("{supply:?} u {u}: h_min {h:.4e} / {h_ref:.4e}, friction {f:.4} / {f_ref:.4}");
+            assert!(rel(h, h_ref) < 5e-4, "{supply:?} u {u}: h_min {h} vs {h_ref}");
+            assert!(rel(f, f_ref) < 3e-3, "{supply:?} u {u}: friction {f} vs {f_ref}");
+        }
+    }
+}

@@ -68,12 +68,12 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
 /// Issue 5's refinement study at the default numerics of pipelines/simulate.toml (0.25 deg, 60 face cells,
 /// 4000 liner cells; rated point, 3 cycles from the same start):
 /// * halving the crank step together with the liner record's cells changes friction power and blow-by by
-///   less than 1 % (measured 0.12 % / 0.04 %; with the old 2000-cell liner record the step halving alone
+///   less than 1 % (measured 0.07 % / 0.05 %; with the old 2000-cell liner record the step halving alone
 ///   moved the top ring's friction 10 %: the record smeared the film laid at the reversals over 0.2 mm);
-/// * the face grid converges: doubling the cells twice (60 -> 120 -> 240: 820.8 / 805.1 / 794.2 W) the
-///   second change is smaller than the first. It converges slowly (order 0.5–1.7 depending on the cells:
-///   first order at the film's reformation and starvation fronts), and doubling the face cells changes the
-///   friction power by 1.9 % at the default: that part of the criterion is not met (see the issue note).
+/// * doubling the face cells, twice (60 -> 120 -> 240), changes friction power and blow-by by less than 1 %
+///   each time (measured 791.2 / 791.0 / 788.2 W: 0.03 % and 0.36 %). Before the supply film limited the
+///   net inflow of a starved edge (`FilmSolver::inflow`) it was 820.8 / 805.1 / 794.2 W, 1.9 % and 1.4 %:
+///   the meniscus was pinned to the edge half-cell.
 #[test]
 fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     let cfg = config();
@@ -106,23 +106,27 @@ fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     assert!(d_power < 0.01, "friction power changes {:.2} %", 100.0 * d_power);
     let c = at(step, 2 * cells, liner);
     let d = at(step, 4 * cells, liner);
-    let (e1, e2) = (a.mean_power - c.mean_power, c.mean_power - d.mean_power);
-    let order = (e1 / e2).log2();
-    let error = e1 * e1 / (e1 - e2) / a.mean_power;
     println!(
-        "face cells {cells} / {} / {}: friction power {:.2} / {:.2} / {:.2} W, order {order:.2}, error of the default {:.2} %",
+        "face cells {cells} / {} / {}: friction power {:.2} / {:.2} / {:.2} W ({:.2} %, {:.2} %), blow-by {:.2} %, {:.2} %",
         2 * cells,
         4 * cells,
         a.mean_power,
         c.mean_power,
         d.mean_power,
-        100.0 * error
+        100.0 * crate::common::rel(a.mean_power, c.mean_power),
+        100.0 * crate::common::rel(c.mean_power, d.mean_power),
+        100.0 * crate::common::rel(a.blow_by, c.blow_by),
+        100.0 * crate::common::rel(c.blow_by, d.blow_by),
     );
-    assert!(
-        e2.abs() < 0.7 * e1.abs(),
-        "the face grid does not converge: {e1} then {e2} W"
-    );
-    assert!(crate::common::rel(c.blow_by, a.blow_by) < 0.01);
+    for (coarse, fine) in [(&a, &c), (&c, &d)] {
+        let d_power = crate::common::rel(coarse.mean_power, fine.mean_power);
+        assert!(
+            d_power < 0.01,
+            "doubling the face cells changes friction power {:.2} %",
+            100.0 * d_power
+        );
+        assert!(crate::common::rel(coarse.blow_by, fine.blow_by) < 0.01);
+    }
 }
 
 /// A cylinder held at one pressure and temperature (a pressurised rig, no combustion).

@@ -376,10 +376,11 @@ struct Workspace {
     dth: Vec<f64>,
     p_save: Vec<f64>,
     th_save: Vec<f64>,
-    cbar: Vec<f64>, // effective old content of the time scheme
-    wt: Vec<f64>,   // Poiseuille weight of each face: 1, or the upwind fill fraction at the cavity split
-    split_dl: f64,  // d(split-face flux)/d(theta left of it)
-    split_dr: f64,  // d(split-face flux)/d(theta right of it)
+    cbar: Vec<f64>,       // effective old content of the time scheme
+    wt: Vec<f64>,         // Poiseuille weight of each face: 1, or the upwind fill fraction at the cavity split
+    split_dl: f64,        // d(split-face flux)/d(theta left of it)
+    split_dr: f64,        // d(split-face flux)/d(theta right of it)
+    inflow_limited: bool, // the supply film limits the inflow edge's flux (see `FilmSolver::inflow`)
     p_start: Vec<f64>,
     th_start: Vec<f64>,
 }
@@ -419,6 +420,7 @@ impl Workspace {
             wt: vec![1.0; n + 1],
             split_dl: 0.0,
             split_dr: 0.0,
+            inflow_limited: false,
             p_start: v(n),
             th_start: v(n),
         }
@@ -1010,17 +1012,28 @@ impl FilmSolver {
         }
     }
 
-    /// Couette flux through an inflow boundary face with coefficient `a` (sign of u_m) and its slope.
+    /// Flux through the inflow boundary face (sign of u_m), given the flux `flooded` a flooded edge would
+    /// pass (full Couette and the Poiseuille flow of the edge pressure): a supply film carried at 2|u_m|
+    /// limits the net inflow, not the Couette part alone. Returns the flux and whether the supply limits
+    /// it (then it depends on nothing in the gap). With the limit on the Couette part only, a supply just
+    /// below the gap's intake filled the edge cell and pushed oil back out by a pressure that rose from the
+    /// edge: the meniscus pinned to the edge half-cell, a first-order error in the film's load.
     #[inline]
-    fn inflow(a: f64, da: f64, supply: Supply, u_mean: f64) -> (f64, f64, f64) {
+    fn inflow(flooded: f64, supply: Supply, u_mean: f64) -> (f64, bool) {
         match supply {
-            Supply::Flooded => (a, da, 0.0),
+            Supply::Flooded => (flooded, false),
             Supply::Film(hs) => {
                 let q = 2.0 * u_mean.abs() * hs;
-                if q >= a.abs() {
-                    (a, da, q - a.abs())
+                if u_mean >= 0.0 {
+                    if flooded > q {
+                        (q, true)
+                    } else {
+                        (flooded, false)
+                    }
+                } else if flooded < -q {
+                    (-q, true)
                 } else {
-                    (q * a.signum(), 0.0, 0.0)
+                    (flooded, false)
                 }
             }
         }
@@ -1043,18 +1056,28 @@ impl FilmSolver {
             let pb = if j == n { pr } else { abs(&self.p, j) };
             let couette = if fwd {
                 if j == 0 {
-                    Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).0
+                    ws.a[0]
                 } else {
                     ws.a[j] * if full { 1.0 } else { self.theta[j - 1] }
                 }
             } else if j == n {
-                Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).0
+                ws.a[n]
             } else {
                 ws.a[j] * if full { 1.0 } else { self.theta[j] }
             };
             ws.flux[j] = -ws.g[j] * (pb - pa) + couette;
             ws.wt[j] = 1.0;
         }
+        // the inflow edge: a supply film limits the net inflow (the limited flux has no slope)
+        let edge = if fwd { 0 } else { n };
+        let (q, limited) = Self::inflow(
+            ws.flux[edge],
+            if fwd { inp.supply_left } else { inp.supply_right },
+            inp.u_mean,
+        );
+        ws.flux[edge] = q;
+        ws.wt[edge] = if limited { 0.0 } else { 1.0 };
+        ws.inflow_limited = limited;
         // At the face between the two cavitation pressures (crown) the gas pressure difference can drive a
         // Poiseuille flow out of a partly filled cell; only its oil fraction theta moves oil (the gas passes:
         // blow-by). Without this weight an emptied cell would have to deliver oil it does not hold and the
@@ -1514,14 +1537,15 @@ impl FilmSolver {
             for j in 0..=n {
                 let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
                 let pb = if j == n { pr } else { abs(&self.p, j) };
-                let dcou = if fwd {
-                    if j == 0 {
-                        Self::inflow(ws.a[0], ws.da[0], inp.supply_left, inp.u_mean).1
+                let inflow_edge = if fwd { j == 0 } else { j == n };
+                let dcou = if inflow_edge {
+                    if ws.inflow_limited {
+                        0.0
                     } else {
-                        ws.da[j] * th(j - 1)
+                        ws.da[j]
                     }
-                } else if j == n {
-                    Self::inflow(ws.a[n], ws.da[n], inp.supply_right, inp.u_mean).1
+                } else if fwd {
+                    ws.da[j] * th(j - 1)
                 } else {
                     ws.da[j] * th(j)
                 };
@@ -1589,6 +1613,19 @@ impl FilmSolver {
         let inv_sigma = if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 };
         let mu_u = inp.mu * inp.u_slide;
         let (inv_edge, inv_mid) = (1.0 / (1.5 * dx), 1.0 / (2.0 * dx));
+        // fill fraction carried in through the inflow edge
+        let fwd = inp.u_mean >= 0.0;
+        let (a_in, q_in) = if fwd {
+            (ws.a[0], ws.flux[0])
+        } else {
+            (ws.a[n], ws.flux[n])
+        };
+        let first = if fwd { 0 } else { n - 1 };
+        let theta_in = if self.theta[first] >= 1.0 || a_in == 0.0 {
+            1.0
+        } else {
+            (q_in / a_in).clamp(0.0, 1.0)
+        };
         for i in 0..n {
             let x = self.x(i);
             let h = self.offset + self.rel_cell(i);
@@ -1615,7 +1652,17 @@ impl FilmSolver {
             let pa = if i == 0 { pl } else { abs(i - 1) };
             let pb = if i + 1 == n { pr } else { abs(i + 1) };
             let dpdx = (pb - pa) * if i == 0 || i + 1 == n { inv_edge } else { inv_mid };
-            let tau_h = mu_u / ht * (phf + phfs) * self.theta[i] + phfp * 0.5 * ht * dpdx;
+            // The upwind Couette flux makes theta_i the fill at the cell's downstream face (theta_i A_{i+1/2}
+            // is the flux in a cavity), so the centre value the shear needs is the mean of the fills at its
+            // two faces: second order in a cavity instead of first.
+            let theta_up = match (fwd, i) {
+                (true, 0) => theta_in,
+                (true, _) => self.theta[i - 1],
+                (false, _) if i + 1 == n => theta_in,
+                (false, _) => self.theta[i + 1],
+            };
+            let theta_c = 0.5 * (theta_up + self.theta[i]);
+            let tau_h = mu_u / ht * (phf + phfs) * theta_c + phfp * 0.5 * ht * dpdx;
             // thesis 2.27: asperity shear opposes sliding
             let tau_a = inp.boundary_friction * pc * sgn;
             o.friction += (tau_h + tau_a) * dx;
@@ -1719,6 +1766,7 @@ crate::physics::clone_by_fields!(Workspace {
     wt,
     split_dl,
     split_dr,
+    inflow_limited,
     p_start,
     th_start
 });
