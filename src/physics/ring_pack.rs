@@ -386,6 +386,9 @@ pub struct RingPackResult {
     pub oil_balance: f64,
     /// Oil entering the pack from the crankcase per cycle, kg.
     pub oil_in: f64,
+    /// Oil returned to the crankcase per cycle (scraped into the oil ring's relief and drains, pushed back
+    /// down at the oil ring's lower edge, run off the liner below the oil ring), kg.
+    pub oil_returned: f64,
     /// Mean Newton iterations per ring step.
     pub mean_iterations: f64,
     /// Film solves per ring step of the last cycle (1 without twist; the twist search's trials with it).
@@ -695,6 +698,11 @@ pub fn run_ring_pack(
                     let (top, bot) = edges(f, z);
                     let (supply_top, supply_bottom) = if down {
                         let s = if f + 1 == n_lands {
+                            // Below the oil ring the liner is wetted by the crankcase splash: what the ring
+                            // laid there on the upstroke runs back to the sump ahead of it (without this it
+                            // stayed on the liner, a film growing every cycle that no ring reads).
+                            books.drained += liner.volume(bot_old, bot) * circ;
+                            liner.deposit(bot_old, bot, 0.0);
                             model.oil_ring_supply
                         } else {
                             let h = liner.read(bot_old, bot);
@@ -1062,6 +1070,7 @@ pub fn run_ring_pack(
         liner_wear_volume_rate: liner_wear.volume(1.0, model.bore),
         oil_balance,
         oil_in: books.inflow * rho_ref,
+        oil_returned: books.drained * rho_ref,
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         mean_twist_evaluations: twist_evaluations as f64 / (n_rings as f64 * steps as f64),
         twist_unbalanced_steps: twist_unbalanced,

@@ -495,3 +495,34 @@ fn twist_on_runs_the_load_map_and_the_fired_top_ring_lies_flat() {
         assert!(anywhere > 1e-5, "lp {lp}: the top ring never twists");
     }
 }
+
+/// The pack's oil reaches a periodic state: once the films have settled, what enters from the crankcase
+/// per cycle leaves it again (returned to the sump, or consumed: evaporation, throw-off, blow-up), so the
+/// oil on the liner stops changing (rated point, 12 cycles: measured −1.5e-4 of the inflow, the last of the
+/// top ring's reversal zone draining). Until the oil ring's upstroke film below it ran back to the sump on
+/// the downstroke, it stayed on the liner where no ring reads it: the liner gained 2.9e-3 of the inflow
+/// every cycle, a linear drift no cycle count makes periodic.
+#[test]
+fn the_oil_entering_the_pack_leaves_it_once_periodic() {
+    let cfg = config();
+    let mut m = model(&cfg, 5, 0.5, 40);
+    m.max_cycles = 12;
+    m.periodic_tolerance = 0.0;
+    let r = run(&cfg, &m, 5);
+    let consumed = (r.oil_evaporation + r.oil_throw_off + r.oil_blow_up) * r.period;
+    let gain = r.oil_in - r.oil_returned - consumed;
+    println!(
+        "oil in {:.4e} kg/cycle, returned {:.4e}, consumed {:.3e}: liner gain {:.2e} of the inflow",
+        r.oil_in,
+        r.oil_returned,
+        consumed,
+        gain / r.oil_in
+    );
+    // the cycle's own balance closes to oil_balance (< 2e-3); the settling drift is well below 1e-3
+    assert!(r.oil_balance < 2e-3, "oil balance {:.2e}", r.oil_balance);
+    assert!(
+        gain.abs() < 1e-3 * r.oil_in,
+        "the liner gains {:.2e} of the inflow per cycle",
+        gain / r.oil_in
+    );
+}
