@@ -242,23 +242,37 @@ fn default_engine_against_physics_md_bands() {
     // Plausibility of the default pack over thesis table 4.1 (smooth flow factors, liner-like
     // Greenwood–Tripp), each value printed next to physics.md's band. Asserted are the orders of magnitude
     // a working pack must reach; where a value falls outside its band is reported in the issue note, not
-    // forced here.
+    // forced here. The top ring's film is given twice: its smallest over the cycle (at firing TDC, where
+    // the ring stops under the full firing pressure) and at the fastest point of the expansion stroke.
     let cfg = config();
-    println!("lp  rpm  load  FMEP bar [0.1-0.3]  top h_min um [1-3.5]  2nd land % [15-35]  blow-by l/min [20-60 lit.]");
+    println!(
+        "lp  rpm  load  FMEP bar [0.1-0.3]  top h_min um [1-3.5]: cycle / mid-stroke  2nd land % [15-35]  blow-by l/min [20-60 lit.]"
+    );
     for lp in 1..=8 {
         let mut m = model(&cfg, lp, 0.5, 40);
         m.max_cycles = 2;
         let r = run(&cfg, &m, lp);
         let p = &cfg.load_map[lp - 1];
         let share = 100.0 * r.p2_peak / r.p_cyl_peak;
+        let mid_stroke = r
+            .trace
+            .iter()
+            .filter(|t| t.crank_angle_deg > 0.0 && t.crank_angle_deg < 180.0)
+            .max_by(|a, b| a.piston_speed.abs().total_cmp(&b.piston_speed.abs()))
+            .map_or(f64::NAN, |t| t.rings[0].h_min);
         println!(
-            "{lp}  {:.0}  {:.0} %  {:.3}  {:.3}  {:.1}  {:.1}",
+            "{lp}  {:.0}  {:.0} %  {:.3}  {:.3} / {:.2}  {:.1}  {:.1}",
             p.rpm(),
             100.0 * p.load,
             r.fmep * 1e-5,
             r.rings[0].h_min * 1e6,
+            mid_stroke * 1e6,
             share,
             r.blow_by_l_min
+        );
+        assert!(
+            mid_stroke > 0.3e-6 && mid_stroke < 10e-6,
+            "lp {lp}: mid-stroke film {mid_stroke}"
         );
         assert!(r.fmep > 0.05e5 && r.fmep < 1.5e5, "lp {lp}: FMEP {} bar", r.fmep * 1e-5);
         assert!(share > 5.0 && share < 50.0, "lp {lp}: 2nd land {share} %");
