@@ -68,12 +68,13 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
 /// Issue 5's refinement study at the default numerics of pipelines/simulate.toml (0.25 deg, 60 face cells,
 /// 4000 liner cells; rated point, 3 cycles from the same start):
 /// * halving the crank step together with the liner record's cells changes friction power and blow-by by
-///   less than 1 % (measured 0.07 % / 0.05 %; with the old 2000-cell liner record the step halving alone
+///   less than 1 % (measured 0.24 % / 0.05 %; with the old 2000-cell liner record the step halving alone
 ///   moved the top ring's friction 10 %: the record smeared the film laid at the reversals over 0.2 mm);
 /// * doubling the face cells, twice (60 -> 120 -> 240), changes friction power and blow-by by less than 1 %
-///   each time (measured 791.2 / 791.0 / 788.2 W: 0.03 % and 0.36 %). Before the supply film limited the
+///   each time (measured 810.1 / 809.4 / 806.3 W: 0.09 % and 0.39 %). Before the supply film limited the
 ///   net inflow of a starved edge (`FilmSolver::inflow`) it was 820.8 / 805.1 / 794.2 W, 1.9 % and 1.4 %:
-///   the meniscus was pinned to the edge half-cell.
+///   the meniscus was pinned to the edge half-cell;
+/// * all three refined at once: 0.70 % / 0.06 %.
 #[test]
 fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     let cfg = config();
@@ -127,6 +128,22 @@ fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
         );
         assert!(crate::common::rel(coarse.blow_by, fine.blow_by) < 0.01);
     }
+    // everything refined at once
+    let e = at(0.5 * step, 2 * cells, 2 * liner);
+    let (d_power, d_blowby) = (
+        crate::common::rel(a.mean_power, e.mean_power),
+        crate::common::rel(a.blow_by, e.blow_by),
+    );
+    println!(
+        "step and liner halved, face cells doubled: friction power {:.2} W ({:.2} %), blow-by {:.2} %",
+        e.mean_power,
+        100.0 * d_power,
+        100.0 * d_blowby
+    );
+    assert!(
+        d_power < 0.01 && d_blowby < 0.01,
+        "all refined: {d_power:.2e} / {d_blowby:.2e}"
+    );
 }
 
 /// A cylinder held at one pressure and temperature (a pressurised rig, no combustion).
