@@ -190,11 +190,24 @@ pub struct RingPackModel {
 ///
 /// The oil on the liner is the pack's slow memory: the film where only the top ring runs drains or fills
 /// by a small fraction of itself per cycle, so the cycle figures creep for tens of cycles while everything
-/// else is periodic after two. Sampled once per cycle on the record's cells, that drift is close to one
+/// else is periodic after two. Sampled once per cycle on the record's cells, that drift is treated as one
 /// geometric mode, v_k = v* + r^k e; from three cycles its ratio r = <Δ_k, Δ_{k−1}> / |Δ_{k−1}|² gives the
 /// limit v* ≈ v_k + r/(1 − r) Δ_k (Aitken's Δ² process on the dominant mode, vector form). The jump is
 /// applied between cycles only, so each cycle's own oil balance still closes; the next cycles relax any
 /// error of the estimate, and periodicity is judged on cycles run after the last jump.
+///
+/// What it cannot do (measured on the default engine at 0.25°, 60 face cells, 4000 liner cells): the drift
+/// is not one mode but a cascade. The liner the top ring alone sweeps near TDC drains into the reservoir at
+/// the top ring's reversal (its TDC footprint, 2–4 µm of film), which loses ~4 % per cycle to throw-off
+/// (thrown / reservoir oil, from the books) but is fed from below while the zones there drain (ratios
+/// 0.8–0.95): at LP1 and LP6 the reservoir holds as much oil or more after 8 cycles as after 1, and drains
+/// only then, over ~100 cycles. The cell ratio of cycles 5–8 is 0.8–0.89 while the factor that would reach
+/// the limit along the last change is 15–26; reduced-rank and minimal-polynomial extrapolation of cycles
+/// 1–8 leave 90–100 % of the reservoir's excess (per-1-mm ratios ~70 % of the zone's), and larger factors
+/// overshoot at full load (r in [0.5, 0.95] with the factor up to 19 put the top ring 10 % above its
+/// periodic work at LP4). So the two jumps stay small: they take the fast part of the drift; at the default
+/// numerics the 8-cycle pack power is 0.5–1.9 % short of the periodic one at LP2–5, 7, 8 and 4.0–4.6 % at
+/// LP1 and LP6, never beyond it.
 #[derive(Debug, Clone, Default)]
 struct LinerExtrapolation {
     samples: Vec<Vec<f64>>,
@@ -1146,14 +1159,16 @@ mod tests {
     }
 
     /// On a drift that is exactly one geometric mode, v_k = v* + r^k e (with r inside the accepted range),
-    /// three cycles give v* to round-off; a drift with r outside it (here an alternating one) is left alone.
+    /// three cycles give v* to round-off; a drift with r outside it (an alternating one, a fast one that
+    /// settles by itself, one too slow for the capped factor) is left alone.
     #[test]
     fn liner_extrapolation_recovers_the_limit_of_a_geometric_drift() {
         let (cells, len) = (50usize, 0.1);
         let dz = len / cells as f64;
         let limit = |k: usize| 0.4e-6 + 0.3e-6 * (k as f64 / cells as f64);
         let error = |k: usize| 0.5e-6 * (1.0 + (k as f64 * 0.7).sin());
-        for &(r, expect_move) in &[(0.8, true), (0.5, true), (-0.6, false)] {
+        // 0.95: a drift that slow is left alone (its factor r/(1 - r) = 19 would exceed the cap of 10)
+        for &(r, expect_move) in &[(0.8, true), (0.5, true), (-0.6, false), (0.95, false), (0.1, false)] {
             let mut liner = LinerFilm::new(len, cells, 0.0);
             let mut ex = LinerExtrapolation::default();
             let mut moved = false;

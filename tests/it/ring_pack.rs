@@ -557,3 +557,122 @@ fn the_oil_entering_the_pack_leaves_it_once_periodic() {
         gain / r.oil_in
     );
 }
+
+/// The pack at load point `lp` with the coarse test numerics (0.5 deg, 40 face cells): 8 cycles without and
+/// with the liner-film extrapolation, and the reference: no extrapolation, run until the largest change
+/// between cycles is below 2e-4 (a tenth of the default tolerance) or 120 cycles.
+fn eight_cycles_and_reference(cfg: &ModelConfig, lp: usize) -> [RingPackResult; 3] {
+    let mut m = model(cfg, lp, 0.5, 40);
+    m.max_cycles = 8;
+    m.film_extrapolation = false;
+    let plain = run(cfg, &m, lp);
+    m.film_extrapolation = true;
+    let jumped = run(cfg, &m, lp);
+    m.film_extrapolation = false;
+    m.max_cycles = 120;
+    m.periodic_tolerance = 2e-4;
+    let reference = run(cfg, &m, lp);
+    [plain, jumped, reference]
+}
+
+/// Where `x` lies on the way from `from` to `to`: 0 at `from`, 1 at `to`, > 1 beyond it (an overshoot).
+fn progress(from: f64, x: f64, to: f64) -> f64 {
+    (x - from) / (to - from)
+}
+
+/// The liner film's slow drift (the film near the top ring's reversal at TDC drains over tens of cycles,
+/// fed by the liner below it while that drains too) leaves an 8-cycle run short of the periodic friction at
+/// part load. At LP1 and LP6 (the two points that drift most) the extrapolated 8-cycle run must lie between
+/// the plain 8-cycle run and the long run without extrapolation (no overshoot; a slack of 0.2 % of the
+/// reference for its residual flutter), with pack friction power within 1.5 % of the long run and blow-by
+/// within 1 % (measured at these numerics: power −0.93 % / −0.64 %, top ring −1.7 % / −1.2 %, blow-by
+/// +0.6 % / 0.0 %; without extrapolation the power is −1.1 % / −1.1 %). The top ring's work is held to
+/// 2.5 %: the reservoir at its TDC reversal has hardly started to drain after 8 cycles, and no sequence of
+/// liner films
+/// that short predicts where it ends (see `LinerExtrapolation`).
+#[test]
+fn liner_extrapolation_moves_eight_cycles_toward_the_long_run() {
+    let cfg = config();
+    for lp in [1, 6] {
+        let [plain, jumped, reference] = eight_cycles_and_reference(&cfg, lp);
+        println!(
+            "lp {lp}: power {:.2} (plain) / {:.2} (extrapolated) / {:.2} W (reference, {} cycles, change {:.1e}); top ring {:.4} / {:.4} / {:.4} J; blow-by {:.4e} / {:.4e} / {:.4e} kg/s",
+            plain.mean_power,
+            jumped.mean_power,
+            reference.mean_power,
+            reference.cycles,
+            reference.periodic_change,
+            plain.rings[0].friction_work,
+            jumped.rings[0].friction_work,
+            reference.rings[0].friction_work,
+            plain.blow_by,
+            jumped.blow_by,
+            reference.blow_by
+        );
+        assert!(reference.periodic, "lp {lp}: the reference did not settle");
+        let slack = 0.002 * reference.mean_power / (reference.mean_power - plain.mean_power).abs();
+        let p = progress(plain.mean_power, jumped.mean_power, reference.mean_power);
+        assert!(p >= -slack && p <= 1.0 + slack, "lp {lp}: power progress {p:.2}");
+        let w = progress(
+            plain.rings[0].friction_work,
+            jumped.rings[0].friction_work,
+            reference.rings[0].friction_work,
+        );
+        assert!(w > 0.0 && w <= 1.0 + slack, "lp {lp}: top ring progress {w:.2}");
+        let d_power = crate::common::rel(jumped.mean_power, reference.mean_power);
+        assert!(d_power < 0.015, "lp {lp}: power {:.2} % off", 100.0 * d_power);
+        let d_top = crate::common::rel(jumped.rings[0].friction_work, reference.rings[0].friction_work);
+        assert!(d_top < 0.025, "lp {lp}: top ring {:.2} % off", 100.0 * d_top);
+        for i in 1..3 {
+            let d = crate::common::rel(jumped.rings[i].friction_work, reference.rings[i].friction_work);
+            assert!(
+                d < 0.005,
+                "lp {lp}: {} ring {:.2} % off",
+                jumped.rings[i].name,
+                100.0 * d
+            );
+        }
+        let d_bb = crate::common::rel(jumped.blow_by, reference.blow_by);
+        assert!(d_bb < 0.01, "lp {lp}: blow-by {:.2} % off", 100.0 * d_bb);
+    }
+}
+
+/// At the rated point (LP5, full load, the thinnest films) a jump of the liner film too far drains the
+/// reversal films below their periodic state and the friction overshoots (a ratio range up to 0.995 with a
+/// factor up to 20 gave 988 W at 8 cycles against 900 W periodic at the default numerics). The extrapolated
+/// 8-cycle run must land between the plain one and the long run (slack 0.2 % of the reference for its
+/// flutter), for the pack's power and each ring's friction work (measured: power 833.0 / 852.2 / 856.2 W).
+#[test]
+fn liner_extrapolation_does_not_overshoot_at_the_rated_point() {
+    let cfg = config();
+    let [plain, jumped, reference] = eight_cycles_and_reference(&cfg, 5);
+    println!(
+        "lp 5: power {:.2} (plain) / {:.2} (extrapolated) / {:.2} W (reference, {} cycles)",
+        plain.mean_power, jumped.mean_power, reference.mean_power, reference.cycles
+    );
+    assert!(reference.periodic, "the reference did not settle");
+    let beyond = |from: f64, x: f64, to: f64| (x - to) * (to - from).signum() / to.abs();
+    assert!(
+        beyond(plain.mean_power, jumped.mean_power, reference.mean_power) <= 0.002,
+        "power overshoots: {:.2} -> {:.2} W, reference {:.2}",
+        plain.mean_power,
+        jumped.mean_power,
+        reference.mean_power
+    );
+    assert!(
+        progress(plain.mean_power, jumped.mean_power, reference.mean_power) > 0.0,
+        "the extrapolation must move the power toward the reference"
+    );
+    for i in 0..3 {
+        let (a, b, c) = (
+            plain.rings[i].friction_work,
+            jumped.rings[i].friction_work,
+            reference.rings[i].friction_work,
+        );
+        assert!(
+            beyond(a, b, c) <= 0.002,
+            "{} ring overshoots: {a:.4} -> {b:.4} J, reference {c:.4}",
+            plain.rings[i].name
+        );
+    }
+}
