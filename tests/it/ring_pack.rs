@@ -588,8 +588,7 @@ fn progress(from: f64, x: f64, to: f64) -> f64 {
 /// within 1 % (measured at these numerics: power −0.93 % / −0.64 %, top ring −1.7 % / −1.2 %, blow-by
 /// +0.6 % / 0.0 %; without extrapolation the power is −1.1 % / −1.1 %). The top ring's work is held to
 /// 2.5 %: the reservoir at its TDC reversal has hardly started to drain after 8 cycles, and no sequence of
-/// liner films
-/// that short predicts where it ends (see `LinerExtrapolation`).
+/// liner films that short predicts where it ends (see `LinerExtrapolation`).
 #[test]
 fn liner_extrapolation_moves_eight_cycles_toward_the_long_run() {
     let cfg = config();
