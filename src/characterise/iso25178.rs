@@ -36,12 +36,12 @@ pub struct HeightParams {
 
 /// Height parameters of the valid points, about their mean (ISO 25178-2:2012 §4.1.1–4.1.7).
 ///
+/// One pass over the heights (see [`one_pass_sums`]) when a sample brackets the mean, else two (sum, then
+/// central sums); both give the same results to rounding.
+///
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] with no valid point.
 pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> {
-    // Two passes over memory (sum, then central moments), each split into chunks run in parallel and
-    // vectorised over LANES independent accumulators; chunked (pairwise-like) summation is also more accurate
-    // than one running sum. Order does not matter, so the memory order of the array is used as it is.
     let z = map.heights();
     let owned;
     let zs: &[f64] = match z.as_slice_memory_order() {
@@ -51,59 +51,30 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
             &owned
         }
     };
+    // Order does not matter, so the memory order of the array is used as it is.
     let complete = map.is_complete();
-    let (sum, n) = zs
-        .par_chunks(CHUNK)
-        .map(|c| {
-            if complete {
-                (sum_lanes(c), c.len())
-            } else {
-                sum_count(c)
-            }
-        })
-        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    if n == 0 {
+    let c = match one_pass_sums(zs, complete) {
+        Some(c) => c,
+        None => two_pass_sums(zs, complete),
+    };
+    if c.n == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "height parameters",
             needed: 1,
             have: 0,
         });
     }
-    let mean = sum / n as f64;
-    let m = zs
-        .par_chunks(CHUNK)
-        .map(|c| {
-            if complete {
-                with_avx2(|| central_moments::<false>(c, mean))
-            } else {
-                with_avx2(|| central_moments::<true>(c, mean))
-            }
-        })
-        .reduce(
-            || [0.0, 0.0, 0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY],
-            |a, b| {
-                [
-                    a[0] + b[0],
-                    a[1] + b[1],
-                    a[2] + b[2],
-                    a[3] + b[3],
-                    a[4].min(b[4]),
-                    a[5].max(b[5]),
-                ]
-            },
-        );
-    let [s1, s2, s3, s4, lo, hi] = m;
-    let nf = n as f64;
-    let sq = (s2 / nf).sqrt();
+    let nf = c.n as f64;
+    let sq = (c.m2 / nf).sqrt();
     Ok(HeightParams {
-        mean,
-        sa: s1 / nf,
+        mean: c.mean,
+        sa: c.abs / nf,
         sq,
-        ssk: s3 / nf / (sq * sq * sq),
-        sku: s4 / nf / (sq * sq * sq * sq),
-        sp: hi - mean,
-        sv: mean - lo,
-        sz: hi - lo,
+        ssk: c.m3 / nf / (sq * sq * sq),
+        sku: c.m4 / nf / (sq * sq * sq * sq),
+        sp: c.hi - c.mean,
+        sv: c.mean - c.lo,
+        sz: c.hi - c.lo,
     })
 }
 
@@ -111,20 +82,447 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
 const CHUNK: usize = 1 << 16;
 /// Independent accumulators per kernel: lets the compiler keep a SIMD register of partial sums.
 const LANES: usize = 4;
+/// Points per block of the one-pass kernel: the power sums and the band scan read a block in turn, the second
+/// time from L1 (8 KB).
+const BLOCK: usize = 1024;
+/// Points per granule of the band scan: a granule is kept whole when one of its points is in the band, so
+/// the scan needs one test and one unconditional store per granule instead of a data-dependent branch per point.
+const GRANULE: usize = 8;
+/// Size of the strided sample that places the reference and the band of the one-pass kernel.
+const SAMPLE: usize = 1 << 14;
+/// Band half-width in standard errors of the sample mean: the pass falls back to two passes only when the
+/// sample mean misses the mean by more than this (for independent points, a 6σ event).
+const BAND_SE: f64 = 6.0;
 
-/// Sum and count of the finite values of `c`.
-/// Σ c over LANES independent accumulators (a single running sum is bound by the add latency).
-fn sum_lanes(c: &[f64]) -> f64 {
-    let mut s = [0.0f64; LANES];
+/// Central sums of the valid heights: count, mean, Σ|z - mean|, Σ(z - mean)^2..4, min, max.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CentralSums {
+    n: usize,
+    mean: f64,
+    abs: f64,
+    m2: f64,
+    m3: f64,
+    m4: f64,
+    lo: f64,
+    hi: f64,
+}
+
+/// Power sums of e = z - r over a set of points (r a reference height): count, Σe, Σe², Σe³, Σe⁴, Σ|e|,
+/// Σsgn(e) (sgn(0) = 1: only used where it cancels, see [`one_pass_sums`]), min z, max z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PowerSums {
+    n: usize,
+    s: [f64; 4],
+    abs: f64,
+    sgn: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl PowerSums {
+    const EMPTY: Self = Self {
+        n: 0,
+        s: [0.0; 4],
+        abs: 0.0,
+        sgn: 0.0,
+        lo: f64::INFINITY,
+        hi: f64::NEG_INFINITY,
+    };
+
+    fn add(self, o: Self) -> Self {
+        Self {
+            n: self.n + o.n,
+            s: [
+                self.s[0] + o.s[0],
+                self.s[1] + o.s[1],
+                self.s[2] + o.s[2],
+                self.s[3] + o.s[3],
+            ],
+            abs: self.abs + o.abs,
+            sgn: self.sgn + o.sgn,
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+        }
+    }
+
+    /// Central sums about the exact mean m = r + Σe/n: the power sums shifted by d = m - r (binomial
+    /// expansion of Σ(e - d)^k; |d| is a fraction of Sq here, so nothing cancels). `abs` is left as Σ|e|: the
+    /// caller corrects it.
+    fn central(&self, r: f64) -> CentralSums {
+        let nf = self.n as f64;
+        let [s1, s2, s3, s4] = self.s;
+        let d = if self.n > 0 { s1 / nf } else { 0.0 };
+        CentralSums {
+            n: self.n,
+            mean: r + d,
+            abs: self.abs,
+            m2: s2 - d * s1,
+            m3: s3 - 3.0 * d * s2 + 3.0 * d * d * s1 - nf * d * d * d,
+            m4: s4 - 4.0 * d * s3 + 6.0 * d * d * s2 - 4.0 * d * d * d * s1 + nf * d * d * d * d,
+            lo: self.lo,
+            hi: self.hi,
+        }
+    }
+}
+
+/// [`PowerSums`] of the finite values of `c` about `r` (of all values when not `MASKED`: the caller knows they
+/// are all finite, and the loop has no selects), vectorised over LANES accumulators.
+#[inline(always)]
+fn power_sums<const MASKED: bool>(c: &[f64], r: f64) -> PowerSums {
+    let z = [0.0f64; LANES];
+    // The count is an f64 lane too (exact below 2^53): a usize lane among the f64 ones stops the vectoriser.
+    let (mut s1, mut s2, mut s3, mut s4, mut ab, mut sg, mut k) = (z, z, z, z, z, z, z);
+    let (mut lo, mut hi) = ([f64::INFINITY; LANES], [f64::NEG_INFINITY; LANES]);
     let mut it = c.chunks_exact(LANES);
     for b in &mut it {
         for l in 0..LANES {
-            s[l] += b[l];
+            let v = b[l];
+            let ok = !MASKED || v.is_finite();
+            let e = if ok { v - r } else { 0.0 };
+            let e2 = e * e;
+            s1[l] += e;
+            s2[l] += e2;
+            s3[l] += e2 * e;
+            s4[l] += e2 * e2;
+            ab[l] += e.abs();
+            sg[l] += if ok { 1.0f64.copysign(e) } else { 0.0 };
+            if MASKED {
+                k[l] += if ok { 1.0 } else { 0.0 };
+            }
+            // Plain comparisons (not f64::min/max, whose NaN rules cost extra instructions per lane).
+            let (vl, vh) = if ok { (v, v) } else { (f64::INFINITY, f64::NEG_INFINITY) };
+            lo[l] = if vl < lo[l] { vl } else { lo[l] };
+            hi[l] = if vh > hi[l] { vh } else { hi[l] };
         }
     }
-    s.iter().sum::<f64>() + it.remainder().iter().sum::<f64>()
+    let sum = |a: [f64; LANES]| a.iter().sum::<f64>();
+    let mut p = PowerSums {
+        n: if MASKED {
+            sum(k) as usize
+        } else {
+            c.len() - it.remainder().len()
+        },
+        s: [sum(s1), sum(s2), sum(s3), sum(s4)],
+        abs: sum(ab),
+        sgn: sum(sg),
+        lo: lo.iter().copied().fold(f64::INFINITY, f64::min),
+        hi: hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    };
+    for &v in it.remainder() {
+        if v.is_finite() {
+            let e = v - r;
+            p = p.add(PowerSums {
+                n: 1,
+                s: [e, e * e, e * e * e, e * e * e * e],
+                abs: e.abs(),
+                sgn: 1.0f64.copysign(e),
+                lo: v,
+                hi: v,
+            });
+        }
+    }
+    p
 }
 
+/// Copy into `out` (from its start) every GRANULE-point granule of `c` that holds a point within `band` of
+/// `r`, and the tail of `c` after the last whole granule; returns the number of values copied. NaN points are
+/// never within the band. Branch-free: every granule is stored at the write position, which advances only
+/// past the kept ones (they are rare, so the stores mostly hit the same L1 line).
+#[inline(always)]
+fn band_granules(c: &[f64], r: f64, band: f64, out: &mut [f64; BLOCK + GRANULE]) -> usize {
+    const H: usize = GRANULE / LANES;
+    let mut k = 0;
+    let mut it = c.chunks_exact(GRANULE);
+    for g in &mut it {
+        // Lane-wise least |z - r| over the granule, then one test of the LANES minima.
+        let mut near = [f64::INFINITY; LANES];
+        for h in 0..H {
+            for l in 0..LANES {
+                let a = (g[h * LANES + l] - r).abs();
+                near[l] = if a < near[l] { a } else { near[l] };
+            }
+        }
+        let hit = near.iter().fold(false, |h, &a| h | (a <= band));
+        out[k..k + GRANULE].copy_from_slice(g);
+        k += GRANULE * hit as usize;
+    }
+    let tail = it.remainder();
+    out[k..k + tail.len()].copy_from_slice(tail);
+    k + tail.len()
+}
+
+/// Power sums of one chunk about `r`, and the band candidates (see [`band_granules`]) appended to `band_out`;
+/// BLOCK points at a time so that the band scan reads them from L1.
+#[inline(always)]
+fn chunk_one_pass<const MASKED: bool>(c: &[f64], r: f64, band: f64, band_out: &mut Vec<f64>) -> PowerSums {
+    let mut p = PowerSums::EMPTY;
+    let mut buf = [0.0f64; BLOCK + GRANULE];
+    for b in c.chunks(BLOCK) {
+        p = p.add(power_sums::<MASKED>(b, r));
+        let k = band_granules(b, r, band, &mut buf);
+        band_out.extend_from_slice(&buf[..k]);
+    }
+    p
+}
+
+/// Σ over the values of `v` within `band` of `r` of |z - m| - |z - r| + sgn(z - r)·(m - r) (NaN values
+/// skipped): the correction that turns Σ|z - r| into Σ|z - m| (see [`one_pass_sums`]).
+#[inline(always)]
+fn band_correction(v: &[f64], r: f64, band: f64, m: f64) -> f64 {
+    let d = m - r;
+    let mut s = [0.0f64; LANES];
+    let mut it = v.chunks_exact(LANES);
+    for b in &mut it {
+        for l in 0..LANES {
+            let e = b[l] - r;
+            let t = (b[l] - m).abs() - e.abs() + 1.0f64.copysign(e) * d;
+            s[l] += if e.abs() <= band { t } else { 0.0 };
+        }
+    }
+    let mut t = s.iter().sum::<f64>();
+    for &z in it.remainder() {
+        let e = z - r;
+        if e.abs() <= band {
+            t += (z - m).abs() - e.abs() + 1.0f64.copysign(e) * d;
+        }
+    }
+    t
+}
+
+/// [`chunk_one_pass`] (with `BAND`; without it just the power sums), by the AVX2 kernel when the CPU has it.
+fn chunk_one_pass_fast<const MASKED: bool, const BAND: bool>(
+    c: &[f64],
+    r: f64,
+    band: f64,
+    out: &mut Vec<f64>,
+) -> PowerSums {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2 and FMA, checked on the
+        // line above (std caches the check).
+        return unsafe { avx2::chunk_one_pass::<MASKED, BAND>(c, r, band, out) };
+    }
+    if BAND {
+        chunk_one_pass::<MASKED>(c, r, band, out)
+    } else {
+        power_sums::<MASKED>(c, r)
+    }
+}
+
+/// The streaming kernel of [`height_parameters`] in explicit AVX2 vectors (4 points per register). Written
+/// with intrinsics because the auto-vectoriser packs the four power sums of one point into a register
+/// (one point per iteration) instead of one power sum of four points: 3-4x slower.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{PowerSums, BLOCK};
+    use std::arch::x86_64::*;
+
+    /// The four lanes of `x` combined by `f` (a horizontal sum, min or max).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
+        let s = f(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
+        _mm_cvtsd_f64(f(s, _mm_unpackhi_pd(s, s)))
+    }
+
+    /// Same as [`super::chunk_one_pass`] (`BAND`) or [`super::power_sums`] (not `BAND`), up to rounding (FMA,
+    /// order of the additions).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn chunk_one_pass<const MASKED: bool, const BAND: bool>(
+        c: &[f64],
+        r: f64,
+        w: f64,
+        out: &mut Vec<f64>,
+    ) -> PowerSums {
+        let (rv, wv, one) = (_mm256_set1_pd(r), _mm256_set1_pd(w), _mm256_set1_pd(1.0));
+        let (sign, zero) = (_mm256_set1_pd(-0.0), _mm256_setzero_pd());
+        let (mut s1, mut s2, mut s3, mut s4) = (zero, zero, zero, zero);
+        let (mut ab, mut sg, mut cnt) = (zero, zero, zero);
+        let (mut lo, mut hi) = (_mm256_set1_pd(f64::INFINITY), _mm256_set1_pd(f64::NEG_INFINITY));
+        // Candidates (granules of 4 with a point in the band) and kept values of one block, on the stack.
+        let mut cand = [0.0f64; BLOCK];
+        let mut kept = [0.0f64; BLOCK];
+        let mut tail = PowerSums::EMPTY;
+        for b in c.chunks(BLOCK) {
+            let mut k = 0;
+            let mut it = b.chunks_exact(4);
+            for g in &mut it {
+                let v = _mm256_set_pd(g[3], g[2], g[1], g[0]);
+                let raw = _mm256_sub_pd(v, rv);
+                let e = if MASKED {
+                    let ok = _mm256_cmp_pd::<_CMP_ORD_Q>(v, v);
+                    cnt = _mm256_add_pd(cnt, _mm256_and_pd(one, ok));
+                    _mm256_and_pd(raw, ok)
+                } else {
+                    raw
+                };
+                let e2 = _mm256_mul_pd(e, e);
+                s1 = _mm256_add_pd(s1, e);
+                s2 = _mm256_add_pd(s2, e2);
+                s3 = _mm256_fmadd_pd(e2, e, s3);
+                s4 = _mm256_fmadd_pd(e2, e2, s4);
+                let a = _mm256_andnot_pd(sign, e);
+                ab = _mm256_add_pd(ab, a);
+                // sgn(e) = ±1 (e masked to +0 at NaN points, so MASKED also removes their +1 below).
+                let sgn = _mm256_or_pd(one, _mm256_and_pd(sign, e));
+                sg = _mm256_add_pd(
+                    sg,
+                    if MASKED {
+                        _mm256_and_pd(sgn, _mm256_cmp_pd::<_CMP_ORD_Q>(v, v))
+                    } else {
+                        sgn
+                    },
+                );
+                // min/max return the second operand when the first is NaN: NaN points leave them unchanged.
+                lo = _mm256_min_pd(v, lo);
+                hi = _mm256_max_pd(v, hi);
+                if BAND {
+                    // |raw| is NaN at NaN points, never ≤ w.
+                    let near = _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_andnot_pd(sign, raw), wv);
+                    cand[k..k + 4].copy_from_slice(g);
+                    k += 4 * (_mm256_movemask_pd(near) != 0) as usize;
+                }
+            }
+            let rest = it.remainder();
+            tail = tail.add(super::power_sums::<MASKED>(rest, r));
+            if BAND {
+                // Branch-free compaction of the candidates (a few % of the points) to the band values.
+                let mut j = 0;
+                for &x in cand[..k].iter().chain(rest) {
+                    kept[j] = x;
+                    j += ((x - r).abs() <= w) as usize;
+                }
+                out.extend_from_slice(&kept[..j]);
+            }
+        }
+        let add = |x, y| _mm_add_pd(x, y);
+        let whole = c.len() - c.chunks(BLOCK).map(|b| b.len() % 4).sum::<usize>();
+        PowerSums {
+            n: if MASKED { lanes(cnt, add) as usize } else { whole },
+            s: [lanes(s1, add), lanes(s2, add), lanes(s3, add), lanes(s4, add)],
+            abs: lanes(ab, add),
+            sgn: lanes(sg, add),
+            lo: lanes(lo, |x, y| _mm_min_pd(x, y)),
+            hi: lanes(hi, |x, y| _mm_max_pd(x, y)),
+        }
+        .add(tail)
+    }
+}
+
+/// Reference height r and band half-width for [`one_pass_sums`]: mean and BAND_SE standard errors of the mean
+/// of a stratified sample of SAMPLE points (one per stratum of n/SAMPLE points, at a golden-ratio offset
+/// inside it so that no period of the surface aliases with the sample grid; all points when n ≤ SAMPLE).
+/// None when fewer than 16 sampled points are finite.
+fn sample_reference(z: &[f64]) -> Option<(f64, f64)> {
+    let picked: Vec<f64> = sample_indices(z.len())
+        .map(|i| z[i])
+        .filter(|v| v.is_finite())
+        .collect();
+    if picked.len() < 16 {
+        return None;
+    }
+    let k = picked.len() as f64;
+    let r = picked.iter().sum::<f64>() / k;
+    let var = picked.iter().map(|v| (v - r) * (v - r)).sum::<f64>() / (k - 1.0);
+    Some((r, BAND_SE * (var / k).sqrt()))
+}
+
+/// The indices of the sample of [`sample_reference`] in an array of `n` points (ascending, < n).
+fn sample_indices(n: usize) -> impl Iterator<Item = usize> {
+    let m = n.min(SAMPLE);
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    (0..m).map(move |k| {
+        let u = (k as f64 + (k as f64 * phi).fract()) / m as f64;
+        ((u * n as f64) as usize).min(n - 1)
+    })
+}
+
+/// Central sums in ONE pass over memory (the heights are 32 MB at 2048²; a second pass would read them again
+/// from DRAM), or None when the sample misses the mean (then [`two_pass_sums`]).
+///
+/// Power sums of e = z - r about a reference r from [`sample_reference`] are shifted to the exact mean
+/// algebraically ([`PowerSums::central`]). Σ|z - m| cannot be shifted: but for every point outside the band
+/// |z - r| > w, where w ≥ |m - r| is the band half-width, z - m has the sign of z - r and
+/// |z - m| = |z - r| - sgn(z - r)(m - r). So Σ|z - r| and Σsgn(z - r) over all points, plus the exact terms of
+/// the few points inside the band (collected during the pass, [`band_granules`]), give Σ|z - m| exactly
+/// ([`band_correction`] swaps the linear term for the exact one on those points).
+fn one_pass_sums(z: &[f64], complete: bool) -> Option<CentralSums> {
+    let (r, w) = sample_reference(z)?;
+    let parts: Vec<OnePassPart> = z
+        .par_chunks(CHUNK)
+        .fold(OnePassPart::default, |part, c| part.add_chunk(c, r, w, complete))
+        .collect();
+    if parts.iter().any(|p| p.dense) {
+        return None;
+    }
+    let p = parts.iter().fold(PowerSums::EMPTY, |a, b| a.add(b.sums));
+    let mut c = p.central(r);
+    if c.n == 0 || !((c.mean - r).abs() <= w) {
+        return None;
+    }
+    let fix: f64 = parts.par_iter().map(|p| band_correction(&p.band, r, w, c.mean)).sum();
+    c.abs = p.abs - p.sgn * (c.mean - r) + fix;
+    Some(c)
+}
+
+/// The one-pass state of a run of chunks: power sums, band candidates, points read.
+#[derive(Default)]
+struct OnePassPart {
+    sums: PowerSums,
+    band: Vec<f64>,
+    seen: usize,
+    /// The band held more than a quarter of the points read (e.g. a surface with most points at one
+    /// height): too dense to be worth keeping, so collection stopped and the caller uses two passes.
+    dense: bool,
+}
+
+impl OnePassPart {
+    fn add_chunk(mut self, c: &[f64], r: f64, w: f64, complete: bool) -> Self {
+        self.seen += c.len();
+        let q = match (self.dense, complete) {
+            (true, true) => chunk_one_pass_fast::<false, false>(c, r, w, &mut self.band),
+            (true, false) => chunk_one_pass_fast::<true, false>(c, r, w, &mut self.band),
+            (false, true) => chunk_one_pass_fast::<false, true>(c, r, w, &mut self.band),
+            (false, false) => chunk_one_pass_fast::<true, true>(c, r, w, &mut self.band),
+        };
+        self.sums = self.sums.add(q);
+        if !self.dense && self.band.len() > self.seen / 4 + BLOCK {
+            self.dense = true;
+            self.band = Vec::new();
+        }
+        self
+    }
+}
+
+impl Default for PowerSums {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+/// Central sums in two passes: the mean, then the sums about it (shifted by the rounding residue of the
+/// mean, [`PowerSums::central`]). Σ|z - mean| is about the first-pass mean, which differs from the returned
+/// one by rounding only.
+fn two_pass_sums(z: &[f64], complete: bool) -> CentralSums {
+    let (sum, n) = z
+        .par_chunks(CHUNK)
+        .map(|c| if complete { (lane_sum(c), c.len()) } else { sum_count(c) })
+        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let mean = if n > 0 { sum / n as f64 } else { 0.0 };
+    let p = z
+        .par_chunks(CHUNK)
+        .map(|c| {
+            if complete {
+                chunk_one_pass_fast::<false, false>(c, mean, 0.0, &mut Vec::new())
+            } else {
+                chunk_one_pass_fast::<true, false>(c, mean, 0.0, &mut Vec::new())
+            }
+        })
+        .reduce(|| PowerSums::EMPTY, PowerSums::add);
+    p.central(mean)
+}
+
+/// Sum and count of the finite values of `c`.
 fn sum_count(c: &[f64]) -> (f64, usize) {
     let mut s = [0.0f64; LANES];
     let mut k = [0usize; LANES];
@@ -144,52 +542,6 @@ fn sum_count(c: &[f64]) -> (f64, usize) {
         }
     }
     (st, kt)
-}
-
-/// Σ|d|, Σd², Σd³, Σd⁴ (d = z - mean) and min, max of the finite values of `c` (of all values when not
-/// `MASKED`: the caller knows they are all finite, and the loop has no selects).
-#[inline(always)]
-fn central_moments<const MASKED: bool>(c: &[f64], mean: f64) -> [f64; 6] {
-    let (mut s1, mut s2, mut s3, mut s4) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
-    let (mut lo, mut hi) = ([f64::INFINITY; LANES], [f64::NEG_INFINITY; LANES]);
-    let mut it = c.chunks_exact(LANES);
-    for b in &mut it {
-        for l in 0..LANES {
-            let v = b[l];
-            let ok = !MASKED || v.is_finite();
-            let d = if ok { v - mean } else { 0.0 };
-            let d2 = d * d;
-            s1[l] += d.abs();
-            s2[l] += d2;
-            s3[l] += d2 * d;
-            s4[l] += d2 * d2;
-            // Plain comparisons (not f64::min/max, whose NaN rules cost extra instructions per lane).
-            let (vl, vh) = if ok { (v, v) } else { (f64::INFINITY, f64::NEG_INFINITY) };
-            lo[l] = if vl < lo[l] { vl } else { lo[l] };
-            hi[l] = if vh > hi[l] { vh } else { hi[l] };
-        }
-    }
-    let mut r = [
-        s1.iter().sum::<f64>(),
-        s2.iter().sum::<f64>(),
-        s3.iter().sum::<f64>(),
-        s4.iter().sum::<f64>(),
-        lo.iter().copied().fold(f64::INFINITY, f64::min),
-        hi.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    ];
-    for &v in it.remainder() {
-        if v.is_finite() {
-            let d = v - mean;
-            let d2 = d * d;
-            r[0] += d.abs();
-            r[1] += d2;
-            r[2] += d2 * d;
-            r[3] += d2 * d2;
-            r[4] = r[4].min(v);
-            r[5] = r[5].max(v);
-        }
-    }
-    r
 }
 
 /// Hybrid parameters (ISO 25178-2:2012 §4.3): root mean square gradient and developed area ratio.
@@ -1136,6 +1488,170 @@ mod tests {
             let (y, x) = (a.sin() * 2.5, a.cos() * 2.5);
             assert!((fast_atan2(y, x) - y.atan2(x)).abs() < 2e-5, "{a}");
         }
+    }
+
+    /// Σ by compensated (Neumaier) summation: the reference must not carry the rounding it is meant to judge
+    /// (a serial sum of 1e5 equal terms is off by ~1e-12 relative).
+    fn neumaier(v: impl Iterator<Item = f64>) -> f64 {
+        let (mut s, mut comp) = (0.0f64, 0.0f64);
+        for x in v {
+            let t = s + x;
+            comp += if s.abs() >= x.abs() { (s - t) + x } else { (x - t) + s };
+            s = t;
+        }
+        s + comp
+    }
+
+    /// Straightforward two-pass reference for the height parameters of the finite values of `z`: the values
+    /// are first taken about `shift` (exact: the test surfaces keep shift/2 ≤ z ≤ 2·shift, Sterbenz), so that a
+    /// large offset costs the reference no digits (the mean of a 1 mm offset map cannot be held closer than
+    /// 1e-19 m, 3e-12 of Ssk at 0.1 µm roughness); then compensated sums. (mean, Sa, Sq, Ssk, Sku, Sp, Sv).
+    fn reference_heights(z: &[f64], shift: f64) -> [f64; 7] {
+        let v: Vec<f64> = z.iter().filter(|x| x.is_finite()).map(|&x| x - shift).collect();
+        assert!(z.iter().filter(|x| x.is_finite()).zip(&v).all(|(a, b)| b + shift == *a));
+        let n = v.len() as f64;
+        let mean = neumaier(v.iter().copied()) / n;
+        let m = |k: i32| neumaier(v.iter().map(|x| (x - mean).powi(k))) / n;
+        let sa = neumaier(v.iter().map(|x| (x - mean).abs())) / n;
+        let sq = m(2).sqrt();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        [
+            shift + mean,
+            sa,
+            sq,
+            m(3) / sq.powi(3),
+            m(4) / sq.powi(4),
+            hi - mean,
+            mean - lo,
+        ]
+    }
+
+    /// Seeded test surfaces of ny × nx points (not multiples of 4 or of BLOCK, so every kernel tail runs).
+    fn test_surface(kind: &str, ny: usize, nx: usize) -> Vec<f64> {
+        use rand::{RngExt, SeedableRng};
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(25178);
+        (0..ny * nx)
+            .map(|i| {
+                let u: f64 = StandardNormal.sample(&mut rng);
+                match kind {
+                    "gauss" => 1e-6 * u,
+                    // a levelled 1 mm offset on 0.1 µm roughness: z - mean cancels 4 digits
+                    "offset" => 1e-3 + 1e-7 * u,
+                    // plateau honed: fine plateau, deep valleys below u = -1 (Ssk ≈ -2)
+                    "plateau" => 1e-6 * if u < -1.0 { -0.6 + 4.0 * (u + 1.0) } else { 0.6 * u },
+                    // masked: a block and 10 % scattered points not measured
+                    "masked" => {
+                        let (r, c) = (i / nx, i % nx);
+                        if rng.random_range(0.0..1.0) < 0.1 || (r > ny / 3 && r < ny / 2 && c < nx / 4) {
+                            f64::NAN
+                        } else {
+                            1e-6 * u + 3e-6
+                        }
+                    }
+                    _ => unreachable!("test surface {kind}"),
+                }
+            })
+            .collect()
+    }
+
+    fn assert_heights_match(what: &str, h: &HeightParams, want: [f64; 7]) {
+        let got = [h.mean, h.sa, h.sq, h.ssk, h.sku, h.sp, h.sv];
+        for (k, (g, w)) in got.iter().zip(want).enumerate() {
+            // Rounding of sums over ~4e5 points: 1e-12 relative. Ssk (k = 3) is judged against 1: its rounding
+            // error is relative to Σ|d|³ ~ N Sq³, not to a near-zero Σd³. The mean against Sq: the offset map's
+            // mean is 1e-3 m, and what matters is its error in units of the roughness.
+            let scale = match k {
+                0 => h.sq,
+                3 => w.abs().max(1.0),
+                _ => w.abs(),
+            };
+            assert!((g - w).abs() <= 1e-12 * scale, "{what}: parameter {k}: {g:e} vs {w:e}");
+        }
+        assert!((h.sz - (want[5] + want[6])).abs() <= 1e-12 * h.sz, "{what}: Sz");
+    }
+
+    /// The one-pass height parameters equal a straightforward two-pass computation on a Gaussian surface, a
+    /// surface with a large offset (cancellation), a skewed plateau-honed surface and a masked map; and on
+    /// each the one-pass path is the one that ran (the sample bracketed the mean), and the portable kernel
+    /// agrees with the AVX2 one.
+    #[test]
+    fn one_pass_height_parameters_match_two_pass_reference() {
+        let (ny, nx) = (601, 703);
+        for kind in ["gauss", "offset", "plateau", "masked"] {
+            let z = test_surface(kind, ny, nx);
+            let map = HeightMap::new(Array2::from_shape_vec((ny, nx), z.clone()).unwrap(), 1e-6, 1e-6).unwrap();
+            let complete = kind != "masked";
+            assert_eq!(map.is_complete(), complete);
+            assert!(one_pass_sums(&z, complete).is_some(), "{kind}: one pass did not run");
+            let h = height_parameters(&map).unwrap();
+            let shift = if kind == "offset" { 1e-3 } else { 0.0 };
+            assert_heights_match(kind, &h, reference_heights(&z, shift));
+            if kind == "plateau" {
+                assert!(h.ssk < -1.0, "plateau surface should be skewed: {}", h.ssk);
+            }
+            // The portable kernel (non-AVX2 CPUs) on one chunk: same sums to rounding, same band values.
+            let (r, w) = sample_reference(&z).unwrap();
+            let c = &z[..CHUNK + 5];
+            let (mut b1, mut b2) = (Vec::new(), Vec::new());
+            let p1 = if complete {
+                chunk_one_pass::<false>(c, r, w, &mut b1)
+            } else {
+                chunk_one_pass::<true>(c, r, w, &mut b1)
+            };
+            let p2 = if complete {
+                chunk_one_pass_fast::<false, true>(c, r, w, &mut b2)
+            } else {
+                chunk_one_pass_fast::<true, true>(c, r, w, &mut b2)
+            };
+            let keep = |b: Vec<f64>| -> Vec<f64> { b.into_iter().filter(|x| (x - r).abs() <= w).collect() };
+            assert_eq!(keep(b1), keep(b2), "{kind}: band values");
+            assert_eq!((p1.n, p1.lo, p1.hi), (p2.n, p2.lo, p2.hi), "{kind}");
+            for (a, b) in [
+                (p1.s[1], p2.s[1]),
+                (p1.s[3], p2.s[3]),
+                (p1.abs, p2.abs),
+                (p1.sgn, p2.sgn),
+            ] {
+                assert!((a - b).abs() <= 1e-12 * a.abs(), "{kind}: portable {a:e} vs AVX2 {b:e}");
+            }
+        }
+    }
+
+    /// A surface whose mean the sample misses (a tall ridge on every point between the sampled ones of one
+    /// region) and one whose band would hold most points (60 % at one height): both fall back to two passes,
+    /// with the same results as the reference.
+    #[test]
+    fn height_parameters_fall_back_to_two_passes() {
+        let (ny, nx) = (601, 703);
+        let n = ny * nx;
+        let mut z = test_surface("gauss", ny, nx);
+        let sampled: std::collections::HashSet<usize> = sample_indices(n).collect();
+        for (i, v) in z.iter_mut().enumerate().skip(n / 2).take(n / 50) {
+            if !sampled.contains(&i) {
+                *v = 1e-3;
+            }
+        }
+        assert!(
+            one_pass_sums(&z, true).is_none(),
+            "the sample should have missed the ridge"
+        );
+        let map = HeightMap::new(Array2::from_shape_vec((ny, nx), z.clone()).unwrap(), 1e-6, 1e-6).unwrap();
+        assert_heights_match("ridge", &height_parameters(&map).unwrap(), reference_heights(&z, 0.0));
+        let flat: Vec<f64> = (0..n)
+            .map(|i| match i % 5 {
+                0 => 1e-6,
+                1 => -1e-6,
+                _ => 0.0,
+            })
+            .collect();
+        assert!(
+            one_pass_sums(&flat, true).is_none(),
+            "a band of 60 % of the points should be given up"
+        );
+        let map = HeightMap::new(Array2::from_shape_vec((ny, nx), flat.clone()).unwrap(), 1e-6, 1e-6).unwrap();
+        assert_heights_match("flat", &height_parameters(&map).unwrap(), reference_heights(&flat, 0.0));
     }
 
     #[test]

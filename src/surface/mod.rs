@@ -137,7 +137,12 @@ impl HeightMap {
 
     /// Whether every point is measured.
     pub fn is_complete(&self) -> bool {
-        self.valid.iter().all(|&v| v)
+        // Blocks folded with & (vectorises) rather than a per-point early-exit loop: the streaming kernels
+        // ask this before every pass, and at 2048² the per-point loop cost as much as a pass over the heights.
+        match self.valid.as_slice_memory_order() {
+            Some(s) => s.chunks(4096).all(|c| c.iter().fold(true, |a, &v| a & v)),
+            None => self.valid.iter().all(|&v| v),
+        }
     }
 
     /// The measured heights in row-major order (m).
