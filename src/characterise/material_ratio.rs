@@ -75,8 +75,19 @@ const EXACT_WINDOW_MAX: usize = 1 << 20;
 const LEVEL_MARGIN: usize = 8;
 const CHUNK: usize = 1 << 16;
 
-/// Σv, max v, min v of finite values, in 4 independent lanes (vectorises).
+/// Σv, max v, min v of finite values, in 4 independent lanes (the explicit AVX2 kernel when the CPU has it).
 fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+        // above (std caches the check).
+        return unsafe { avx2::sum_max_min(c) };
+    }
+    sum_max_min_lanes(c)
+}
+
+/// Portable [`sum_max_min`].
+fn sum_max_min_lanes(c: &[f64]) -> (f64, f64, f64) {
     const L: usize = 4;
     let (mut s, mut hi, mut lo) = ([0.0f64; L], [f64::NEG_INFINITY; L], [f64::INFINITY; L]);
     let it = c.chunks_exact(L);
@@ -97,6 +108,120 @@ fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
         r = (r.0 + v, r.1.max(v), r.2.min(v));
     }
     r
+}
+
+/// The bin of `v` below `top` at `scale` bins per metre, clamped to nb - 1 (bin 0 holds the highest points).
+/// Through i32: x86 converts f64 to i32 in one instruction, to u64 in several (the histogram pass was bound by
+/// it); both truncate, and (top - v)·scale is in [0, nb] ⊂ i32 here, so the bin is the same.
+#[inline(always)]
+fn bin_index(v: f64, top: f64, scale: f64, nb: usize) -> usize {
+    (((top - v) * scale) as i32).clamp(0, nb as i32 - 1) as usize
+}
+
+/// Histogram of `c` in `nb` bins: per bin [Σ(v - mean), count], interleaved so that a point updates one cache
+/// line, with the count in f64 (exact below 2^53) for the same reason.
+fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64; 2]> {
+    let mut h = vec![[0.0f64; 2]; nb];
+    for &v in c {
+        let e = &mut h[bin_index(v, top, scale, nb)];
+        e[0] += v - mean;
+        e[1] += 1.0;
+    }
+    h
+}
+
+/// At most four intervals [a, b) of t = (top - v)·scale holding every bin of `bins` (sorted, distinct, < nb):
+/// bin k is t in [k, k + 1) (the last bin also takes t ≥ nb), so a run of bins is one interval; runs are
+/// joined across their smallest gaps until four remain (the joined gaps are rejected later by the slot table).
+/// Unused intervals are empty.
+fn wanted_ranges(bins: &[usize], nb: usize) -> [(f64, f64); 4] {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &b in bins {
+        match runs.last_mut() {
+            Some(r) if r.1 + 1 == b => r.1 = b,
+            _ => runs.push((b, b)),
+        }
+    }
+    while runs.len() > 4 {
+        let g = (1..runs.len()).min_by_key(|&i| runs[i].0 - runs[i - 1].1).unwrap_or(1);
+        runs[g - 1].1 = runs[g].1;
+        runs.remove(g);
+    }
+    let mut out = [(f64::INFINITY, f64::INFINITY); 4];
+    for (o, &(b0, b1)) in out.iter_mut().zip(&runs) {
+        let end = if b1 + 1 >= nb { f64::INFINITY } else { (b1 + 1) as f64 };
+        *o = (b0 as f64, end);
+    }
+    out
+}
+
+/// The AVX2 kernels of the passes over the heights. Written with intrinsics: the auto-vectoriser packs the
+/// statistics of one point into a register instead of one statistic of four points.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// The four lanes of `x` combined by `f` (a horizontal sum, min or max).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
+        let s = f(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
+        _mm_cvtsd_f64(f(s, _mm_unpackhi_pd(s, s)))
+    }
+
+    /// [`super::sum_max_min`] (same up to the order of the additions).
+    #[target_feature(enable = "avx2")]
+    pub(super) fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
+        let mut s = _mm256_setzero_pd();
+        let (mut hi, mut lo) = (_mm256_set1_pd(f64::NEG_INFINITY), _mm256_set1_pd(f64::INFINITY));
+        let mut it = c.chunks_exact(4);
+        for g in &mut it {
+            let v = _mm256_set_pd(g[3], g[2], g[1], g[0]);
+            s = _mm256_add_pd(s, v);
+            hi = _mm256_max_pd(v, hi);
+            lo = _mm256_min_pd(v, lo);
+        }
+        let mut r = (
+            lanes(s, |x, y| _mm_add_pd(x, y)),
+            lanes(hi, |x, y| _mm_max_pd(x, y)),
+            lanes(lo, |x, y| _mm_min_pd(x, y)),
+        );
+        for &v in it.remainder() {
+            r = (r.0 + v, r.1.max(v), r.2.min(v));
+        }
+        r
+    }
+
+    /// The groups of four points of `c` of which one may lie in a wanted bin: t = (top - v)·scale (the
+    /// binning's own expression) in one of the intervals [a, b) of `ranges`. They are collected branch-free
+    /// (every group is stored, the write position advances past the hits only) and handed to `take` a block
+    /// at a time, with the tail of `c`: a data-dependent branch per group mispredicted on every hit.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn scan_ranges(c: &[f64], top: f64, scale: f64, ranges: &[(f64, f64); 4], mut take: impl FnMut(&[f64])) {
+        const BLOCK: usize = 1024;
+        let (tv, sv) = (_mm256_set1_pd(top), _mm256_set1_pd(scale));
+        let a: [__m256d; 4] = std::array::from_fn(|i| _mm256_set1_pd(ranges[i].0));
+        let b: [__m256d; 4] = std::array::from_fn(|i| _mm256_set1_pd(ranges[i].1));
+        let mut cand = [0.0f64; BLOCK];
+        for blk in c.chunks(BLOCK) {
+            let mut k = 0;
+            let mut it = blk.chunks_exact(4);
+            for g in &mut it {
+                let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+                let inside = |i: usize| {
+                    _mm256_and_pd(
+                        _mm256_cmp_pd::<_CMP_GE_OQ>(t, a[i]),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(t, b[i]),
+                    )
+                };
+                let any = _mm256_or_pd(_mm256_or_pd(inside(0), inside(1)), _mm256_or_pd(inside(2), inside(3)));
+                cand[k..k + 4].copy_from_slice(g);
+                k += 4 * (_mm256_movemask_pd(any) != 0) as usize;
+            }
+            take(&cand[..k]);
+            take(it.remainder());
+        }
+    }
 }
 
 impl<'a> MaterialRatioCurve<'a> {
@@ -137,26 +262,14 @@ impl<'a> MaterialRatioCurve<'a> {
         let mean = total / n as f64;
         let nb = (n / 64).clamp(16, 1 << 20);
         let scale = if top > bot { nb as f64 / (top - bot) } else { 0.0 };
-        let bin = |v: f64| (((top - v) * scale) as usize).min(nb - 1);
         // One histogram per thread over a contiguous part of the heights, then merged.
         let parts = rayon::current_num_threads().max(1);
         let part = n.div_ceil(parts);
-        let hists: Vec<(Vec<usize>, Vec<f64>)> = z
-            .par_chunks(part)
-            .map(|c| {
-                let (mut k, mut s) = (vec![0usize; nb], vec![0.0f64; nb]);
-                for &v in c {
-                    let b = bin(v);
-                    k[b] += 1;
-                    s[b] += v - mean;
-                }
-                (k, s)
-            })
-            .collect();
+        let hists: Vec<Vec<[f64; 2]>> = z.par_chunks(part).map(|c| histogram(c, top, scale, nb, mean)).collect();
         let (mut cnt, mut sum) = (vec![0usize; nb + 1], vec![0.0f64; nb + 1]);
         for b in 0..nb {
-            let (k, s) = hists.iter().fold((0, 0.0), |(k, s), h| (k + h.0[b], s + h.1[b]));
-            cnt[b + 1] = cnt[b] + k;
+            let (s, k) = hists.iter().fold((0.0, 0.0), |(s, k), h| (s + h[b][0], k + h[b][1]));
+            cnt[b + 1] = cnt[b] + k as usize;
             sum[b + 1] = sum[b] + s;
         }
         Ok(Self {
@@ -209,42 +322,31 @@ impl<'a> MaterialRatioCurve<'a> {
         if missing.is_empty() {
             return;
         }
-        const NONE: u32 = u32::MAX;
-        let mut slot = vec![NONE; nb];
-        // One bit per bin (8 KB at 65536 bins, in L1) tested first; the slot table only on a hit.
-        let mut wanted = vec![0u64; nb.div_ceil(64)];
+        // Slot s of bin missing[s] owns flat[off[s]..off[s + 1]] (its count: known from the histogram); every
+        // other bin maps to the trash slot, one cell at the end that is overwritten.
+        let trash = missing.len();
+        let mut slot = vec![trash as u32; nb];
+        let mut off = Vec::with_capacity(trash + 1);
+        off.push(0);
         for (i, &b) in missing.iter().enumerate() {
             slot[b] = i as u32;
-            wanted[b / 64] |= 1 << (b % 64);
+            off.push(off[i] + self.cnt[b + 1] - self.cnt[b]);
         }
-        let (top, scale, mean) = (self.top, self.scale, self.mean);
+        let ranges = wanted_ranges(&missing, nb);
         let parts = rayon::current_num_threads().max(1);
         let part = self.z.len().div_ceil(parts);
-        let got: Vec<Vec<Vec<f64>>> = self
+        let got: Vec<(Vec<f64>, Vec<usize>)> = self
             .z
             .par_chunks(part)
-            .map(|c| {
-                let mut out = vec![Vec::new(); missing.len()];
-                for &v in c {
-                    let b = (((top - v) * scale) as usize).min(nb - 1);
-                    if wanted[b / 64] & (1 << (b % 64)) == 0 {
-                        continue;
-                    }
-                    let s = slot[b];
-                    if s != NONE {
-                        out[s as usize].push(v - mean);
-                    }
-                }
-                out
-            })
+            .map(|c| self.gather(c, &slot, &off, &ranges))
             .collect();
         let mut merged: Vec<(usize, Vec<f64>)> = missing
             .iter()
             .enumerate()
             .map(|(i, &b)| {
-                let mut v = Vec::with_capacity(self.cnt[b + 1] - self.cnt[b]);
-                for g in &got {
-                    v.extend_from_slice(&g[i]);
+                let mut v = Vec::with_capacity(off[i + 1] - off[i]);
+                for (flat, fill) in &got {
+                    v.extend_from_slice(&flat[off[i]..off[i] + fill[i]]);
                 }
                 (b, v)
             })
@@ -257,6 +359,42 @@ impl<'a> MaterialRatioCurve<'a> {
             debug_assert_eq!(v.len(), self.cnt[b + 1] - self.cnt[b]);
             cache.insert(b, Arc::new(v));
         }
+    }
+
+    /// The heights (about the mean) of the points of `c` in the gathered bins, stored by slot: slot s (see
+    /// `ensure`) fills flat[off[s]..] and returns its fill count. Only points whose t = (top - v)·scale falls in
+    /// `ranges` (which cover every gathered bin) are binned: the test runs four points at a time in AVX2 when
+    /// the CPU has it, a pass at memory speed instead of a binning per point; the store is branch-free (points
+    /// of other bins go to the trash cell).
+    fn gather(&self, c: &[f64], slot: &[u32], off: &[usize], ranges: &[(f64, f64); 4]) -> (Vec<f64>, Vec<usize>) {
+        let (top, scale, mean, nb) = (self.top, self.scale, self.mean, self.nb());
+        let trash = off.len() - 1;
+        let mut flat = vec![0.0f64; off[trash] + 1];
+        let mut fill = vec![0usize; trash + 1];
+        let mut take = |g: &[f64]| {
+            for &v in g {
+                let s = slot[bin_index(v, top, scale, nb)] as usize;
+                flat[off[s] + fill[s]] = v - mean;
+                fill[s] += (s != trash) as usize;
+            }
+        };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+            // above.
+            unsafe { avx2::scan_ranges(c, top, scale, ranges, &mut take) };
+            return (flat, fill);
+        }
+        for g in c.chunks(4) {
+            let near = g.iter().any(|&x| {
+                let t = (top - x) * scale;
+                ranges.iter().any(|&(a, b)| t >= a && t < b)
+            });
+            if near {
+                take(g);
+            }
+        }
+        (flat, fill)
     }
 
     /// The sorted heights of bin `b` (about the mean, descending); gathers it if needed.
