@@ -121,6 +121,12 @@ fn bin_index(v: f64, top: f64, scale: f64, nb: usize) -> usize {
 /// Histogram of `c` in `nb` bins: per bin [Σ(v - mean), count], interleaved so that a point updates one cache
 /// line, with the count in f64 (exact below 2^53) for the same reason.
 fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+        // above.
+        return unsafe { avx2::histogram(c, top, scale, nb, mean) };
+    }
     let mut h = vec![[0.0f64; 2]; nb];
     for &v in c {
         let e = &mut h[bin_index(v, top, scale, nb)];
@@ -130,11 +136,10 @@ fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64;
     h
 }
 
-/// At most four intervals [a, b) of t = (top - v)·scale holding every bin of `bins` (sorted, distinct, < nb):
-/// bin k is t in [k, k + 1) (the last bin also takes t ≥ nb), so a run of bins is one interval; runs are
-/// joined across their smallest gaps until four remain (the joined gaps are rejected later by the slot table).
-/// Unused intervals are empty.
-fn wanted_ranges(bins: &[usize], nb: usize) -> [(f64, f64); 4] {
+/// At most four runs of bins (first bin, last - first) holding every bin of `bins` (sorted, distinct, < nb):
+/// runs of consecutive bins are joined across their smallest gaps until four remain (the bins of the joined
+/// gaps are rejected later by the slot table). Unused runs start past the last bin, so they match nothing.
+fn wanted_runs(bins: &[usize], nb: usize) -> [(i32, u32); 4] {
     let mut runs: Vec<(usize, usize)> = Vec::new();
     for &b in bins {
         match runs.last_mut() {
@@ -147,12 +152,17 @@ fn wanted_ranges(bins: &[usize], nb: usize) -> [(f64, f64); 4] {
         runs[g - 1].1 = runs[g].1;
         runs.remove(g);
     }
-    let mut out = [(f64::INFINITY, f64::INFINITY); 4];
+    let mut out = [(nb as i32 + 1, 0); 4];
     for (o, &(b0, b1)) in out.iter_mut().zip(&runs) {
-        let end = if b1 + 1 >= nb { f64::INFINITY } else { (b1 + 1) as f64 };
-        *o = (b0 as f64, end);
+        *o = (b0 as i32, (b1 - b0) as u32);
     }
     out
+}
+
+/// Whether bin `b` is in one of `runs` (see [`wanted_runs`]).
+#[inline(always)]
+fn in_runs(b: usize, runs: &[(i32, u32); 4]) -> bool {
+    runs.iter().any(|&(b0, len)| (b as i32).wrapping_sub(b0) as u32 <= len)
 }
 
 /// The AVX2 kernels of the passes over the heights. Written with intrinsics: the auto-vectoriser packs the
@@ -192,31 +202,81 @@ mod avx2 {
         r
     }
 
-    /// The groups of four points of `c` of which one may lie in a wanted bin: t = (top - v)·scale (the
-    /// binning's own expression) in one of the intervals [a, b) of `ranges`. They are collected branch-free
-    /// (every group is stored, the write position advances past the hits only) and handed to `take` a block
-    /// at a time, with the tail of `c`: a data-dependent branch per group mispredicted on every hit.
+    /// [`super::histogram`], the bins of four points computed at once (truncating conversion and clamp, as
+    /// [`super::bin_index`]); the same counts and sums.
     #[target_feature(enable = "avx2")]
-    pub(super) fn scan_ranges(c: &[f64], top: f64, scale: f64, ranges: &[(f64, f64); 4], mut take: impl FnMut(&[f64])) {
+    pub(super) fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64; 2]> {
+        let mut h = vec![[0.0f64; 2]; nb];
+        let (tv, sv) = (_mm256_set1_pd(top), _mm256_set1_pd(scale));
+        let (lo, hi) = (_mm_setzero_si128(), _mm_set1_epi32(nb as i32 - 1));
+        let mut it = c.chunks_exact(4);
+        for g in &mut it {
+            let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+            let b = _mm_min_epi32(_mm_max_epi32(_mm256_cvttpd_epi32(t), lo), hi);
+            let idx = [
+                _mm_extract_epi32::<0>(b),
+                _mm_extract_epi32::<1>(b),
+                _mm_extract_epi32::<2>(b),
+                _mm_extract_epi32::<3>(b),
+            ];
+            for (&v, &k) in g.iter().zip(&idx) {
+                let e = &mut h[k as usize];
+                e[0] += v - mean;
+                e[1] += 1.0;
+            }
+        }
+        for &v in it.remainder() {
+            let e = &mut h[super::bin_index(v, top, scale, nb)];
+            e[0] += v - mean;
+            e[1] += 1.0;
+        }
+        h
+    }
+
+    /// The groups of four points of `c` of which one lies in a wanted bin ([`super::in_runs`] of its
+    /// [`super::bin_index`], eight bins at once in 32-bit lanes). They are collected branch-free (every group
+    /// is stored, the write position advances past the hits only) and handed to `take` a block at a time,
+    /// with the tail of `c`: a data-dependent branch per group mispredicted on every hit.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn scan_runs(
+        c: &[f64],
+        top: f64,
+        scale: f64,
+        nb: usize,
+        runs: &[(i32, u32); 4],
+        mut take: impl FnMut(&[f64]),
+    ) {
         const BLOCK: usize = 1024;
         let (tv, sv) = (_mm256_set1_pd(top), _mm256_set1_pd(scale));
-        let a: [__m256d; 4] = std::array::from_fn(|i| _mm256_set1_pd(ranges[i].0));
-        let b: [__m256d; 4] = std::array::from_fn(|i| _mm256_set1_pd(ranges[i].1));
+        let (lo, hi) = (_mm256_setzero_si256(), _mm256_set1_epi32(nb as i32 - 1));
+        let start: [__m256i; 4] = std::array::from_fn(|i| _mm256_set1_epi32(runs[i].0));
+        let len: [__m256i; 4] = std::array::from_fn(|i| _mm256_set1_epi32(runs[i].1 as i32));
+        let bins = |g: &[f64]| {
+            let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+            _mm256_cvttpd_epi32(t)
+        };
         let mut cand = [0.0f64; BLOCK];
         for blk in c.chunks(BLOCK) {
             let mut k = 0;
-            let mut it = blk.chunks_exact(4);
+            let mut it = blk.chunks_exact(8);
             for g in &mut it {
-                let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+                let b = _mm256_set_m128i(bins(&g[4..]), bins(&g[..4]));
+                let b = _mm256_min_epi32(_mm256_max_epi32(b, lo), hi);
+                // b in [s, s + len] ⟺ (b - s) as u32 ≤ len ⟺ min_u32(b - s, len) == b - s
                 let inside = |i: usize| {
-                    _mm256_and_pd(
-                        _mm256_cmp_pd::<_CMP_GE_OQ>(t, a[i]),
-                        _mm256_cmp_pd::<_CMP_LT_OQ>(t, b[i]),
-                    )
+                    let d = _mm256_sub_epi32(b, start[i]);
+                    _mm256_cmpeq_epi32(_mm256_min_epu32(d, len[i]), d)
                 };
-                let any = _mm256_or_pd(_mm256_or_pd(inside(0), inside(1)), _mm256_or_pd(inside(2), inside(3)));
-                cand[k..k + 4].copy_from_slice(g);
-                k += 4 * (_mm256_movemask_pd(any) != 0) as usize;
+                let any = _mm256_or_si256(
+                    _mm256_or_si256(inside(0), inside(1)),
+                    _mm256_or_si256(inside(2), inside(3)),
+                );
+                // Kept by halves of four: groups of eight would double the candidates to bin again.
+                let m = _mm256_movemask_ps(_mm256_castsi256_ps(any));
+                cand[k..k + 4].copy_from_slice(&g[..4]);
+                k += 4 * (m & 0x0f != 0) as usize;
+                cand[k..k + 4].copy_from_slice(&g[4..]);
+                k += 4 * (m & 0xf0 != 0) as usize;
             }
             take(&cand[..k]);
             take(it.remainder());
@@ -332,13 +392,13 @@ impl<'a> MaterialRatioCurve<'a> {
             slot[b] = i as u32;
             off.push(off[i] + self.cnt[b + 1] - self.cnt[b]);
         }
-        let ranges = wanted_ranges(&missing, nb);
+        let runs = wanted_runs(&missing, nb);
         let parts = rayon::current_num_threads().max(1);
         let part = self.z.len().div_ceil(parts);
         let got: Vec<(Vec<f64>, Vec<usize>)> = self
             .z
             .par_chunks(part)
-            .map(|c| self.gather(c, &slot, &off, &ranges))
+            .map(|c| self.gather(c, &slot, &off, &runs))
             .collect();
         let mut merged: Vec<(usize, Vec<f64>)> = missing
             .iter()
@@ -353,7 +413,9 @@ impl<'a> MaterialRatioCurve<'a> {
             .collect();
         merged
             .par_iter_mut()
-            .for_each(|(_, v)| v.sort_unstable_by(|a, b| b.total_cmp(a)));
+            // The heights are finite, so partial_cmp orders them totally (±0 compare equal, harmlessly); it
+            // sorts twice as fast as total_cmp.
+            .for_each(|(_, v)| v.sort_unstable_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal)));
         let mut cache = self.cache.lock().expect("material ratio cache");
         for (b, v) in merged {
             debug_assert_eq!(v.len(), self.cnt[b + 1] - self.cnt[b]);
@@ -362,11 +424,10 @@ impl<'a> MaterialRatioCurve<'a> {
     }
 
     /// The heights (about the mean) of the points of `c` in the gathered bins, stored by slot: slot s (see
-    /// `ensure`) fills flat[off[s]..] and returns its fill count. Only points whose t = (top - v)·scale falls in
-    /// `ranges` (which cover every gathered bin) are binned: the test runs four points at a time in AVX2 when
-    /// the CPU has it, a pass at memory speed instead of a binning per point; the store is branch-free (points
-    /// of other bins go to the trash cell).
-    fn gather(&self, c: &[f64], slot: &[u32], off: &[usize], ranges: &[(f64, f64); 4]) -> (Vec<f64>, Vec<usize>) {
+    /// `ensure`) fills flat[off[s]..] and returns its fill count. Points are first screened against the `runs`
+    /// of gathered bins, eight at a time in AVX2 when the CPU has it (a pass at memory speed); the store is
+    /// branch-free (points of other bins go to the trash cell).
+    fn gather(&self, c: &[f64], slot: &[u32], off: &[usize], runs: &[(i32, u32); 4]) -> (Vec<f64>, Vec<usize>) {
         let (top, scale, mean, nb) = (self.top, self.scale, self.mean, self.nb());
         let trash = off.len() - 1;
         let mut flat = vec![0.0f64; off[trash] + 1];
@@ -382,15 +443,11 @@ impl<'a> MaterialRatioCurve<'a> {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
             // above.
-            unsafe { avx2::scan_ranges(c, top, scale, ranges, &mut take) };
+            unsafe { avx2::scan_runs(c, top, scale, nb, runs, &mut take) };
             return (flat, fill);
         }
-        for g in c.chunks(4) {
-            let near = g.iter().any(|&x| {
-                let t = (top - x) * scale;
-                ranges.iter().any(|&(a, b)| t >= a && t < b)
-            });
-            if near {
+        for g in c.chunks(8) {
+            if g.iter().any(|&v| in_runs(bin_index(v, top, scale, nb), runs)) {
                 take(g);
             }
         }
@@ -1110,6 +1167,39 @@ mod tests {
                 "material_above at {mr}: {got} vs {above}"
             );
         }
+    }
+
+    /// The gather (run screening, slots, trash cell) returns exactly each requested bin's points: bins are
+    /// asked in more than four runs (joined across gaps), including the first and the last bin (which also
+    /// takes the lowest point, at t = nb), on heights with ties and an odd count (kernel tails). Checked
+    /// against the bins' rank ranges in the fully sorted heights.
+    #[test]
+    fn gathered_bins_equal_sorted_rank_ranges() {
+        let n = 100_003;
+        let z: Vec<f64> = (0..n)
+            .map(|i| {
+                let u = ((i as f64) * 0.618_033_988_749_894_9).fract();
+                let v = (u - 0.5).powi(3) * 1e-5;
+                if i % 7 == 0 {
+                    (v * 1e7).round() * 1e-7
+                } else {
+                    v
+                }
+            })
+            .collect();
+        let c = MaterialRatioCurve::from_heights(z.clone()).unwrap();
+        let mean = c.mean;
+        let mut s: Vec<f64> = z.iter().map(|v| v - mean).collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        let nb = c.nb();
+        let bins = [0, 1, 2, 40, 41, 300, 777, 778, 779, 1200, nb / 2, nb - 2, nb - 1];
+        c.ensure(bins);
+        for b in bins {
+            let got = c.bin_values(b);
+            assert_eq!(got.len(), c.cnt[b + 1] - c.cnt[b], "bin {b}");
+            assert_eq!(&got[..], &s[c.cnt[b]..c.cnt[b + 1]], "bin {b}");
+        }
+        assert!(c.cnt[nb] - c.cnt[nb - 1] > 0, "the lowest point is in the last bin");
     }
 
     /// argsort_desc against a comparison sort of (height desc, index asc), with many exact ties and NaN.
