@@ -51,8 +51,10 @@ pub fn height_parameters(map: &HeightMap) -> Result<HeightParams, SurfaceError> 
             &owned
         }
     };
-    // Order does not matter, so the memory order of the array is used as it is.
-    let complete = map.is_complete();
+    // Order does not matter, so the memory order of the array is used as it is. The AVX-512 kernel skips NaN
+    // points at no extra cost (mask registers), so it runs masked without the scan of the 4 MB mask (at 2048²)
+    // that is_complete costs.
+    let complete = !masked_kernel_is_free() && map.is_complete();
     let c = match one_pass_sums(zs, complete) {
         Some(c) => c,
         None => two_pass_sums(zs, complete),
@@ -289,6 +291,17 @@ fn band_correction(v: &[f64], r: f64, band: f64, m: f64) -> f64 {
     t
 }
 
+/// Whether [`chunk_one_pass_fast`] runs the AVX-512 kernel, whose masked form costs the same as the unmasked.
+fn masked_kernel_is_free() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        has!("avx512f") && has!("avx512dq")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 /// [`chunk_one_pass`] (with `BAND`; without it just the power sums), by the AVX2 kernel when the CPU has it.
 fn chunk_one_pass_fast<const MASKED: bool, const BAND: bool>(
     c: &[f64],
@@ -297,10 +310,18 @@ fn chunk_one_pass_fast<const MASKED: bool, const BAND: bool>(
     out: &mut Vec<f64>,
 ) -> PowerSums {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2 and FMA, checked on the
-        // line above (std caches the check).
-        return unsafe { avx2::chunk_one_pass::<MASKED, BAND>(c, r, band, out) };
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if masked_kernel_is_free() {
+            // SAFETY: the only requirement for calling the AVX-512 kernel is a CPU with AVX-512F and DQ, checked
+            // on the line above (std caches the check).
+            return unsafe { avx512::chunk_one_pass::<MASKED, BAND>(c, r, band, out) };
+        }
+        if has!("avx2") && has!("fma") {
+            // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2 and FMA, checked on
+            // the line above.
+            return unsafe { avx2::chunk_one_pass::<MASKED, BAND>(c, r, band, out) };
+        }
     }
     if BAND {
         chunk_one_pass::<MASKED>(c, r, band, out)
@@ -409,6 +430,97 @@ mod avx2 {
     }
 }
 
+/// The AVX2 kernel in AVX-512 vectors: 8 points per register and 32 registers (the AVX2 kernel spills its
+/// constants), about 1.5x faster where the CPU has it.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{PowerSums, BLOCK};
+    use std::arch::x86_64::*;
+
+    /// Same as [`super::avx2::chunk_one_pass`], up to the order of the additions.
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) fn chunk_one_pass<const MASKED: bool, const BAND: bool>(
+        c: &[f64],
+        r: f64,
+        w: f64,
+        out: &mut Vec<f64>,
+    ) -> PowerSums {
+        let (rv, wv, one) = (_mm512_set1_pd(r), _mm512_set1_pd(w), _mm512_set1_pd(1.0));
+        let (sign, zero) = (_mm512_set1_pd(-0.0), _mm512_setzero_pd());
+        let (mut s1, mut s2, mut s3, mut s4) = (zero, zero, zero, zero);
+        let (mut ab, mut sg, mut cnt) = (zero, zero, 0usize);
+        let (mut lo, mut hi) = (_mm512_set1_pd(f64::INFINITY), _mm512_set1_pd(f64::NEG_INFINITY));
+        let mut cand = [0.0f64; BLOCK];
+        let mut kept = [0.0f64; BLOCK];
+        let mut tail = PowerSums::EMPTY;
+        for b in c.chunks(BLOCK) {
+            let mut k = 0;
+            let mut it = b.chunks_exact(8);
+            for g in &mut it {
+                let v = _mm512_set_pd(g[7], g[6], g[5], g[4], g[3], g[2], g[1], g[0]);
+                let raw = _mm512_sub_pd(v, rv);
+                // e = raw at measured points, +0 at NaN ones (then |e| = 0, sgn below masked out).
+                let ok = if MASKED {
+                    _mm512_cmp_pd_mask::<_CMP_ORD_Q>(v, v)
+                } else {
+                    0xff
+                };
+                let e = if MASKED { _mm512_maskz_mov_pd(ok, raw) } else { raw };
+                if MASKED {
+                    cnt += ok.count_ones() as usize;
+                }
+                let e2 = _mm512_mul_pd(e, e);
+                s1 = _mm512_add_pd(s1, e);
+                s2 = _mm512_add_pd(s2, e2);
+                s3 = _mm512_fmadd_pd(e2, e, s3);
+                s4 = _mm512_fmadd_pd(e2, e2, s4);
+                ab = _mm512_add_pd(ab, _mm512_abs_pd(e));
+                let sgn = _mm512_or_pd(one, _mm512_and_pd(sign, e));
+                sg = if MASKED {
+                    _mm512_mask_add_pd(sg, ok, sg, sgn)
+                } else {
+                    _mm512_add_pd(sg, sgn)
+                };
+                lo = _mm512_min_pd(v, lo);
+                hi = _mm512_max_pd(v, hi);
+                if BAND {
+                    // Kept by halves of four (as the AVX2 kernel): groups of eight would double the candidates.
+                    let near = _mm512_cmp_pd_mask::<_CMP_LE_OQ>(_mm512_abs_pd(raw), wv);
+                    cand[k..k + 4].copy_from_slice(&g[..4]);
+                    k += 4 * (near & 0x0f != 0) as usize;
+                    cand[k..k + 4].copy_from_slice(&g[4..]);
+                    k += 4 * (near & 0xf0 != 0) as usize;
+                }
+            }
+            let rest = it.remainder();
+            tail = tail.add(super::power_sums::<MASKED>(rest, r));
+            if BAND {
+                let mut j = 0;
+                for &x in cand[..k].iter().chain(rest) {
+                    kept[j] = x;
+                    j += ((x - r).abs() <= w) as usize;
+                }
+                out.extend_from_slice(&kept[..j]);
+            }
+        }
+        let whole = c.len() - c.chunks(BLOCK).map(|b| b.len() % 8).sum::<usize>();
+        PowerSums {
+            n: if MASKED { cnt } else { whole },
+            s: [
+                _mm512_reduce_add_pd(s1),
+                _mm512_reduce_add_pd(s2),
+                _mm512_reduce_add_pd(s3),
+                _mm512_reduce_add_pd(s4),
+            ],
+            abs: _mm512_reduce_add_pd(ab),
+            sgn: _mm512_reduce_add_pd(sg),
+            lo: _mm512_reduce_min_pd(lo),
+            hi: _mm512_reduce_max_pd(hi),
+        }
+        .add(tail)
+    }
+}
+
 /// Reference height r and band half-width for [`one_pass_sums`]: mean and BAND_SE standard errors of the mean
 /// of a stratified sample of SAMPLE points (one per stratum of n/SAMPLE points, at a golden-ratio offset
 /// inside it so that no period of the surface aliases with the sample grid; all points when n ≤ SAMPLE).
@@ -430,10 +542,22 @@ fn sample_reference(z: &[f64]) -> Option<(f64, f64)> {
 /// The indices of the sample of [`sample_reference`] in an array of `n` points (ascending, < n).
 fn sample_indices(n: usize) -> impl Iterator<Item = usize> {
     let m = n.min(SAMPLE);
-    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    // Strata of n/m points (some one longer), accumulated in integers; the offset inside stratum k is
+    // frac(k·φ) (Weyl sequence, 32-bit fixed point) of its width. No division or float rounding per point.
+    const PHI32: u64 = 0x9E37_79B9; // 2^32 (√5 - 1)/2
+    let (step, extra) = if m > 0 { (n / m, n % m) } else { (0, 0) };
+    let (mut start, mut carry) = (0usize, 0usize);
     (0..m).map(move |k| {
-        let u = (k as f64 + (k as f64 * phi).fract()) / m as f64;
-        ((u * n as f64) as usize).min(n - 1)
+        let mut width = step;
+        carry += extra;
+        if carry >= m {
+            carry -= m;
+            width += 1;
+        }
+        let frac = (k as u64).wrapping_mul(PHI32) & 0xffff_ffff;
+        let i = start + ((frac * width as u64) >> 32) as usize;
+        start += width;
+        i
     })
 }
 
@@ -1591,30 +1715,54 @@ mod tests {
             if kind == "plateau" {
                 assert!(h.ssk < -1.0, "plateau surface should be skewed: {}", h.ssk);
             }
-            // The portable kernel (non-AVX2 CPUs) on one chunk: same sums to rounding, same band values.
+            // Every kernel this CPU has, on one chunk, against the portable one: same sums to rounding, same
+            // band values; the masked form also on a complete map (the AVX-512 path runs it there).
             let (r, w) = sample_reference(&z).unwrap();
             let c = &z[..CHUNK + 5];
             let (mut b1, mut b2) = (Vec::new(), Vec::new());
-            let p1 = if complete {
+            let want = if complete {
                 chunk_one_pass::<false>(c, r, w, &mut b1)
             } else {
                 chunk_one_pass::<true>(c, r, w, &mut b1)
             };
-            let p2 = if complete {
-                chunk_one_pass_fast::<false, true>(c, r, w, &mut b2)
-            } else {
-                chunk_one_pass_fast::<true, true>(c, r, w, &mut b2)
-            };
-            let keep = |b: Vec<f64>| -> Vec<f64> { b.into_iter().filter(|x| (x - r).abs() <= w).collect() };
-            assert_eq!(keep(b1), keep(b2), "{kind}: band values");
-            assert_eq!((p1.n, p1.lo, p1.hi), (p2.n, p2.lo, p2.hi), "{kind}");
-            for (a, b) in [
-                (p1.s[1], p2.s[1]),
-                (p1.s[3], p2.s[3]),
-                (p1.abs, p2.abs),
-                (p1.sgn, p2.sgn),
-            ] {
-                assert!((a - b).abs() <= 1e-12 * a.abs(), "{kind}: portable {a:e} vs AVX2 {b:e}");
+            let keep = |b: &[f64]| -> Vec<f64> { b.iter().copied().filter(|x| (x - r).abs() <= w).collect() };
+            let mut kernels: Vec<(&str, PowerSums)> =
+                vec![("masked portable", chunk_one_pass::<true>(c, r, w, &mut b2))];
+            assert_eq!(keep(&b1), keep(&b2), "{kind}: masked portable band");
+            b2.clear();
+            kernels.push(("best", chunk_one_pass_fast::<true, true>(c, r, w, &mut b2)));
+            assert_eq!(keep(&b1), keep(&b2), "{kind}: best kernel band");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                for masked in [false, true] {
+                    if masked || complete {
+                        b2.clear();
+                        // SAFETY: the CPU has AVX2 and FMA (checked above).
+                        let p = unsafe {
+                            if masked {
+                                avx2::chunk_one_pass::<true, true>(c, r, w, &mut b2)
+                            } else {
+                                avx2::chunk_one_pass::<false, true>(c, r, w, &mut b2)
+                            }
+                        };
+                        assert_eq!(keep(&b1), keep(&b2), "{kind}: AVX2 band (masked {masked})");
+                        kernels.push(("AVX2", p));
+                    }
+                }
+            }
+            for (name, p) in kernels {
+                assert_eq!((p.n, p.lo, p.hi), (want.n, want.lo, want.hi), "{kind}: {name}");
+                for (a, b) in [
+                    (p.s[1], want.s[1]),
+                    (p.s[3], want.s[3]),
+                    (p.abs, want.abs),
+                    (p.sgn, want.sgn),
+                ] {
+                    assert!(
+                        (a - b).abs() <= 1e-12 * b.abs(),
+                        "{kind}: {name} {a:e} vs portable {b:e}"
+                    );
+                }
             }
         }
     }
