@@ -36,8 +36,9 @@ pub struct HeightParams {
 
 /// Height parameters of the valid points, about their mean (ISO 25178-2:2012 §4.1.1–4.1.7).
 ///
-/// One pass over the heights (see [`one_pass_sums`]) when a sample brackets the mean, else two (sum, then
-/// central sums); both give the same results to rounding.
+/// One pass over the heights when a sample of them brackets the mean closely enough (power sums about the
+/// sample mean, shifted to the exact mean algebraically; Sa exact through the few points near the mean), else
+/// two (the mean, then the sums about it); both give the same results to rounding.
 ///
 /// # Errors
 /// [`SurfaceError::TooFewPoints`] with no valid point.
@@ -521,11 +522,11 @@ mod avx512 {
     }
 }
 
-/// Reference height r and band half-width for [`one_pass_sums`]: mean and BAND_SE standard errors of the mean
-/// of a stratified sample of SAMPLE points (one per stratum of n/SAMPLE points, at a golden-ratio offset
-/// inside it so that no period of the surface aliases with the sample grid; all points when n ≤ SAMPLE).
-/// None when fewer than 16 sampled points are finite.
-fn sample_reference(z: &[f64]) -> Option<(f64, f64)> {
+/// Reference height r, band half-width and the share of the sample inside the band, for [`one_pass_sums`]:
+/// mean and BAND_SE standard errors of the mean of a stratified sample of SAMPLE points (one per stratum of
+/// n/SAMPLE points, at a golden-ratio offset inside it so that no period of the surface aliases with the sample
+/// grid; all points when n ≤ SAMPLE). None when fewer than 16 sampled points are finite.
+fn sample_reference(z: &[f64]) -> Option<(f64, f64, f64)> {
     let picked: Vec<f64> = sample_indices(z.len())
         .map(|i| z[i])
         .filter(|v| v.is_finite())
@@ -536,7 +537,9 @@ fn sample_reference(z: &[f64]) -> Option<(f64, f64)> {
     let k = picked.len() as f64;
     let r = picked.iter().sum::<f64>() / k;
     let var = picked.iter().map(|v| (v - r) * (v - r)).sum::<f64>() / (k - 1.0);
-    Some((r, BAND_SE * (var / k).sqrt()))
+    let w = BAND_SE * (var / k).sqrt();
+    let inside = picked.iter().filter(|v| (*v - r).abs() <= w).count() as f64;
+    Some((r, w, inside / k))
 }
 
 /// The indices of the sample of [`sample_reference`] in an array of `n` points (ascending, < n).
@@ -571,57 +574,40 @@ fn sample_indices(n: usize) -> impl Iterator<Item = usize> {
 /// the few points inside the band (collected during the pass, [`band_granules`]), give Σ|z - m| exactly
 /// ([`band_correction`] swaps the linear term for the exact one on those points).
 fn one_pass_sums(z: &[f64], complete: bool) -> Option<CentralSums> {
-    let (r, w) = sample_reference(z)?;
-    let parts: Vec<OnePassPart> = z
+    let (r, w, frac) = sample_reference(z)?;
+    // Room for twice the sampled band share of a chunk: the band buffers are then allocated once, small
+    // enough for the allocator to reuse them from call to call (one large buffer grown by doubling cost
+    // fresh pages and copies on every call).
+    let room = ((2.0 * frac * CHUNK as f64) as usize + 2 * BLOCK).min(CHUNK);
+    let parts: Vec<(PowerSums, Option<Vec<f64>>)> = z
         .par_chunks(CHUNK)
-        .fold(OnePassPart::default, |part, c| part.add_chunk(c, r, w, complete))
+        .map(|c| {
+            let mut band = Vec::with_capacity(room);
+            let q = if complete {
+                chunk_one_pass_fast::<false, true>(c, r, w, &mut band)
+            } else {
+                chunk_one_pass_fast::<true, true>(c, r, w, &mut band)
+            };
+            // A band holding more than a quarter of the chunk (e.g. a surface with most points at one height)
+            // is not worth keeping: dropped at once, and the caller uses two passes.
+            (q, (band.len() <= c.len() / 4 + BLOCK).then_some(band))
+        })
         .collect();
-    if parts.iter().any(|p| p.dense) {
+    if parts.iter().any(|p| p.1.is_none()) {
         return None;
     }
-    let p = parts.iter().fold(PowerSums::EMPTY, |a, b| a.add(b.sums));
+    let p = parts.iter().fold(PowerSums::EMPTY, |a, b| a.add(b.0));
     let mut c = p.central(r);
     if c.n == 0 || !((c.mean - r).abs() <= w) {
         return None;
     }
-    let fix: f64 = parts.par_iter().map(|p| band_correction(&p.band, r, w, c.mean)).sum();
+    let fix: f64 = parts
+        .iter()
+        .filter_map(|p| p.1.as_deref())
+        .map(|b| band_correction(b, r, w, c.mean))
+        .sum();
     c.abs = p.abs - p.sgn * (c.mean - r) + fix;
     Some(c)
-}
-
-/// The one-pass state of a run of chunks: power sums, band candidates, points read.
-#[derive(Default)]
-struct OnePassPart {
-    sums: PowerSums,
-    band: Vec<f64>,
-    seen: usize,
-    /// The band held more than a quarter of the points read (e.g. a surface with most points at one
-    /// height): too dense to be worth keeping, so collection stopped and the caller uses two passes.
-    dense: bool,
-}
-
-impl OnePassPart {
-    fn add_chunk(mut self, c: &[f64], r: f64, w: f64, complete: bool) -> Self {
-        self.seen += c.len();
-        let q = match (self.dense, complete) {
-            (true, true) => chunk_one_pass_fast::<false, false>(c, r, w, &mut self.band),
-            (true, false) => chunk_one_pass_fast::<true, false>(c, r, w, &mut self.band),
-            (false, true) => chunk_one_pass_fast::<false, true>(c, r, w, &mut self.band),
-            (false, false) => chunk_one_pass_fast::<true, true>(c, r, w, &mut self.band),
-        };
-        self.sums = self.sums.add(q);
-        if !self.dense && self.band.len() > self.seen / 4 + BLOCK {
-            self.dense = true;
-            self.band = Vec::new();
-        }
-        self
-    }
-}
-
-impl Default for PowerSums {
-    fn default() -> Self {
-        Self::EMPTY
-    }
 }
 
 /// Central sums in two passes: the mean, then the sums about it (shifted by the rounding residue of the
@@ -1717,7 +1703,7 @@ mod tests {
             }
             // Every kernel this CPU has, on one chunk, against the portable one: same sums to rounding, same
             // band values; the masked form also on a complete map (the AVX-512 path runs it there).
-            let (r, w) = sample_reference(&z).unwrap();
+            let (r, w, _) = sample_reference(&z).unwrap();
             let c = &z[..CHUNK + 5];
             let (mut b1, mut b2) = (Vec::new(), Vec::new());
             let want = if complete {
