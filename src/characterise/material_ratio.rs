@@ -18,6 +18,11 @@
 //! bin (Σz needs no order; the in-bin term Σ(mr - m̄r_b)(z - z̄_b) is at most about (c/M)² of the total for
 //! bins of c points in a window of M: ~1e-8 relative on a continuous 2048² map, more where tie groups of
 //! quantised heights fill single bins).
+//!
+//! Cost: the Sk family reads the heights three times (sum/min/max, histogram, one gather), each pass in
+//! explicit AVX2 vectors where the CPU has them (portable loops otherwise, same results): the histogram
+//! updates one interleaved [sum, count] cache line per point, and the gather screens eight points at a time
+//! against the runs of wanted bins, so only the few % of points near them are binned again.
 use crate::surface::{HeightMap, SurfaceError};
 use rayon::prelude::*;
 use std::borrow::Cow;
