@@ -18,6 +18,11 @@
 //! bin (Σz needs no order; the in-bin term Σ(mr - m̄r_b)(z - z̄_b) is at most about (c/M)² of the total for
 //! bins of c points in a window of M: ~1e-8 relative on a continuous 2048² map, more where tie groups of
 //! quantised heights fill single bins).
+//!
+//! Cost: the Sk family reads the heights three times (sum/min/max, histogram, one gather), each pass in
+//! explicit AVX2 vectors where the CPU has them (portable loops otherwise, same results): the histogram
+//! updates one interleaved [sum, count] cache line per point, and the gather screens eight points at a time
+//! against the runs of wanted bins, so only the few % of points near them are binned again.
 use crate::surface::{HeightMap, SurfaceError};
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -75,8 +80,19 @@ const EXACT_WINDOW_MAX: usize = 1 << 20;
 const LEVEL_MARGIN: usize = 8;
 const CHUNK: usize = 1 << 16;
 
-/// Σv, max v, min v of finite values, in 4 independent lanes (vectorises).
+/// Σv, max v, min v of finite values, in 4 independent lanes (the explicit AVX2 kernel when the CPU has it).
 fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+        // above (std caches the check).
+        return unsafe { avx2::sum_max_min(c) };
+    }
+    sum_max_min_lanes(c)
+}
+
+/// Portable [`sum_max_min`].
+fn sum_max_min_lanes(c: &[f64]) -> (f64, f64, f64) {
     const L: usize = 4;
     let (mut s, mut hi, mut lo) = ([0.0f64; L], [f64::NEG_INFINITY; L], [f64::INFINITY; L]);
     let it = c.chunks_exact(L);
@@ -97,6 +113,180 @@ fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
         r = (r.0 + v, r.1.max(v), r.2.min(v));
     }
     r
+}
+
+/// The bin of `v` below `top` at `scale` bins per metre, clamped to nb - 1 (bin 0 holds the highest points).
+/// Through i32: x86 converts f64 to i32 in one instruction, to u64 in several (the histogram pass was bound by
+/// it); both truncate, and (top - v)·scale is in [0, nb] ⊂ i32 here, so the bin is the same.
+#[inline(always)]
+fn bin_index(v: f64, top: f64, scale: f64, nb: usize) -> usize {
+    (((top - v) * scale) as i32).clamp(0, nb as i32 - 1) as usize
+}
+
+/// Histogram of `c` in `nb` bins: per bin [Σ(v - mean), count], interleaved so that a point updates one cache
+/// line, with the count in f64 (exact below 2^53) for the same reason.
+fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64; 2]> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+        // above.
+        return unsafe { avx2::histogram(c, top, scale, nb, mean) };
+    }
+    let mut h = vec![[0.0f64; 2]; nb];
+    for &v in c {
+        let e = &mut h[bin_index(v, top, scale, nb)];
+        e[0] += v - mean;
+        e[1] += 1.0;
+    }
+    h
+}
+
+/// At most four runs of bins (first bin, last - first) holding every bin of `bins` (sorted, distinct, < nb):
+/// runs of consecutive bins are joined across their smallest gaps until four remain (the bins of the joined
+/// gaps are rejected later by the slot table). Unused runs start past the last bin, so they match nothing.
+fn wanted_runs(bins: &[usize], nb: usize) -> [(i32, u32); 4] {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &b in bins {
+        match runs.last_mut() {
+            Some(r) if r.1 + 1 == b => r.1 = b,
+            _ => runs.push((b, b)),
+        }
+    }
+    while runs.len() > 4 {
+        let g = (1..runs.len()).min_by_key(|&i| runs[i].0 - runs[i - 1].1).unwrap_or(1);
+        runs[g - 1].1 = runs[g].1;
+        runs.remove(g);
+    }
+    let mut out = [(nb as i32 + 1, 0); 4];
+    for (o, &(b0, b1)) in out.iter_mut().zip(&runs) {
+        *o = (b0 as i32, (b1 - b0) as u32);
+    }
+    out
+}
+
+/// Whether bin `b` is in one of `runs` (see [`wanted_runs`]).
+#[inline(always)]
+fn in_runs(b: usize, runs: &[(i32, u32); 4]) -> bool {
+    runs.iter().any(|&(b0, len)| (b as i32).wrapping_sub(b0) as u32 <= len)
+}
+
+/// The AVX2 kernels of the passes over the heights. Written with intrinsics: the auto-vectoriser packs the
+/// statistics of one point into a register instead of one statistic of four points.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// The four lanes of `x` combined by `f` (a horizontal sum, min or max).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
+        let s = f(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
+        _mm_cvtsd_f64(f(s, _mm_unpackhi_pd(s, s)))
+    }
+
+    /// [`super::sum_max_min`] (same up to the order of the additions).
+    #[target_feature(enable = "avx2")]
+    pub(super) fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
+        let mut s = _mm256_setzero_pd();
+        let (mut hi, mut lo) = (_mm256_set1_pd(f64::NEG_INFINITY), _mm256_set1_pd(f64::INFINITY));
+        let mut it = c.chunks_exact(4);
+        for g in &mut it {
+            let v = _mm256_set_pd(g[3], g[2], g[1], g[0]);
+            s = _mm256_add_pd(s, v);
+            hi = _mm256_max_pd(v, hi);
+            lo = _mm256_min_pd(v, lo);
+        }
+        let mut r = (
+            lanes(s, |x, y| _mm_add_pd(x, y)),
+            lanes(hi, |x, y| _mm_max_pd(x, y)),
+            lanes(lo, |x, y| _mm_min_pd(x, y)),
+        );
+        for &v in it.remainder() {
+            r = (r.0 + v, r.1.max(v), r.2.min(v));
+        }
+        r
+    }
+
+    /// [`super::histogram`], the bins of four points computed at once (truncating conversion and clamp, as
+    /// [`super::bin_index`]); the same counts and sums.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn histogram(c: &[f64], top: f64, scale: f64, nb: usize, mean: f64) -> Vec<[f64; 2]> {
+        let mut h = vec![[0.0f64; 2]; nb];
+        let (tv, sv) = (_mm256_set1_pd(top), _mm256_set1_pd(scale));
+        let (lo, hi) = (_mm_setzero_si128(), _mm_set1_epi32(nb as i32 - 1));
+        let mut it = c.chunks_exact(4);
+        for g in &mut it {
+            let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+            let b = _mm_min_epi32(_mm_max_epi32(_mm256_cvttpd_epi32(t), lo), hi);
+            let idx = [
+                _mm_extract_epi32::<0>(b),
+                _mm_extract_epi32::<1>(b),
+                _mm_extract_epi32::<2>(b),
+                _mm_extract_epi32::<3>(b),
+            ];
+            for (&v, &k) in g.iter().zip(&idx) {
+                let e = &mut h[k as usize];
+                e[0] += v - mean;
+                e[1] += 1.0;
+            }
+        }
+        for &v in it.remainder() {
+            let e = &mut h[super::bin_index(v, top, scale, nb)];
+            e[0] += v - mean;
+            e[1] += 1.0;
+        }
+        h
+    }
+
+    /// The groups of four points of `c` of which one lies in a wanted bin ([`super::in_runs`] of its
+    /// [`super::bin_index`], eight bins at once in 32-bit lanes). They are collected branch-free (every group
+    /// is stored, the write position advances past the hits only) and handed to `take` a block at a time,
+    /// with the tail of `c`: a data-dependent branch per group mispredicted on every hit.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn scan_runs(
+        c: &[f64],
+        top: f64,
+        scale: f64,
+        nb: usize,
+        runs: &[(i32, u32); 4],
+        mut take: impl FnMut(&[f64]),
+    ) {
+        const BLOCK: usize = 1024;
+        let (tv, sv) = (_mm256_set1_pd(top), _mm256_set1_pd(scale));
+        let (lo, hi) = (_mm256_setzero_si256(), _mm256_set1_epi32(nb as i32 - 1));
+        let start: [__m256i; 4] = std::array::from_fn(|i| _mm256_set1_epi32(runs[i].0));
+        let len: [__m256i; 4] = std::array::from_fn(|i| _mm256_set1_epi32(runs[i].1 as i32));
+        let bins = |g: &[f64]| {
+            let t = _mm256_mul_pd(_mm256_sub_pd(tv, _mm256_set_pd(g[3], g[2], g[1], g[0])), sv);
+            _mm256_cvttpd_epi32(t)
+        };
+        let mut cand = [0.0f64; BLOCK];
+        for blk in c.chunks(BLOCK) {
+            let mut k = 0;
+            let mut it = blk.chunks_exact(8);
+            for g in &mut it {
+                let b = _mm256_set_m128i(bins(&g[4..]), bins(&g[..4]));
+                let b = _mm256_min_epi32(_mm256_max_epi32(b, lo), hi);
+                // b in [s, s + len] ⟺ (b - s) as u32 ≤ len ⟺ min_u32(b - s, len) == b - s
+                let inside = |i: usize| {
+                    let d = _mm256_sub_epi32(b, start[i]);
+                    _mm256_cmpeq_epi32(_mm256_min_epu32(d, len[i]), d)
+                };
+                let any = _mm256_or_si256(
+                    _mm256_or_si256(inside(0), inside(1)),
+                    _mm256_or_si256(inside(2), inside(3)),
+                );
+                // Kept by halves of four: groups of eight would double the candidates to bin again.
+                let m = _mm256_movemask_ps(_mm256_castsi256_ps(any));
+                cand[k..k + 4].copy_from_slice(&g[..4]);
+                k += 4 * (m & 0x0f != 0) as usize;
+                cand[k..k + 4].copy_from_slice(&g[4..]);
+                k += 4 * (m & 0xf0 != 0) as usize;
+            }
+            take(&cand[..k]);
+            take(it.remainder());
+        }
+    }
 }
 
 impl<'a> MaterialRatioCurve<'a> {
@@ -137,26 +327,14 @@ impl<'a> MaterialRatioCurve<'a> {
         let mean = total / n as f64;
         let nb = (n / 64).clamp(16, 1 << 20);
         let scale = if top > bot { nb as f64 / (top - bot) } else { 0.0 };
-        let bin = |v: f64| (((top - v) * scale) as usize).min(nb - 1);
         // One histogram per thread over a contiguous part of the heights, then merged.
         let parts = rayon::current_num_threads().max(1);
         let part = n.div_ceil(parts);
-        let hists: Vec<(Vec<usize>, Vec<f64>)> = z
-            .par_chunks(part)
-            .map(|c| {
-                let (mut k, mut s) = (vec![0usize; nb], vec![0.0f64; nb]);
-                for &v in c {
-                    let b = bin(v);
-                    k[b] += 1;
-                    s[b] += v - mean;
-                }
-                (k, s)
-            })
-            .collect();
+        let hists: Vec<Vec<[f64; 2]>> = z.par_chunks(part).map(|c| histogram(c, top, scale, nb, mean)).collect();
         let (mut cnt, mut sum) = (vec![0usize; nb + 1], vec![0.0f64; nb + 1]);
         for b in 0..nb {
-            let (k, s) = hists.iter().fold((0, 0.0), |(k, s), h| (k + h.0[b], s + h.1[b]));
-            cnt[b + 1] = cnt[b] + k;
+            let (s, k) = hists.iter().fold((0.0, 0.0), |(s, k), h| (s + h[b][0], k + h[b][1]));
+            cnt[b + 1] = cnt[b] + k as usize;
             sum[b + 1] = sum[b] + s;
         }
         Ok(Self {
@@ -209,54 +387,76 @@ impl<'a> MaterialRatioCurve<'a> {
         if missing.is_empty() {
             return;
         }
-        const NONE: u32 = u32::MAX;
-        let mut slot = vec![NONE; nb];
-        // One bit per bin (8 KB at 65536 bins, in L1) tested first; the slot table only on a hit.
-        let mut wanted = vec![0u64; nb.div_ceil(64)];
+        // Slot s of bin missing[s] owns flat[off[s]..off[s + 1]] (its count: known from the histogram); every
+        // other bin maps to the trash slot, one cell at the end that is overwritten.
+        let trash = missing.len();
+        let mut slot = vec![trash as u32; nb];
+        let mut off = Vec::with_capacity(trash + 1);
+        off.push(0);
         for (i, &b) in missing.iter().enumerate() {
             slot[b] = i as u32;
-            wanted[b / 64] |= 1 << (b % 64);
+            off.push(off[i] + self.cnt[b + 1] - self.cnt[b]);
         }
-        let (top, scale, mean) = (self.top, self.scale, self.mean);
+        let runs = wanted_runs(&missing, nb);
         let parts = rayon::current_num_threads().max(1);
         let part = self.z.len().div_ceil(parts);
-        let got: Vec<Vec<Vec<f64>>> = self
+        let got: Vec<(Vec<f64>, Vec<usize>)> = self
             .z
             .par_chunks(part)
-            .map(|c| {
-                let mut out = vec![Vec::new(); missing.len()];
-                for &v in c {
-                    let b = (((top - v) * scale) as usize).min(nb - 1);
-                    if wanted[b / 64] & (1 << (b % 64)) == 0 {
-                        continue;
-                    }
-                    let s = slot[b];
-                    if s != NONE {
-                        out[s as usize].push(v - mean);
-                    }
-                }
-                out
-            })
+            .map(|c| self.gather(c, &slot, &off, &runs))
             .collect();
         let mut merged: Vec<(usize, Vec<f64>)> = missing
             .iter()
             .enumerate()
             .map(|(i, &b)| {
-                let mut v = Vec::with_capacity(self.cnt[b + 1] - self.cnt[b]);
-                for g in &got {
-                    v.extend_from_slice(&g[i]);
+                let mut v = Vec::with_capacity(off[i + 1] - off[i]);
+                for (flat, fill) in &got {
+                    v.extend_from_slice(&flat[off[i]..off[i] + fill[i]]);
                 }
                 (b, v)
             })
             .collect();
         merged
             .par_iter_mut()
-            .for_each(|(_, v)| v.sort_unstable_by(|a, b| b.total_cmp(a)));
+            // The heights are finite, so partial_cmp orders them totally (±0 compare equal, harmlessly); it
+            // sorts twice as fast as total_cmp.
+            .for_each(|(_, v)| v.sort_unstable_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal)));
         let mut cache = self.cache.lock().expect("material ratio cache");
         for (b, v) in merged {
             debug_assert_eq!(v.len(), self.cnt[b + 1] - self.cnt[b]);
             cache.insert(b, Arc::new(v));
         }
+    }
+
+    /// The heights (about the mean) of the points of `c` in the gathered bins, stored by slot: slot s (see
+    /// `ensure`) fills flat[off[s]..] and returns its fill count. Points are first screened against the `runs`
+    /// of gathered bins, eight at a time in AVX2 when the CPU has it (a pass at memory speed); the store is
+    /// branch-free (points of other bins go to the trash cell).
+    fn gather(&self, c: &[f64], slot: &[u32], off: &[usize], runs: &[(i32, u32); 4]) -> (Vec<f64>, Vec<usize>) {
+        let (top, scale, mean, nb) = (self.top, self.scale, self.mean, self.nb());
+        let trash = off.len() - 1;
+        let mut flat = vec![0.0f64; off[trash] + 1];
+        let mut fill = vec![0usize; trash + 1];
+        let mut take = |g: &[f64]| {
+            for &v in g {
+                let s = slot[bin_index(v, top, scale, nb)] as usize;
+                flat[off[s] + fill[s]] = v - mean;
+                fill[s] += (s != trash) as usize;
+            }
+        };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the only requirement for calling the AVX2 kernel is a CPU with AVX2, checked on the line
+            // above.
+            unsafe { avx2::scan_runs(c, top, scale, nb, runs, &mut take) };
+            return (flat, fill);
+        }
+        for g in c.chunks(8) {
+            if g.iter().any(|&v| in_runs(bin_index(v, top, scale, nb), runs)) {
+                take(g);
+            }
+        }
+        (flat, fill)
     }
 
     /// The sorted heights of bin `b` (about the mean, descending); gathers it if needed.
@@ -972,6 +1172,39 @@ mod tests {
                 "material_above at {mr}: {got} vs {above}"
             );
         }
+    }
+
+    /// The gather (run screening, slots, trash cell) returns exactly each requested bin's points: bins are
+    /// asked in more than four runs (joined across gaps), including the first and the last bin (which also
+    /// takes the lowest point, at t = nb), on heights with ties and an odd count (kernel tails). Checked
+    /// against the bins' rank ranges in the fully sorted heights.
+    #[test]
+    fn gathered_bins_equal_sorted_rank_ranges() {
+        let n = 100_003;
+        let z: Vec<f64> = (0..n)
+            .map(|i| {
+                let u = ((i as f64) * 0.618_033_988_749_894_9).fract();
+                let v = (u - 0.5).powi(3) * 1e-5;
+                if i % 7 == 0 {
+                    (v * 1e7).round() * 1e-7
+                } else {
+                    v
+                }
+            })
+            .collect();
+        let c = MaterialRatioCurve::from_heights(z.clone()).unwrap();
+        let mean = c.mean;
+        let mut s: Vec<f64> = z.iter().map(|v| v - mean).collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        let nb = c.nb();
+        let bins = [0, 1, 2, 40, 41, 300, 777, 778, 779, 1200, nb / 2, nb - 2, nb - 1];
+        c.ensure(bins);
+        for b in bins {
+            let got = c.bin_values(b);
+            assert_eq!(got.len(), c.cnt[b + 1] - c.cnt[b], "bin {b}");
+            assert_eq!(&got[..], &s[c.cnt[b]..c.cnt[b + 1]], "bin {b}");
+        }
+        assert!(c.cnt[nb] - c.cnt[nb - 1] > 0, "the lowest point is in the last bin");
     }
 
     /// argsort_desc against a comparison sort of (height desc, index asc), with many exact ties and NaN.
