@@ -690,20 +690,10 @@ pub fn run_ring_pack(
                 let (f0, f1) = ring_lands[i];
                 let pass = |k: usize| if down { f1 - 1 - k } else { f0 + k };
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
-                // Inflow edge reads (and takes) the liner film it sweeps; the lowest land's downstroke
-                // inflow is the crankcase supply. The film solver turns a supply film into the flux |U| h
-                // with the step-end speed U, so the film passed is scaled by swept length / (|U| dt): the
-                // volume entering is then exactly the volume taken off the liner, also across a reversal.
-                // (A land's outflow is laid on the liner after the ring is solved: it is where the ring has
+                // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`); the lowest land's
+                // downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the ring is solved: it is where the ring has
                 // just been, away from any land's inflow edge within one step.)
-                let passed = |h: f64, len: f64| {
-                    let u_dt = v.abs() * dt;
-                    if u_dt > 0.0 {
-                        h * len / u_dt
-                    } else {
-                        0.0
-                    }
-                };
+                let u_dt = v.abs() * dt;
                 for k in 0..f1 - f0 {
                     let f = pass(k);
                     let (pa, pb, pbh) = land_gas(&p, f);
@@ -718,15 +708,11 @@ pub fn run_ring_pack(
                             liner.deposit(bot_old, bot, 0.0);
                             model.oil_ring_supply
                         } else {
-                            let h = liner.read(bot_old, bot);
-                            liner.deposit(bot_old, bot, 0.0);
-                            Supply::Film(passed(h, (bot - bot_old).abs()))
+                            take_supply(&mut liner, bot_old, bot, u_dt)
                         };
                         (Supply::Film(0.0), s)
                     } else {
-                        let h = liner.read(top, top_old);
-                        liner.deposit(top, top_old, 0.0);
-                        (Supply::Film(passed(h, (top_old - top).abs())), Supply::Film(0.0))
+                        (take_supply(&mut liner, top, top_old, u_dt), Supply::Film(0.0))
                     };
                     conds[f] = RingConditions {
                         liner_speed: -v,
@@ -886,15 +872,18 @@ pub fn run_ring_pack(
                     // piston on that side; what an inner edge scrapes goes to the relief and drains.
                     let scraped = o.scraped * circ * dt;
                     if f + 1 == n_lands && down {
-                        // from the crankcase splash; a negative flux is oil pushed back down to the sump
+                        // from the crankcase splash; a negative flux is oil pushed back down to the sump. The
+                        // splash the gap does not take never entered the pack: it is not scraped oil (booking
+                        // it as drained had the pack lose ~3e-4 of its inflow per cycle in the books).
                         let q = -o.flux_right * circ * dt;
                         books.inflow += q.max(0.0);
                         books.drained += (-q).max(0.0);
-                    }
-                    match (i, down, is_first(f), is_last(f)) {
-                        (0, false, true, _) => books.top_land += scraped,
-                        (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
-                        _ => books.drained += scraped,
+                    } else {
+                        match (i, down, is_first(f), is_last(f)) {
+                            (0, false, true, _) => books.top_land += scraped,
+                            (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
+                            _ => books.drained += scraped,
+                        }
                     }
                     // Wear: asperity pressure per face cell at the solved gap.
                     let l = lands[f].1;
@@ -1117,6 +1106,21 @@ fn worn_slope(worn: Option<&LinerProfile>, top: f64, len: f64) -> f64 {
 fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingPackError> {
     let bins = 400;
     LinerWear::new(model.liner_wear, 0.0, length / bins as f64, bins).map_err(|e| RingPackError::Model(e.to_string()))
+}
+
+/// The supply film an inflow edge sweeping [a, b] in a step takes off the liner, as the film solver's
+/// `Supply::Film`: the solver turns a supply film into the flux |U| h with the step-end speed U, so the film
+/// passed is the volume taken over |U| dt (`u_dt`), and the volume entering the gap is then exactly the
+/// volume taken off the liner, also across a reversal and where [a, b] runs off the liner. A step that ends
+/// at rest (u_dt = 0: a reversal on a step boundary) takes nothing: the film could not enter, so it stays on
+/// the liner (taking it lost the reversal zones' film four times a cycle, ~2e-4 of the oil moved).
+fn take_supply(liner: &mut LinerFilm, a: f64, b: f64, u_dt: f64) -> Supply {
+    if !(u_dt > 0.0) {
+        return Supply::Film(0.0);
+    }
+    let volume = liner.volume(a, b);
+    liner.deposit(a, b, 0.0);
+    Supply::Film(volume / u_dt)
 }
 
 /// Oil held by the pack, m³: liner record, ring films, top land and 2nd land inventories.

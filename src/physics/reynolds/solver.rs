@@ -1689,20 +1689,21 @@ impl FilmSolver {
         o.flux_right = ws.flux[n];
         o.cavitated_fraction = cav as f64 / n as f64;
         let um = inp.u_mean.abs();
+        // the inflow edge is the left one for u_m >= 0 (as in `residual`)
+        let (out, supply, inflow) = if inp.u_mean >= 0.0 {
+            (ws.flux[n], inp.supply_left, ws.flux[0])
+        } else {
+            (-ws.flux[0], inp.supply_right, -ws.flux[n])
+        };
         if um > 0.0 {
-            let out = if inp.u_mean > 0.0 { ws.flux[n] } else { -ws.flux[0] };
             o.film_left_behind = out.max(0.0) / (2.0 * um);
-            // supplied flux that did not enter (gap full, or pushed back by the film pressure at the edge)
-            let (supply, inflow) = if inp.u_mean > 0.0 {
-                (inp.supply_left, ws.flux[0])
-            } else {
-                (inp.supply_right, -ws.flux[n])
-            };
-            o.scraped = match supply {
-                Supply::Film(hs) => (2.0 * um * hs - inflow).max(0.0),
-                Supply::Flooded => 0.0,
-            };
         }
+        // supplied flux that did not enter (gap full, or pushed back by the film pressure at the edge; at
+        // rest, the squeeze flow out of the inflow edge)
+        o.scraped = match supply {
+            Supply::Film(hs) => (2.0 * um * hs - inflow).max(0.0),
+            Supply::Flooded => 0.0,
+        };
         o
     }
 
