@@ -1290,8 +1290,12 @@ impl FilmSolver {
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
-        // `!(<=)`: a NaN residual iterates to max_iter and is reported, never accepted
-        while !(norm <= params.tol) {
+        // `!(<=)`: a NaN residual iterates to max_iter and is reported, never accepted. A transient step
+        // takes at least one Newton step: its start is a predictor, and one that happens to meet the
+        // tolerance carries a mass error of up to tol x the flux scale in every cell, which is far above the
+        // oil actually moving where the scale comes from the largest gap (it was ~1e-4 of the oil a ring
+        // pack moves per cycle); one step makes it quadratically small.
+        while !(norm <= params.tol) || (it == 0 && inp.dt.is_some()) {
             if it >= params.max_iter {
                 return Err(ReynoldsError::NotConverged {
                     iterations: it,

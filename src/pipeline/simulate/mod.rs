@@ -302,7 +302,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         film_extrapolation: s.film_extrapolation,
         worn_liner: None,
         params: ReynoldsParams {
-            // 1e-8 of the largest flux: the cycle's oil balance closes to ~1e-7, far below the LOC terms
+            // 1e-8 of the largest flux, at least one Newton step per step: the cycle's oil balance closes to ~1e-6
             tol: 1e-8,
             max_iter: 60,
             scheme: TimeScheme::Bdf2,
