@@ -331,18 +331,32 @@ fn chunk_one_pass_fast<const MASKED: bool, const BAND: bool>(
     }
 }
 
+/// Append to `out` the values of `cand` and `rest` within `w` of `r`: the band values of one block of a SIMD
+/// kernel, by a branch-free compaction through `kept` (which holds `cand.len() + rest.len()` values); the
+/// candidates are a few % of the points.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn keep_band(cand: &[f64], rest: &[f64], r: f64, w: f64, kept: &mut [f64], out: &mut Vec<f64>) {
+    let mut j = 0;
+    for &x in cand.iter().chain(rest) {
+        kept[j] = x;
+        j += ((x - r).abs() <= w) as usize;
+    }
+    out.extend_from_slice(&kept[..j]);
+}
+
 /// The streaming kernel of [`height_parameters`] in explicit AVX2 vectors (4 points per register). Written
 /// with intrinsics because the auto-vectoriser packs the four power sums of one point into a register
 /// (one point per iteration) instead of one power sum of four points: 3-4x slower.
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(crate) mod avx2 {
     use super::{PowerSums, BLOCK};
     use std::arch::x86_64::*;
 
     /// The four lanes of `x` combined by `f` (a horizontal sum, min or max).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
+    pub(crate) fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
         let s = f(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
         _mm_cvtsd_f64(f(s, _mm_unpackhi_pd(s, s)))
     }
@@ -408,13 +422,7 @@ mod avx2 {
             let rest = it.remainder();
             tail = tail.add(super::power_sums::<MASKED>(rest, r));
             if BAND {
-                // Branch-free compaction of the candidates (a few % of the points) to the band values.
-                let mut j = 0;
-                for &x in cand[..k].iter().chain(rest) {
-                    kept[j] = x;
-                    j += ((x - r).abs() <= w) as usize;
-                }
-                out.extend_from_slice(&kept[..j]);
+                super::keep_band(&cand[..k], rest, r, w, &mut kept, out);
             }
         }
         let add = |x, y| _mm_add_pd(x, y);
@@ -496,12 +504,7 @@ mod avx512 {
             let rest = it.remainder();
             tail = tail.add(super::power_sums::<MASKED>(rest, r));
             if BAND {
-                let mut j = 0;
-                for &x in cand[..k].iter().chain(rest) {
-                    kept[j] = x;
-                    j += ((x - r).abs() <= w) as usize;
-                }
-                out.extend_from_slice(&kept[..j]);
+                super::keep_band(&cand[..k], rest, r, w, &mut kept, out);
             }
         }
         let whole = c.len() - c.chunks(BLOCK).map(|b| b.len() % 8).sum::<usize>();

@@ -174,15 +174,8 @@ fn in_runs(b: usize, runs: &[(i32, u32); 4]) -> bool {
 /// statistics of one point into a register instead of one statistic of four points.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use crate::characterise::iso25178::avx2::lanes;
     use std::arch::x86_64::*;
-
-    /// The four lanes of `x` combined by `f` (a horizontal sum, min or max).
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn lanes(x: __m256d, f: impl Fn(__m128d, __m128d) -> __m128d) -> f64 {
-        let s = f(_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
-        _mm_cvtsd_f64(f(s, _mm_unpackhi_pd(s, s)))
-    }
 
     /// [`super::sum_max_min`] (same up to the order of the additions).
     #[target_feature(enable = "avx2")]
