@@ -104,6 +104,13 @@ impl LinerFilm {
         self.h = cells.iter().map(|h| h.max(0.0)).collect();
     }
 
+    /// Take all the oil off [a, b] (clamped to the liner), returning its volume per circumference, m².
+    pub fn take(&mut self, a: f64, b: f64) -> f64 {
+        let v = self.volume(a, b);
+        self.deposit(a, b, 0.0);
+        v
+    }
+
     /// Lay a film `h` (m) over [a, b], replacing what was there.
     pub fn deposit(&mut self, a: f64, b: f64, h: f64) {
         let (a, b) = self.clamp(a, b);

@@ -691,8 +691,9 @@ pub fn run_ring_pack(
                 let pass = |k: usize| if down { f1 - 1 - k } else { f0 + k };
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
                 // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`); the lowest land's
-                // downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the ring is solved: it is where the ring has
-                // just been, away from any land's inflow edge within one step.)
+                // downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the
+                // ring is solved: it is where the ring has just been, away from any land's inflow edge within
+                // one step.)
                 let u_dt = v.abs() * dt;
                 for k in 0..f1 - f0 {
                     let f = pass(k);
@@ -704,8 +705,7 @@ pub fn run_ring_pack(
                             // Below the oil ring the liner is wetted by the crankcase splash: what the ring
                             // laid there on the upstroke runs back to the sump ahead of it (without this it
                             // stayed on the liner, a film growing every cycle that no ring reads).
-                            books.drained += liner.volume(bot_old, bot) * circ;
-                            liner.deposit(bot_old, bot, 0.0);
+                            books.drained += liner.take(bot_old, bot) * circ;
                             model.oil_ring_supply
                         } else {
                             take_supply(&mut liner, bot_old, bot, u_dt)
@@ -1118,9 +1118,7 @@ fn take_supply(liner: &mut LinerFilm, a: f64, b: f64, u_dt: f64) -> Supply {
     if !(u_dt > 0.0) {
         return Supply::Film(0.0);
     }
-    let volume = liner.volume(a, b);
-    liner.deposit(a, b, 0.0);
-    Supply::Film(volume / u_dt)
+    Supply::Film(liner.take(a, b) / u_dt)
 }
 
 /// Oil held by the pack, m³: liner record, ring films, top land and 2nd land inventories.

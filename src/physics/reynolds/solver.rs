@@ -1617,18 +1617,20 @@ impl FilmSolver {
         let inv_sigma = if inp.sigma > 0.0 { 1.0 / inp.sigma } else { 0.0 };
         let mu_u = inp.mu * inp.u_slide;
         let (inv_edge, inv_mid) = (1.0 / (1.5 * dx), 1.0 / (2.0 * dx));
-        // fill fraction carried in through the inflow edge
+        // The inflow edge is the left one for u_m >= 0 (as in `residual`): its Couette coefficient, the net
+        // inflow and the outflow at the other edge (positive into / out of the gap), and its supply.
         let fwd = inp.u_mean >= 0.0;
-        let (a_in, q_in) = if fwd {
-            (ws.a[0], ws.flux[0])
+        let (a_in, inflow, out, supply) = if fwd {
+            (ws.a[0], ws.flux[0], ws.flux[n], inp.supply_left)
         } else {
-            (ws.a[n], ws.flux[n])
+            (ws.a[n], -ws.flux[n], -ws.flux[0], inp.supply_right)
         };
+        // fill fraction carried in through the inflow edge
         let first = if fwd { 0 } else { n - 1 };
         let theta_in = if self.theta[first] >= 1.0 || a_in == 0.0 {
             1.0
         } else {
-            (q_in / a_in).clamp(0.0, 1.0)
+            (inflow / a_in.abs()).clamp(0.0, 1.0)
         };
         for i in 0..n {
             let x = self.x(i);
@@ -1693,12 +1695,6 @@ impl FilmSolver {
         o.flux_right = ws.flux[n];
         o.cavitated_fraction = cav as f64 / n as f64;
         let um = inp.u_mean.abs();
-        // the inflow edge is the left one for u_m >= 0 (as in `residual`)
-        let (out, supply, inflow) = if inp.u_mean >= 0.0 {
-            (ws.flux[n], inp.supply_left, ws.flux[0])
-        } else {
-            (-ws.flux[0], inp.supply_right, -ws.flux[n])
-        };
         if um > 0.0 {
             o.film_left_behind = out.max(0.0) / (2.0 * um);
         }
