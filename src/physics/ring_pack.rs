@@ -530,6 +530,9 @@ pub fn run_ring_pack(
     )
     .map_err(gas_err(phi0))?;
 
+    // Oil an outer inflow edge was offered but its gap did not take, m³ per unit circumference, per land
+    // [top edge, bottom edge]: the meniscus ahead of the edge (`InletBead`).
+    let mut beads = vec![[InletBead::default(); 2]; n_lands];
     let mut films: Vec<RingFilm> = lands
         .iter()
         .map(|(i, l)| {
@@ -665,7 +668,7 @@ pub fn run_ring_pack(
             .collect::<Result<_, _>>()
             .map_err(|e| RingPackError::Model(e.to_string()))?;
         liner_wear = new_liner_wear(model, stroke + pack_depth)?;
-        inventory_start = inventory(&liner, &films, &books, circ);
+        inventory_start = inventory(&liner, &films, &beads, &books, circ);
         iterations = 0;
         twist_evaluations = 0;
         twist_unbalanced = 0;
@@ -679,6 +682,8 @@ pub fn run_ring_pack(
             let gstep = gas.step(dt, &gas_inputs(phi, lift, gaps)).map_err(gas_err(phi))?;
             let p = gstep.pressures;
             let down = v > 0.0;
+            // the liner the edges sweep in this step, centred on its end (`step_reach`)
+            let (z_from, z_to) = step_reach(&model.crank, phi, model.step, down);
             let mut rt = [RingTrace {
                 h_min: f64::INFINITY,
                 ..RingTrace::default()
@@ -690,29 +695,36 @@ pub fn run_ring_pack(
                 let (f0, f1) = ring_lands[i];
                 let pass = |k: usize| if down { f1 - 1 - k } else { f0 + k };
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
-                // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`); the lowest land's
-                // downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the
+                // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`, over `step_reach`); the
+                // lowest land's downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the
                 // ring is solved: it is where the ring has just been, away from any land's inflow edge within
                 // one step.)
                 let u_dt = v.abs() * dt;
                 for k in 0..f1 - f0 {
                     let f = pass(k);
                     let (pa, pb, pbh) = land_gas(&p, f);
-                    let (top_old, bot_old) = edges(f, z_old);
+                    let (top_from, bot_from) = edges(f, z_from);
+                    let (top_to, bot_to) = edges(f, z_to);
                     let (top, bot) = edges(f, z);
+                    // The bead of the edge that has turned into the outflow edge stayed behind at the reversal:
+                    // it goes where the edge scraped it to.
+                    let (e_in, e_out) = if down { (1, 0) } else { (0, 1) };
+                    let left = beads[f][e_out].take();
+                    books.scrape(scrape_sink(i, !down, is_first(f), is_last(f)), left * circ);
+                    let bead = &mut beads[f][e_in];
                     let (supply_top, supply_bottom) = if down {
                         let s = if f + 1 == n_lands {
                             // Below the oil ring the liner is wetted by the crankcase splash: what the ring
                             // laid there on the upstroke runs back to the sump ahead of it (without this it
                             // stayed on the liner, a film growing every cycle that no ring reads).
-                            books.drained += liner.take(bot_old, bot) * circ;
+                            books.drained += liner.take(bot_from, bot_to) * circ;
                             model.oil_ring_supply
                         } else {
-                            take_supply(&mut liner, bot_old, bot, u_dt)
+                            take_supply(&mut liner, bot_from, bot_to, u_dt, bead)
                         };
                         (Supply::Film(0.0), s)
                     } else {
-                        (take_supply(&mut liner, top, top_old, u_dt), Supply::Film(0.0))
+                        (take_supply(&mut liner, top_to, top_from, u_dt, bead), Supply::Film(0.0))
                     };
                     conds[f] = RingConditions {
                         liner_speed: -v,
@@ -855,14 +867,14 @@ pub fn run_ring_pack(
                 for k in 0..f1 - f0 {
                     let f = pass(k);
                     let (o, c) = solved[f];
-                    let (top_old, bot_old) = edges(f, z_old);
-                    let (top, bot) = edges(f, z);
+                    let (top_from, bot_from) = edges(f, z_from);
+                    let (top_to, bot_to) = edges(f, z_to);
                     // Outflow edge lays what left the gap this step on the liner it uncovers (by volume: the
                     // film is outflow dt / swept length; a sliver at a reversal is merged by the liner record).
                     let (out, a, b) = if down {
-                        (-o.flux_left, top_old, top)
+                        (-o.flux_left, top_from, top_to)
                     } else {
-                        (o.flux_right, bot, bot_old)
+                        (o.flux_right, bot_to, bot_from)
                     };
                     liner.add(a, b, out.max(0.0) * dt);
                     // Gas pressure can push oil into the gap at the trailing edge: it comes from the oil
@@ -871,6 +883,7 @@ pub fn run_ring_pack(
                     // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the
                     // piston on that side; what an inner edge scrapes goes to the relief and drains.
                     let scraped = o.scraped * circ * dt;
+                    let outer_inflow = if down { is_last(f) } else { is_first(f) };
                     if f + 1 == n_lands && down {
                         // from the crankcase splash; a negative flux is oil pushed back down to the sump. The
                         // splash the gap does not take never entered the pack: it is not scraped oil (booking
@@ -878,12 +891,12 @@ pub fn run_ring_pack(
                         let q = -o.flux_right * circ * dt;
                         books.inflow += q.max(0.0);
                         books.drained += (-q).max(0.0);
+                    } else if outer_inflow {
+                        // what the gap did not take stays ahead of the edge (offered again next step)
+                        beads[f][usize::from(down)].settle(o.scraped * dt);
                     } else {
-                        match (i, down, is_first(f), is_last(f)) {
-                            (0, false, true, _) => books.top_land += scraped,
-                            (0, true, _, true) | (1, false, true, _) => books.land2 += scraped,
-                            _ => books.drained += scraped,
-                        }
+                        // an inner edge's scrapings run into the relief between the lands and drain
+                        books.drained += scraped;
                     }
                     // Wear: asperity pressure per face cell at the solved gap.
                     let l = lands[f].1;
@@ -898,7 +911,7 @@ pub fn run_ring_pack(
                             .map(|(j, &h)| contact.pressure(off + h - c.tilt * ((j as f64 + 0.5) * dx - xc))),
                     );
                     ring_wear[f].deposit(v.abs() * dt, &contact_p, model.boundary_friction, dt);
-                    liner_wear.deposit(top_old, top, dx, &contact_p, model.boundary_friction);
+                    liner_wear.deposit(top_from, top_to, dx, &contact_p, model.boundary_friction);
                     let r = &mut rt[i];
                     r.h_min = r.h_min.min(o.h_min);
                     r.friction += o.friction * circ;
@@ -953,8 +966,8 @@ pub fn run_ring_pack(
             // What stays on a piston land rides with the piston and is laid back on the liner by the
             // top ring's trailing edge: the top land's oil on the downstroke, the 2nd land's on the upstroke
             // (the return path that lets the pack reach a periodic oil state).
-            let (t_old, b_old) = edges(0, z_old);
-            let (t_new, b_new) = edges(0, z);
+            let (t_old, b_old) = edges(0, z_from);
+            let (t_new, b_new) = edges(0, z_to);
             if down {
                 let m = throw_off.take_all() / rho_top;
                 liner.add(t_old, t_new, m / circ);
@@ -1045,7 +1058,7 @@ pub fn run_ring_pack(
     let p2_peak = trace.iter().map(|t| t.p_lands[1]).fold(0.0, f64::max);
     let p2_rms = (trace.iter().map(|t| t.p_lands[1].powi(2)).sum::<f64>() / n).sqrt();
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
-    let inventory_end = inventory(&liner, &films, &books, circ);
+    let inventory_end = inventory(&liner, &films, &beads, &books, circ);
     let out_total = books.drained + books.evaporated + books.thrown + books.blown_up;
     let oil_balance = ((inventory_end - inventory_start) - (books.inflow + books.drawn - out_total)).abs()
         / (books.inflow + books.drawn + out_total).max(1e-300);
@@ -1103,6 +1116,33 @@ fn worn_slope(worn: Option<&LinerProfile>, top: f64, len: f64) -> f64 {
     sxy / sxx
 }
 
+/// Piston positions bounding the liner the rings' edges sweep in the step ending at crank angle `phi`, in
+/// the direction of travel: from the half step before its end to the half step after, cut at a dead centre
+/// (0 at TDC, the stroke at BDC). The intervals of consecutive steps tile the stroke, so oil is taken and laid
+/// by volume as before, but centred on the step's end, where the film solver's step is evaluated (BDF2 at
+/// t_n+1): the swept interval of the step itself is centred half a step earlier, a lag that is first order
+/// in the step.
+fn step_reach(crank: &SliderCrank, phi: f64, step: f64, down: bool) -> (f64, f64) {
+    let (before, after) = (phi - 0.5 * step, phi + 0.5 * step);
+    let moving = |v: f64| if down { v > 0.0 } else { v < 0.0 };
+    let (start_dc, end_dc) = if down {
+        (0.0, crank.stroke())
+    } else {
+        (crank.stroke(), 0.0)
+    };
+    let from = if moving(crank.velocity(before)) {
+        crank.position(before)
+    } else {
+        start_dc
+    };
+    let to = if moving(crank.velocity(after)) {
+        crank.position(after)
+    } else {
+        end_dc
+    };
+    (from, to)
+}
+
 fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingPackError> {
     let bins = 400;
     LinerWear::new(model.liner_wear, 0.0, length / bins as f64, bins).map_err(|e| RingPackError::Model(e.to_string()))
@@ -1114,16 +1154,83 @@ fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingP
 /// volume taken off the liner, also across a reversal and where [a, b] runs off the liner. A step that ends
 /// at rest (u_dt = 0: a reversal on a step boundary) takes nothing: the film could not enter, so it stays on
 /// the liner (taking it lost the reversal zones' film four times a cycle, ~2e-4 of the oil moved).
-fn take_supply(liner: &mut LinerFilm, a: f64, b: f64, u_dt: f64) -> Supply {
+///
+/// The edge's bead (oil it was offered before and did not take) is offered with the film swept, so that the
+/// oil entering over a stroke is the film swept, whatever the step: with the excess scraped at once, a patch
+/// of liner film thicker than the gap takes (a ring's reversal deposit) let in more oil the longer the step
+/// that averaged it (min(mean supply, intake) >= mean(min(supply, intake))), which moved the top ring's
+/// friction 1.1 % when the crank step was halved.
+fn take_supply(liner: &mut LinerFilm, a: f64, b: f64, u_dt: f64, bead: &mut InletBead) -> Supply {
     if !(u_dt > 0.0) {
         return Supply::Film(0.0);
     }
-    Supply::Film(liner.take(a, b) / u_dt)
+    Supply::Film((liner.take(a, b) + bead.offer()) / u_dt)
 }
 
-/// Oil held by the pack, m³: liner record, ring films, top land and 2nd land inventories.
-fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64) -> f64 {
-    (liner.volume(0.0, liner.length()) + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
+/// The meniscus of oil standing ahead of an outer inflow edge, m³ per unit circumference: what the gap was
+/// offered and did not take. It rides with the ring and is offered again every step of the stroke; at the
+/// reversal it stays behind and goes where the edge scrapes to (the piston land on that side).
+#[derive(Debug, Clone, Copy, Default)]
+struct InletBead {
+    /// Oil held, m³/m.
+    volume: f64,
+    /// The part of it offered in the current step (taken back by `settle`), m³/m.
+    offered: f64,
+}
+
+impl InletBead {
+    /// Offer the bead to the gap for this step.
+    fn offer(&mut self) -> f64 {
+        self.offered = self.volume;
+        self.volume
+    }
+
+    /// After the step: `rejected` is what the gap did not take of all it was offered (bead included).
+    fn settle(&mut self, rejected: f64) {
+        self.volume += rejected - std::mem::take(&mut self.offered);
+    }
+
+    /// Empty the bead.
+    fn take(&mut self) -> f64 {
+        self.offered = 0.0;
+        std::mem::take(&mut self.volume)
+    }
+}
+
+/// Where the oil an outer edge scrapes goes.
+#[derive(Debug, Clone, Copy)]
+enum ScrapeSink {
+    TopLand,
+    Land2,
+    Drain,
+}
+
+/// The piston land on the scraping side of ring `ring`'s edge (`down`: the bottom edge, scraping on the
+/// downstroke): the top ring scrapes up onto the top land and down onto the 2nd land, the 2nd ring up onto
+/// the 2nd land; everything else (the 2nd ring down, the oil ring, the relief between lands) drains.
+fn scrape_sink(ring: usize, down: bool, first: bool, last: bool) -> ScrapeSink {
+    match (ring, down, first, last) {
+        (0, false, true, _) => ScrapeSink::TopLand,
+        (0, true, _, true) | (1, false, true, _) => ScrapeSink::Land2,
+        _ => ScrapeSink::Drain,
+    }
+}
+
+impl OilBooks {
+    /// Book scraped oil, m³ per whole bore.
+    fn scrape(&mut self, sink: ScrapeSink, volume: f64) {
+        match sink {
+            ScrapeSink::TopLand => self.top_land += volume,
+            ScrapeSink::Land2 => self.land2 += volume,
+            ScrapeSink::Drain => self.drained += volume,
+        }
+    }
+}
+
+/// Oil held by the pack, m³: liner record, ring films, inlet beads, top land and 2nd land inventories.
+fn inventory(liner: &LinerFilm, films: &[RingFilm], beads: &[[InletBead; 2]], books: &OilBooks, circ: f64) -> f64 {
+    let held = beads.iter().flatten().map(|b| b.volume).sum::<f64>();
+    (liner.volume(0.0, liner.length()) + held + films.iter().map(|f| f.solver().bdf2_content()).sum::<f64>()) * circ
         + books.top_land
         + books.land2
 }
@@ -1131,6 +1238,56 @@ fn inventory(liner: &LinerFilm, films: &[RingFilm], books: &OilBooks, circ: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The steps' liner intervals tile each stroke: every interval starts where the last one of its stroke
+    /// ended, the first at the dead centre the stroke starts from, and a stroke's intervals add up to the
+    /// stroke (the oil taken and laid over a stroke is then all of its film); each is centred on its step's
+    /// end to the step's order (the end's position lies inside it, at the mean of its ends to O(step²)).
+    #[test]
+    fn step_reach_tiles_each_stroke_centred_on_the_step_end() {
+        // a pin offset, so that the dead centres do not fall on step boundaries
+        let crank = SliderCrank::new(0.08, 0.255, 0.6e-3, 167.0).unwrap();
+        let step = 0.25f64.to_radians();
+        let stroke = crank.stroke();
+        let (mut swept, mut last_to, mut last_down) = (0.0, f64::NAN, None);
+        let mut strokes = Vec::new();
+        for k in 0..(4.0 * PI / step) as usize {
+            let phi = -1.5 * PI + (k + 1) as f64 * step;
+            let down = crank.velocity(phi) > 0.0;
+            let (from, to) = step_reach(&crank, phi, step, down);
+            if last_down != Some(down) {
+                // (the run starts mid-stroke)
+                if last_down.is_some() {
+                    strokes.push(swept);
+                    // the first interval of a stroke starts at its dead centre or, where that fell in the
+                    // previous step's second half, half a step after it
+                    let dc = if down { 0.0 } else { stroke };
+                    assert!((from - dc).abs() < 1e-4 * stroke, "stroke start {from} vs {dc}");
+                }
+                swept = 0.0;
+            } else {
+                assert!(
+                    (from - last_to).abs() < 1e-12,
+                    "intervals of one stroke must join: {from} vs {last_to}"
+                );
+            }
+            let z = crank.position(phi);
+            assert!((z - from) * (to - z) >= 0.0, "the step's end lies in its interval");
+            assert!(
+                (0.5 * (from + to) - z).abs() <= 1e-5 * stroke,
+                "centred on the step's end"
+            );
+            swept += (to - from).abs();
+            (last_to, last_down) = (to, Some(down));
+        }
+        assert!(strokes.len() >= 3);
+        for s in &strokes[1..] {
+            assert!(
+                (s - stroke).abs() < 1e-4 * stroke,
+                "a stroke's intervals add up to {s}, stroke {stroke}"
+            );
+        }
+    }
 
     /// The worn liner's line under a land: a linear wear depth (exact under the profile's linear
     /// interpolation) gives its slope, a constant depth none, and a quadratic one its derivative at the
