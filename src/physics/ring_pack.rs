@@ -695,10 +695,10 @@ pub fn run_ring_pack(
                 let (f0, f1) = ring_lands[i];
                 let pass = |k: usize| if down { f1 - 1 - k } else { f0 + k };
                 let mu = model.lubricant.mu(t_liner_ring(i, z), 0.0);
-                // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`, over `step_reach`); the
-                // lowest land's downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner after the
-                // ring is solved: it is where the ring has just been, away from any land's inflow edge within
-                // one step.)
+                // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`, over `step_reach`);
+                // the lowest land's downstroke inflow is the crankcase supply. (A land's outflow is laid on the
+                // liner after the ring is solved: it is where the ring has just been, away from any land's
+                // inflow edge within one step.)
                 let u_dt = v.abs() * dt;
                 for k in 0..f1 - f0 {
                     let f = pass(k);
@@ -1156,10 +1156,11 @@ fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<LinerWear, RingP
 /// the liner (taking it lost the reversal zones' film four times a cycle, ~2e-4 of the oil moved).
 ///
 /// The edge's bead (oil it was offered before and did not take) is offered with the film swept, so that the
-/// oil entering over a stroke is the film swept, whatever the step: with the excess scraped at once, a patch
-/// of liner film thicker than the gap takes (a ring's reversal deposit) let in more oil the longer the step
-/// that averaged it (min(mean supply, intake) >= mean(min(supply, intake))), which moved the top ring's
-/// friction 1.1 % when the crank step was halved.
+/// oil entering over a stroke does not depend on how the steps split a patch of liner film thicker than the
+/// gap takes (a ring's reversal deposit): with the excess scraped at once, the longer step that averaged
+/// the patch let in more oil (min(mean supply, intake) >= mean(min(supply, intake))). Measured: the bead
+/// took the 3-cycle crank-step sensitivity of the rated point from 0.71 % to 0.64 %; the rest of the
+/// step's first-order error was the lag `step_reach` removes.
 fn take_supply(liner: &mut LinerFilm, a: f64, b: f64, u_dt: f64, bead: &mut InletBead) -> Supply {
     if !(u_dt > 0.0) {
         return Supply::Film(0.0);
