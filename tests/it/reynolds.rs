@@ -2,7 +2,9 @@
 //! and Swift–Stieber differences, bad input) and of the single-ring cycle.
 use topo::physics::contact::NoContact;
 use topo::physics::flow_factors::Smooth;
-use topo::physics::reynolds::{Cavitation, FilmInput, FilmSolver, GapProfile, ReynoldsError, ReynoldsParams, Supply};
+use topo::physics::reynolds::{
+    Cavitation, FilmInput, FilmSolver, GapProfile, ReynoldsError, ReynoldsParams, Supply, TimeScheme, Transport,
+};
 
 fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
@@ -1042,7 +1044,6 @@ fn bdf2_squeeze_with_substepped_steps_conserves_every_step() {
     // replaced by 4 implicit-Euler sub-steps of dt/4 followed by the constant-step history reset that the
     // ring's retry does (RingFilm::substeps). Every step, BDF2 or sub-stepped, must change the conserved
     // content by dt x the (sub-step mean) net edge inflow.
-    use topo::physics::reynolds::TimeScheme;
     let (mut s, hgap, steps, dt, inp) = squeeze_plates();
     // converge to round-off: the per-step balance is then the scheme's bookkeeping alone
     let bdf2 = ReynoldsParams {
@@ -1410,5 +1411,104 @@ fn loaded_barrel_ring_film_and_friction_converge_on_the_face_grid() {
             assert!(rel(h, h_ref) < 5e-4, "{supply:?} u {u}: h_min {h} vs {h_ref}");
             assert!(rel(f, f_ref) < 3e-3, "{supply:?} u {u}: friction {f} vs {f_ref}");
         }
+    }
+}
+
+/// Cell means of the band theta0(x) = base + amp sin²(pi (x - x0) / w) on [x0, x0 + w] (base elsewhere),
+/// from its antiderivative (exact, so the initial and exact fields carry no sampling error).
+fn band_cell_means(n: usize, length: f64, base: f64, amp: f64, x0: f64, w: f64) -> Vec<f64> {
+    let prim = |x: f64| {
+        let s = (x - x0).clamp(0.0, w);
+        base * x + amp * (0.5 * s - w / (4.0 * std::f64::consts::PI) * (2.0 * std::f64::consts::PI * s / w).sin())
+    };
+    let dx = length / n as f64;
+    (0..n)
+        .map(|i| (prim((i + 1) as f64 * dx) - prim(i as f64 * dx)) / dx)
+        .collect()
+}
+
+/// A partly filled band (theta 0.3 + 0.4 sin², 0.3 mm wide) carried through a wide flat gap (20 um over
+/// 1 mm, no pressure anywhere: pure Couette transport) by a 2 m/s surface (u_m = 1 m/s) for 0.4 mm. The
+/// exact solution is the band translated by u_m t (d(theta h)/dt + u_m d(theta h)/dx = 0); BDF2 at a fixed
+/// Courant number 0.25, so space and time errors fall together. Returns (L1 error of theta over the band
+/// width, relative mass-balance error of the march, largest theta, smallest theta, mean Newton
+/// iterations).
+fn advect_band(n: usize, transport: Transport) -> (f64, f64, f64, f64, f64) {
+    let (length, h0, um) = (1e-3, 20e-6, 1.0);
+    let (base, amp, x0, w, travel) = (0.3, 0.4, 0.1e-3, 0.3e-3, 0.4e-3);
+    let dx = length / n as f64;
+    let dt = 0.25 * dx / um;
+    let steps = (travel / (um * dt)).round() as usize;
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), h0);
+    s.set_fill(&band_cell_means(n, length, base, amp, x0, w), 0.0);
+    let inp = FilmInput {
+        // the supply film carries theta = base in: 2 u_m h_s = u_m base h0
+        supply_left: Supply::Film(0.5 * base * h0),
+        dt: Some(dt),
+        ..steady_input(0.01, 2.0 * um)
+    };
+    let params = ReynoldsParams {
+        tol: 1e-12,
+        scheme: TimeScheme::Bdf2,
+        transport,
+        ..Default::default()
+    };
+    let q0 = s.bdf2_content();
+    let mut net = 0.0;
+    let mut iters = 0;
+    for _ in 0..steps {
+        let info = s.solve(&inp, &params).unwrap();
+        assert!(!info.upwind_fallback, "n = {n}: a smooth band needs no upwind fallback");
+        iters += info.iterations;
+        let (ql, qr) = s.edge_fluxes();
+        net += dt * (ql - qr);
+    }
+    let exact = band_cell_means(n, length, base, amp, x0 + um * dt * steps as f64, w);
+    let th = s.theta();
+    assert!(
+        s.pressure().iter().all(|&p| p == 0.0),
+        "n = {n}: pure Couette, no pressure"
+    );
+    let l1 = th.iter().zip(&exact).map(|(a, b)| (a - b).abs()).sum::<f64>() * dx / w;
+    let mass = (s.bdf2_content() - q0 - net).abs() / q0;
+    let tmax = th.iter().cloned().fold(0.0, f64::max);
+    let tmin = th.iter().cloned().fold(1.0, f64::min);
+    (l1, mass, tmax, tmin, iters as f64 / steps as f64)
+}
+
+/// [`Transport::Muscl`] against the exact translation of a partly filled band (see `advect_band`) on 50,
+/// 100, 200 cells: its L1 error falls at least 2.8x per doubling (observed order >= 1.5: van Leer clips
+/// the band's crest, first order there; measured 3.07x and 3.41x), upwind's at most 2.2x (first order with
+/// its pre-asymptotic diffusion: measured 1.53x, 1.69x), and at 200 cells MUSCL's error is below 1/5 of
+/// upwind's (measured 1.8e-3 vs 4.5e-2). Both conserve the oil to round-off (the conserved BDF2 content
+/// changes by the edge fluxes' dt sums: asserted 1e-12 of the content, measured <= 2.4e-14) and create no
+/// new extremum (TVD: theta stays within [0.3, 0.7]). Newton takes few iterations with the exact
+/// Jacobian (asserted mean <= 4 per step, measured 2.5-3.1; upwind's problem is linear here: 1).
+#[test]
+fn muscl_transport_translates_a_partly_filled_band_at_second_order() {
+    let mut last: Option<(f64, f64)> = None;
+    for n in [50, 100, 200] {
+        let (eu, mu_, umax, umin, iu) = advect_band(n, Transport::Upwind);
+        let (em, mm, mmax, mmin, im) = advect_band(n, Transport::Muscl);
+        println!(
+            "{n} cells: L1 error upwind {eu:.4e} / MUSCL {em:.4e}; mass {mu_:.1e} / {mm:.1e}; theta in [{umin:.4}, {umax:.4}] / [{mmin:.4}, {mmax:.4}]; Newton {iu:.2} / {im:.2} per step"
+        );
+        for (m, tmax, tmin) in [(mu_, umax, umin), (mm, mmax, mmin)] {
+            assert!(m < 1e-12, "n = {n}: mass balance {m:e}");
+            // slack 1e-10: the Newton tolerance (1e-12 of the flux scale) accumulated over up to 320 steps
+            assert!(
+                tmax <= 0.7 + 1e-10 && tmin >= 0.3 - 1e-10,
+                "n = {n}: new extremum [{tmin}, {tmax}]"
+            );
+        }
+        assert!(im <= 4.0, "n = {n}: MUSCL Newton {im} per step");
+        if let Some((pu, pm)) = last {
+            assert!(pu / eu < 2.2, "n = {n}: upwind error ratio {}", pu / eu);
+            assert!(pm / em > 2.8, "n = {n}: MUSCL error ratio {}", pm / em);
+        }
+        if n == 200 {
+            assert!(em < 0.2 * eu, "MUSCL {em} vs upwind {eu}");
+        }
+        last = Some((eu, em));
     }
 }

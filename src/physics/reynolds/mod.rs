@@ -17,5 +17,5 @@ mod solver;
 
 pub use solver::{
     Cavitation, FilmInput, FilmOutputs, FilmSolver, GapProfile, ReynoldsError, ReynoldsInfo, ReynoldsParams, Supply,
-    TimeScheme,
+    TimeScheme, Transport,
 };

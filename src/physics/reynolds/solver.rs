@@ -6,6 +6,10 @@
 //! flux through two half cells in series.
 use crate::physics::{ContactCurve, FlowFactors};
 
+/// Newton iterations a [`Transport::Muscl`] step gets before it is solved with the upwind transport
+/// (a converging transient step takes 2–6).
+const MUSCL_MAX_ITER: usize = 20;
+
 /// Cavitation model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Cavitation {
@@ -33,6 +37,31 @@ pub enum TimeScheme {
     Bdf2,
 }
 
+/// Couette transport of the fill fraction theta through interior faces (JFO only; the full-film models
+/// and every face of a full film are unaffected: there the Couette flux is the face coefficient A_j).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Transport {
+    /// First-order upwind: the face flux is A_j theta of the upstream cell. The net oil a partly filled
+    /// film carries is first order in the cell width.
+    #[default]
+    Upwind,
+    /// MUSCL: the upstream cell's linear reconstruction of theta with the van Leer limiter (van Leer 1974;
+    /// TVD, Sweby 1984), theta_f = theta_U + H(theta_U - theta_UU, theta_D - theta_U) / 2 with H the
+    /// harmonic mean of same-signed slopes (else 0): second order where theta is smooth, first order at
+    /// extrema, fronts and the faces next to the edges. theta is reconstructed (not theta h_T) because the
+    /// face coefficient A_j already carries the gap: a full upstream cell (theta = 1, a maximum) gives
+    /// exactly A_j. The Jacobian is exact; it couples a cell to the second cell upstream, so the Newton
+    /// system is banded (2, 2) with the load border, solved by band elimination with partial pivoting.
+    /// The shear takes theta at a cell centre as the mean of its two faces' reconstructed fills.
+    ///
+    /// Transient steps only: a steady solve uses [`Transport::Upwind`] (with no time term the limiter's
+    /// switches at a steady reformation front made Newton cycle: the pocketed slider of the steady tests
+    /// stalled at 1.7e-2 on 16000 cells). A transient step whose Newton has not converged in 20 iterations
+    /// (the limiter switching at a moving front) is solved again from its start with the upwind transport
+    /// ([`ReynoldsInfo::upwind_fallback`]; the single top ring: ~1 step in 1500).
+    Muscl,
+}
+
 /// Oil supply at an edge when that edge is the inflow edge.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Supply {
@@ -55,6 +84,8 @@ pub struct ReynoldsParams {
     pub cavitation: Cavitation,
     /// Time discretisation of the squeeze term.
     pub scheme: TimeScheme,
+    /// Couette transport of the partly filled film ([`Transport`]).
+    pub transport: Transport,
 }
 
 impl Default for ReynoldsParams {
@@ -64,6 +95,7 @@ impl Default for ReynoldsParams {
             max_iter: 60,
             cavitation: Cavitation::Jfo,
             scheme: TimeScheme::ImplicitEuler,
+            transport: Transport::Upwind,
         }
     }
 }
@@ -75,6 +107,9 @@ pub struct ReynoldsInfo {
     pub iterations: usize,
     /// Final scaled residual (max-norm, see [`ReynoldsParams::tol`]).
     pub residual: f64,
+    /// A [`Transport::Muscl`] step that did not converge and was solved with [`Transport::Upwind`]
+    /// (`iterations` includes the failed attempt).
+    pub upwind_fallback: bool,
 }
 
 /// Failure of the film solver.
@@ -383,6 +418,10 @@ struct Workspace {
     inflow_limited: bool, // the supply film limits the inflow edge's flux (see `FilmSolver::inflow`)
     p_start: Vec<f64>,
     th_start: Vec<f64>,
+    tf: Vec<f64>,        // MUSCL: reconstructed fill at each face (the Couette flux is a[j] tf[j])
+    kf: Vec<[f64; 4]>,   // MUSCL: d tf[j] / d theta of cells j-2, j-1, j, j+1
+    band: Vec<[f64; 5]>, // MUSCL: Newton rows over columns i-2..=i+2
+    ub: Vec<[f64; 5]>,   // MUSCL: the band elimination's U rows over columns k..=k+4
 }
 
 impl Workspace {
@@ -423,6 +462,10 @@ impl Workspace {
             inflow_limited: false,
             p_start: v(n),
             th_start: v(n),
+            tf: v(n + 1),
+            kf: vec![[0.0; 4]; n + 1],
+            band: vec![[0.0; 5]; n],
+            ub: vec![[0.0; 5]; n],
         }
     }
 }
@@ -500,6 +543,103 @@ fn twisted_solve(
             y[j] -= cq[j] * y[j - 1];
             z[j] -= cq[j] * z[j - 1];
         }
+    }
+    Ok(())
+}
+
+/// Van Leer-limited MUSCL face value of the fill fraction from the upstream cell U, the one before it (UU)
+/// and the downstream cell D: theta_U + H(d1, d2) / 2 with the harmonic mean H = 2 d1 d2 / (d1 + d2) of the
+/// slopes d1 = theta_U - theta_UU, d2 = theta_D - theta_U where they have the same sign, else 0 (van Leer
+/// 1974; TVD, Sweby 1984), and its slopes (d/d theta_U, d/d theta_UU, d/d theta_D). The value lies between
+/// theta_UU and theta_D; an extremum (e.g. a full cell, theta_U = 1 >= its neighbours) gives theta_U
+/// exactly. Van Leer rather than minmod: minmod switches between its two slopes where they are equal, i.e.
+/// wherever theta is linear, and Newton walked along such a cavity one cell per iteration (stalled at
+/// 1.5e-11 on 128000 cells); the harmonic mean is smooth there, its only kinks are at extrema and fronts.
+#[inline(always)]
+fn muscl_face(tu: f64, tuu: f64, td: f64) -> (f64, f64, f64, f64) {
+    let d1 = tu - tuu;
+    let d2 = td - tu;
+    if d1 * d2 <= 0.0 {
+        return (tu, 1.0, 0.0, 0.0);
+    }
+    let inv = 1.0 / (d1 + d2);
+    let hm = 2.0 * d1 * d2 * inv;
+    // dH/dd1 = 2 d2² / (d1 + d2)², dH/dd2 = 2 d1² / (d1 + d2)²
+    let (h1, h2) = (2.0 * d2 * d2 * inv * inv, 2.0 * d1 * d1 * inv * inv);
+    (tu + 0.5 * hm, 1.0 + 0.5 * (h1 - h2), -0.5 * h1, 0.5 * h2)
+}
+
+/// Solve the banded system with two sub- and two super-diagonals, row i stored as `b[i][m]` = entry
+/// (i, i - 2 + m) (entries outside the matrix must be 0), for two right-hand sides in place, by Gaussian
+/// elimination with partial pivoting (LAPACK dgbsv's scheme: a pivot row from the three candidates of each
+/// column, U rows over columns k..=k+4). Pivoting matters: a limited reconstruction on its downstream branch
+/// is a central difference, whose rows have a small diagonal. `u`: scratch of length n. A zero or
+/// non-finite pivot is [`ReynoldsError::Singular`].
+fn banded_solve(b: &[[f64; 5]], y: &mut [f64], z: &mut [f64], u: &mut [[f64; 5]]) -> Result<(), ReynoldsError> {
+    let n = b.len();
+    // the three active rows, windows over columns k..=k+4, with their right-hand sides
+    let mut w = [([0.0f64; 5], 0.0f64, 0.0f64); 3];
+    for (r, slot) in w.iter_mut().enumerate() {
+        if r < n {
+            // row r covers columns r-2..=r+2; relative to column 0 that is a shift by r - 2
+            for m in 0..5 {
+                let c = r as isize - 2 + m as isize;
+                if c >= 0 {
+                    slot.0[c as usize] = b[r][m];
+                }
+            }
+            slot.1 = y[r];
+            slot.2 = z[r];
+        }
+    }
+    for k in 0..n {
+        let mut p = 0;
+        for r in 1..3 {
+            if w[r].0[0].abs() > w[p].0[0].abs() {
+                p = r;
+            }
+        }
+        w.swap(0, p);
+        let piv = w[0].0[0];
+        if !(piv.abs() > 1e-300 && piv.is_finite()) {
+            return Err(ReynoldsError::Singular { cell: k });
+        }
+        let inv = 1.0 / piv;
+        let top = w[0];
+        for slot in w.iter_mut().skip(1) {
+            let l = slot.0[0] * inv;
+            if l != 0.0 {
+                for m in 1..5 {
+                    slot.0[m] -= l * top.0[m];
+                }
+                slot.1 -= l * top.1;
+                slot.2 -= l * top.2;
+            }
+        }
+        u[k] = top.0;
+        y[k] = top.1;
+        z[k] = top.2;
+        // next column: shift the two remaining windows, bring in row k+3 (columns k+1..=k+5)
+        let sh = |a: [f64; 5]| [a[1], a[2], a[3], a[4], 0.0];
+        w[0] = (sh(w[1].0), w[1].1, w[1].2);
+        w[1] = (sh(w[2].0), w[2].1, w[2].2);
+        w[2] = if k + 3 < n {
+            (b[k + 3], y[k + 3], z[k + 3])
+        } else {
+            ([0.0; 5], 0.0, 0.0)
+        };
+    }
+    for k in (0..n).rev() {
+        let (mut sy, mut sz) = (y[k], z[k]);
+        for m in 1..5 {
+            if k + m < n {
+                sy -= u[k][m] * y[k + m];
+                sz -= u[k][m] * z[k + m];
+            }
+        }
+        let inv = 1.0 / u[k][0];
+        y[k] = sy * inv;
+        z[k] = sz * inv;
     }
     Ok(())
 }
@@ -646,6 +786,8 @@ pub struct FilmSolver {
     // a gap at which the contact pressure was found negligible (see `coefficients`); checked against the
     // curve and threshold of every solve, so it never outlives the curve it was found for
     pc_cut: f64,
+    // the last solve used the MUSCL transport ([`Transport::Muscl`] with JFO)
+    muscl: bool,
     ws: Workspace,
 }
 
@@ -675,6 +817,7 @@ impl FilmSolver {
             slope_key: None,
             geom: (f64::NAN, 0.0, 0),
             pc_cut: f64::INFINITY,
+            muscl: false,
             ws: Workspace::new(n),
         };
         s.update_geometry();
@@ -816,6 +959,24 @@ impl FilmSolver {
             self.theta[i] = theta;
             self.p[i] = 0.0;
             self.content_old[i] = theta * mean_gap(self.offset + self.rel_cell(i), sigma).0 * self.dx;
+        }
+        self.content_old2.copy_from_slice(&self.content_old);
+        self.q_offset = 0.0;
+        self.history = false;
+    }
+
+    /// Set the fill fraction per cell (clamped to [0, 1]), zero gauge pressure, and the old content to match
+    /// (a non-uniform initial condition of a transient; `sigma`: roughness, m, as in the solves). A slice of
+    /// another length is ignored.
+    pub fn set_fill(&mut self, theta: &[f64], sigma: f64) {
+        if theta.len() != self.n {
+            return;
+        }
+        for (i, &t) in theta.iter().enumerate() {
+            let t = t.clamp(0.0, 1.0);
+            self.theta[i] = t;
+            self.p[i] = 0.0;
+            self.content_old[i] = t * mean_gap(self.offset + self.rel_cell(i), sigma).0 * self.dx;
         }
         self.content_old2.copy_from_slice(&self.content_old);
         self.q_offset = 0.0;
@@ -1051,10 +1212,35 @@ impl FilmSolver {
         let fwd = inp.u_mean >= 0.0;
         let ws = &mut self.ws;
         let full = mode != Cavitation::Jfo;
+        let muscl = self.muscl && !full;
         for j in 0..=n {
             let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
             let pb = if j == n { pr } else { abs(&self.p, j) };
-            let couette = if fwd {
+            let couette = if muscl {
+                // [`Transport::Muscl`]: the limited reconstruction at interior faces with two upstream
+                // cells, first order at the others; the inflow edge carries its face coefficient
+                let th = &self.theta;
+                let (f, k) = if fwd {
+                    if j == 0 {
+                        (1.0, [0.0; 4])
+                    } else if j >= 2 && j < n {
+                        let (f, du, duu, dd) = muscl_face(th[j - 1], th[j - 2], th[j]);
+                        (f, [duu, du, dd, 0.0])
+                    } else {
+                        (th[j - 1], [0.0, 1.0, 0.0, 0.0])
+                    }
+                } else if j == n {
+                    (1.0, [0.0; 4])
+                } else if j >= 1 && j + 1 < n {
+                    let (f, du, duu, dd) = muscl_face(th[j], th[j + 1], th[j - 1]);
+                    (f, [0.0, dd, du, duu])
+                } else {
+                    (th[j], [0.0, 0.0, 1.0, 0.0])
+                };
+                ws.tf[j] = f;
+                ws.kf[j] = k;
+                ws.a[j] * f
+            } else if fwd {
                 if j == 0 {
                     ws.a[0]
                 } else {
@@ -1178,6 +1364,8 @@ impl FilmSolver {
         self.ws.th_start.copy_from_slice(&self.theta);
         self.offset_start = self.offset;
         self.min_mode = false;
+        // MUSCL in transient steps only (see [`Transport::Muscl`])
+        self.muscl = params.transport == Transport::Muscl && params.cavitation == Cavitation::Jfo && inp.dt.is_some();
         // the negligible-contact gap holds for this solve only if this curve is below this threshold there
         // (then, the curve being non-increasing, at every larger gap too): one evaluation per solve
         if let Some(w) = inp.load {
@@ -1186,6 +1374,31 @@ impl FilmSolver {
                 self.pc_cut = f64::INFINITY;
                 self.cell_key = None;
             }
+        }
+        if self.muscl {
+            // A limited reconstruction's switches (at fronts and extrema) can make Newton cycle; a step that
+            // has not converged in MUSCL_MAX_ITER iterations is solved again from its start with the upwind
+            // transport (still conservative: the step's fluxes are then the upwind ones throughout).
+            let first = ReynoldsParams {
+                max_iter: params.max_iter.min(MUSCL_MAX_ITER),
+                ..*params
+            };
+            return match self.newton(inp, &first) {
+                Err(e @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. })) => {
+                    let done = match e {
+                        ReynoldsError::NotConverged { iterations, .. } => iterations,
+                        _ => 0,
+                    };
+                    self.restore_start();
+                    self.muscl = false;
+                    self.newton(inp, params).map(|mut info| {
+                        info.iterations += done;
+                        info.upwind_fallback = true;
+                        info
+                    })
+                }
+                r => r,
+            };
         }
         match self.newton(inp, params) {
             Err(e @ (ReynoldsError::NotConverged { .. } | ReynoldsError::Singular { .. }))
@@ -1228,6 +1441,7 @@ impl FilmSolver {
         Ok(ReynoldsInfo {
             iterations: first.iterations + info.iterations,
             residual: info.residual,
+            upwind_fallback: info.upwind_fallback,
         })
     }
 
@@ -1374,6 +1588,7 @@ impl FilmSolver {
         Ok(ReynoldsInfo {
             iterations: it,
             residual: norm,
+            upwind_fallback: false,
         })
     }
 
@@ -1460,77 +1675,121 @@ impl FilmSolver {
         }
         // Rows of the mass equations in the reduced unknowns s, scaled by 1/f_scale.
         let load = inp.load.is_some();
-        for i in 0..n {
-            let th = |k: usize| if full { 1.0 } else { self.theta[k] };
-            // pressure Jacobian
-            let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
-            let jl = -gl;
-            let jd = gl + gu;
-            let ju = -gu;
-            // theta Jacobian (upwind)
-            let (mut tl, mut td, mut tu) = if full {
-                (0.0, 0.0, 0.0)
-            } else if fwd {
-                (if i > 0 { -ws.a[i] } else { 0.0 }, ws.c[i] * inv_dt + ws.a[i + 1], 0.0)
-            } else {
-                (
-                    0.0,
-                    ws.c[i] * inv_dt - ws.a[i],
-                    if i + 1 < n { ws.a[i + 1] } else { 0.0 },
-                )
-            };
-            // theta dependence of the weighted split face (see `residual`)
-            if !full && split > 0 && split < n {
-                if i + 1 == split {
-                    td += ws.split_dl;
-                    tu += ws.split_dr;
-                } else if i == split {
-                    tl -= ws.split_dl;
-                    td -= ws.split_dr;
+        let muscl = self.muscl && jfo;
+        if muscl {
+            for i in 0..n {
+                // [`Transport::Muscl`]: theta Jacobian over cells i-2..=i+2 from the two faces' reconstructions
+                let mut t = [0.0f64; 5];
+                let (a0, a1) = (ws.a[i], ws.a[i + 1]);
+                let (k0, k1) = (ws.kf[i], ws.kf[i + 1]);
+                for m in 0..4 {
+                    t[m] -= a0 * k0[m];
+                    t[m + 1] += a1 * k1[m];
                 }
+                t[2] += ws.c[i] * inv_dt;
+                if split > 0 && split < n {
+                    if i + 1 == split {
+                        t[2] += ws.split_dl;
+                        t[3] += ws.split_dr;
+                    } else if i == split {
+                        t[1] -= ws.split_dl;
+                        t[2] -= ws.split_dr;
+                    }
+                }
+                let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
+                let jp = [0.0, -gl, gl + gu, -gu, 0.0];
+                let mut row = [0.0f64; 5];
+                let mut rhs = -ws.res[i];
+                for m in 0..5 {
+                    let c = i as isize - 2 + m as isize;
+                    if c < 0 || c >= n as isize {
+                        continue;
+                    }
+                    let c = c as usize;
+                    row[m] = (jp[m] * ps * ws.sa[c] + t[m] * ws.st[c]) * inv_f;
+                    rhs -= jp[m] * ps * ws.ca[c] + t[m] * ws.ct[c];
+                }
+                ws.band[i] = row;
+                ws.rhs[i] = rhs * inv_f;
+                ws.col[i] = if load {
+                    self.theta[i] * ws.dc[i] * inv_dt * inv_f
+                } else {
+                    0.0
+                };
             }
-            let mut lo = 0.0;
-            let mut up = 0.0;
-            let mut rhs = -ws.res[i];
-            if i > 0 {
-                lo = jl * ps * ws.sa[i - 1] + tl * ws.st[i - 1];
-                rhs -= jl * ps * ws.ca[i - 1] + tl * ws.ct[i - 1];
-            }
-            if i + 1 < n {
-                up = ju * ps * ws.sa[i + 1] + tu * ws.st[i + 1];
-                rhs -= ju * ps * ws.ca[i + 1] + tu * ws.ct[i + 1];
-            }
-            let di = jd * ps * ws.sa[i] + td * ws.st[i];
-            rhs -= jd * ps * ws.ca[i] + td * ws.ct[i];
-            if mode == Cavitation::SwiftStieber {
-                // FB(p/ps, R/F) linearised: da * s_i + db * (J s ps)/F = -C (s = dp/ps)
-                let a = self.p[i] / ps;
-                let b = ws.res[i] * inv_f;
-                let r = (a * a + b * b).sqrt();
-                let (da, db) = if r > 1e-14 {
-                    (1.0 - a / r, 1.0 - b / r)
+        } else {
+            for i in 0..n {
+                let th = |k: usize| if full { 1.0 } else { self.theta[k] };
+                // pressure Jacobian
+                let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
+                let jl = -gl;
+                let jd = gl + gu;
+                let ju = -gu;
+                // theta Jacobian (upwind)
+                let (mut tl, mut td, mut tu) = if full {
+                    (0.0, 0.0, 0.0)
+                } else if fwd {
+                    (if i > 0 { -ws.a[i] } else { 0.0 }, ws.c[i] * inv_dt + ws.a[i + 1], 0.0)
                 } else {
                     (
-                        1.0 - std::f64::consts::FRAC_1_SQRT_2,
-                        1.0 - std::f64::consts::FRAC_1_SQRT_2,
+                        0.0,
+                        ws.c[i] * inv_dt - ws.a[i],
+                        if i + 1 < n { ws.a[i + 1] } else { 0.0 },
                     )
                 };
-                ws.lo[i] = db * lo * inv_f;
-                ws.up[i] = db * up * inv_f;
-                ws.di[i] = da + db * di * inv_f;
-                ws.rhs[i] = -ws.fb[i];
-                ws.col[i] = 0.0;
-                continue;
-            }
-            ws.lo[i] = lo * inv_f;
-            ws.di[i] = di * inv_f;
-            ws.up[i] = up * inv_f;
-            ws.rhs[i] = rhs * inv_f;
-            if load {
-                // d R_i / d offset: squeeze term and the two face-flux slopes (filled below, once per face)
-                ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_f;
-            } else {
-                ws.col[i] = 0.0;
+                // theta dependence of the weighted split face (see `residual`)
+                if !full && split > 0 && split < n {
+                    if i + 1 == split {
+                        td += ws.split_dl;
+                        tu += ws.split_dr;
+                    } else if i == split {
+                        tl -= ws.split_dl;
+                        td -= ws.split_dr;
+                    }
+                }
+                let mut lo = 0.0;
+                let mut up = 0.0;
+                let mut rhs = -ws.res[i];
+                if i > 0 {
+                    lo = jl * ps * ws.sa[i - 1] + tl * ws.st[i - 1];
+                    rhs -= jl * ps * ws.ca[i - 1] + tl * ws.ct[i - 1];
+                }
+                if i + 1 < n {
+                    up = ju * ps * ws.sa[i + 1] + tu * ws.st[i + 1];
+                    rhs -= ju * ps * ws.ca[i + 1] + tu * ws.ct[i + 1];
+                }
+                let di = jd * ps * ws.sa[i] + td * ws.st[i];
+                rhs -= jd * ps * ws.ca[i] + td * ws.ct[i];
+                if mode == Cavitation::SwiftStieber {
+                    // FB(p/ps, R/F) linearised: da * s_i + db * (J s ps)/F = -C (s = dp/ps)
+                    let a = self.p[i] / ps;
+                    let b = ws.res[i] * inv_f;
+                    let r = (a * a + b * b).sqrt();
+                    let (da, db) = if r > 1e-14 {
+                        (1.0 - a / r, 1.0 - b / r)
+                    } else {
+                        (
+                            1.0 - std::f64::consts::FRAC_1_SQRT_2,
+                            1.0 - std::f64::consts::FRAC_1_SQRT_2,
+                        )
+                    };
+                    ws.lo[i] = db * lo * inv_f;
+                    ws.up[i] = db * up * inv_f;
+                    ws.di[i] = da + db * di * inv_f;
+                    ws.rhs[i] = -ws.fb[i];
+                    ws.col[i] = 0.0;
+                    continue;
+                }
+                ws.lo[i] = lo * inv_f;
+                ws.di[i] = di * inv_f;
+                ws.up[i] = up * inv_f;
+                ws.rhs[i] = rhs * inv_f;
+                if load {
+                    // d R_i / d offset: squeeze term and the two face-flux slopes (filled below, once per face)
+                    ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_f;
+                } else {
+                    ws.col[i] = 0.0;
+                }
             }
         }
         if load {
@@ -1548,6 +1807,8 @@ impl FilmSolver {
                     } else {
                         ws.da[j]
                     }
+                } else if muscl {
+                    ws.da[j] * ws.tf[j]
                 } else if fwd {
                     ws.da[j] * th(j - 1)
                 } else {
@@ -1560,7 +1821,11 @@ impl FilmSolver {
                 prev = dq;
             }
         }
-        twisted_solve(&ws.lo, &ws.di, &ws.up, &mut ws.rhs, &mut ws.col, &mut ws.cp, &mut ws.cq)?;
+        if muscl {
+            banded_solve(&ws.band, &mut ws.rhs, &mut ws.col, &mut ws.ub)?;
+        } else {
+            twisted_solve(&ws.lo, &ws.di, &ws.up, &mut ws.rhs, &mut ws.col, &mut ws.cp, &mut ws.cq)?;
+        }
         let mut dh = 0.0;
         if let Some(w) = inp.load {
             // Border: load row  sum dx (p_i + pc_i) - W = 0, linearised in s and the offset.
@@ -1667,7 +1932,17 @@ impl FilmSolver {
                 (false, _) if i + 1 == n => theta_in,
                 (false, _) => self.theta[i + 1],
             };
-            let theta_c = 0.5 * (theta_up + self.theta[i]);
+            // MUSCL: theta_i is the cell mean of its linear reconstruction, the centre value itself
+            let theta_c = if self.muscl {
+                let (fu, fd) = if fwd {
+                    (if i == 0 { theta_in } else { ws.tf[i] }, ws.tf[i + 1])
+                } else {
+                    (if i + 1 == n { theta_in } else { ws.tf[i + 1] }, ws.tf[i])
+                };
+                0.5 * (fu + fd)
+            } else {
+                0.5 * (theta_up + self.theta[i])
+            };
             let tau_h = mu_u / ht * (phf + phfs) * theta_c + phfp * 0.5 * ht * dpdx;
             // thesis 2.27: asperity shear opposes sliding
             let tau_a = inp.boundary_friction * pc * sgn;
@@ -1769,7 +2044,11 @@ crate::physics::clone_by_fields!(Workspace {
     split_dr,
     inflow_limited,
     p_start,
-    th_start
+    th_start,
+    tf,
+    kf,
+    band,
+    ub
 });
 crate::physics::clone_by_fields!(FilmSolver {
     profile,
@@ -1792,6 +2071,7 @@ crate::physics::clone_by_fields!(FilmSolver {
     slope_key,
     geom,
     pc_cut,
+    muscl,
     ws
 });
 crate::physics::clone_by_fields!(GapProfile {
@@ -1839,6 +2119,86 @@ mod tests {
         let (mut y, mut z) = (vec![1.0, 1.0], vec![1.0, 1.0]);
         let (mut cp, mut cq) = (vec![0.0; 2], vec![0.0; 2]);
         assert!(twisted_solve(&[0.0, 1.0], &[0.0, 1.0], &[1.0, 0.0], &mut y, &mut z, &mut cp, &mut cq).is_err());
+    }
+
+    #[test]
+    fn banded_solve_satisfies_the_system() {
+        // random (2, 2)-banded systems, also ones whose diagonal is small (a central-difference row: only a
+        // pivoting elimination is stable): the residual |A x - b| of both right-hand sides is round-off
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for (n, diag) in [(3usize, 3.0), (5, 3.0), (6, 0.01), (200, 3.0), (201, 0.01), (480, 0.0)] {
+            let mut r = || rng.random_range(-1.0..1.0f64);
+            let b: Vec<[f64; 5]> = (0..n)
+                .map(|i| {
+                    let mut row = [0.0; 5];
+                    for (m, v) in row.iter_mut().enumerate() {
+                        let c = i as isize - 2 + m as isize;
+                        if c >= 0 && c < n as isize {
+                            *v = if m == 2 { diag + 0.1 * r() } else { r() };
+                        }
+                    }
+                    row
+                })
+                .collect();
+            let b1: Vec<f64> = (0..n).map(|_| r()).collect();
+            let b2: Vec<f64> = (0..n).map(|_| 1e3 * r()).collect();
+            let (mut y, mut z) = (b1.clone(), b2.clone());
+            let mut u = vec![[0.0; 5]; n];
+            banded_solve(&b, &mut y, &mut z, &mut u).unwrap();
+            for (x, rhs) in [(&y, &b1), (&z, &b2)] {
+                let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let bmax = rhs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in 0..n {
+                    let mut ax = 0.0;
+                    for m in 0..5 {
+                        let c = i as isize - 2 + m as isize;
+                        if c >= 0 && c < n as isize {
+                            ax += b[i][m] * x[c as usize];
+                        }
+                    }
+                    // backward-stable elimination: residual ~ eps |A| |x| (1e-11 allows growth and 5 terms)
+                    assert!((ax - rhs[i]).abs() < 1e-11 * xmax.max(bmax), "n = {n}, row {i}");
+                }
+            }
+        }
+        // a singular matrix is an error, not a NaN
+        let b = vec![[0.0; 5]; 3];
+        let (mut y, mut z) = (vec![1.0; 3], vec![1.0; 3]);
+        let mut u = vec![[0.0; 5]; 3];
+        assert!(banded_solve(&b, &mut y, &mut z, &mut u).is_err());
+    }
+
+    #[test]
+    fn muscl_face_is_tvd_and_its_slopes_are_its_derivatives() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        // a full upstream cell (theta_U = 1 >= its neighbours) passes exactly its face coefficient
+        assert_eq!(muscl_face(1.0, 0.4, 0.7), (1.0, 1.0, 0.0, 0.0));
+        assert_eq!(muscl_face(1.0, 1.0, 1.0).0, 1.0);
+        // linear data are reconstructed exactly (second order): U + (U - UU)/2
+        assert!((muscl_face(0.5, 0.4, 0.6).0 - 0.55).abs() < 1e-15);
+        for _ in 0..1000 {
+            let tu = rng.random_range(0.0..1.0f64);
+            let tuu = rng.random_range(0.0..1.0f64);
+            let td = rng.random_range(0.0..1.0f64);
+            let (f, du, duu, dd) = muscl_face(tu, tuu, td);
+            // TVD: between the upstream and downstream values
+            assert!(
+                f >= tu.min(td) - 1e-15 && f <= tu.max(td) + 1e-15,
+                "{tu} {tuu} {td}: {f}"
+            );
+            // slopes against central differences (away from the kinks at d1 d2 = 0)
+            let e = 1e-7;
+            if (tu - tuu).abs() > 1e-3 && (td - tu).abs() > 1e-3 && (tu - tuu) * (td - tu) > 0.0 {
+                let g = |a: f64, b: f64, c: f64| muscl_face(a, b, c).0;
+                let nu = (g(tu + e, tuu, td) - g(tu - e, tuu, td)) / (2.0 * e);
+                let nuu = (g(tu, tuu + e, td) - g(tu, tuu - e, td)) / (2.0 * e);
+                let nd = (g(tu, tuu, td + e) - g(tu, tuu, td - e)) / (2.0 * e);
+                // difference error ~ e^2 f''' + rounding 1e-16 / e: 1e-4 absolute for slopes d >= 1e-3
+                assert!((nu - du).abs() < 1e-4 && (nuu - duu).abs() < 1e-4 && (nd - dd).abs() < 1e-4);
+            }
+        }
     }
 
     #[test]

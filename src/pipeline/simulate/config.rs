@@ -235,6 +235,9 @@ pub struct SimulateSettings {
     pub periodic_tolerance: f64,
     /// Extrapolate the liner film's slow drift between cycles (`liner_film_extrapolation`).
     pub film_extrapolation: bool,
+    /// Second-order (MUSCL, van Leer) Couette transport of the partly filled face film instead of
+    /// first-order upwind (`muscl_transport`, default false; see `reynolds::Transport`).
+    pub muscl_transport: bool,
     /// Optional effects.
     pub effects: Effects,
     /// Wear and friction constants.
@@ -577,6 +580,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         max_cycles: int(&n, "max_cycles", 1.0, 100.0)?,
         periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
         film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
+        muscl_transport: n.flag_or("muscl_transport", false)?,
         effects: Effects {
             ring_lift: e.flag_or("ring_lift", true)?,
             twist: e.flag_or("twist", false)?,

@@ -13,7 +13,7 @@ use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTe
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
-use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme};
+use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme, Transport};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
     run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, TwistModel,
@@ -306,6 +306,11 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
             tol: 1e-8,
             max_iter: 60,
             scheme: TimeScheme::Bdf2,
+            transport: if s.muscl_transport {
+                Transport::Muscl
+            } else {
+                Transport::Upwind
+            },
             ..Default::default()
         },
     })
