@@ -58,7 +58,8 @@ pub enum Transport {
     /// switches at a steady reformation front made Newton cycle: the pocketed slider of the steady tests
     /// stalled at 1.7e-2 on 16000 cells). A transient step whose Newton has not converged in 20 iterations
     /// (the limiter switching at a moving front) is solved again from its start with the upwind transport
-    /// ([`ReynoldsInfo::upwind_fallback`]; the single top ring: ~1 step in 1500).
+    /// ([`ReynoldsInfo::upwind_fallback`]; the single top ring at 0.25 deg steps: 1 step in 2500 at 60 cells,
+    /// 1 in 1100 at 480).
     Muscl,
 }
 
@@ -144,7 +145,8 @@ pub enum ReynoldsError {
         /// Scaled residual reached.
         residual: f64,
     },
-    /// A zero pivot in the tridiagonal Newton system (e.g. a steady problem with no sliding speed).
+    /// A zero pivot in the tridiagonal (banded with [`Transport::Muscl`]) Newton system (e.g. a steady
+    /// problem with no sliding speed).
     #[error("film solver: singular Newton system at cell {cell} (steady problem with zero sliding speed?)")]
     Singular {
         /// Cell index.
@@ -1593,7 +1595,9 @@ impl FilmSolver {
     }
 
     /// Assemble the Schur-reduced tridiagonal Newton system (plus the load border) and solve it by the
-    /// Thomas algorithm; fills ws.dp, ws.dth and returns the offset change.
+    /// Thomas algorithm (with [`Transport::Muscl`]: the (2, 2)-banded system by [`banded_solve`]); fills
+    /// ws.dp, ws.dth and returns the offset change. The load border is eliminated the same way for both:
+    /// the solve returns the particular solution (rhs) and the offset direction (col).
     fn newton_direction(&mut self, inp: &FilmInput, inv_dt: f64, mode: Cavitation) -> Result<f64, ReynoldsError> {
         let n = self.n;
         let ps = self.p_scale;
