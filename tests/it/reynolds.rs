@@ -1517,7 +1517,7 @@ fn muscl_transport_translates_a_partly_filled_band_at_second_order() {
 /// edges) over one reciprocation u = 10 cos(2 pi t / 20 ms) m/s in 400 BDF2 steps from the steady film at
 /// 10 m/s: (worst per-step oil balance relative to the content, net oil out of the left edge over the
 /// period m², mean Newton iterations per step, upwind fallbacks).
-fn reciprocating_barrel(cells: usize, transport: Transport) -> (f64, f64, f64, usize) {
+fn reciprocating_barrel(cells: usize, transport: Transport) -> (f64, f64, f64, usize, usize) {
     let gt = topo::characterise::contact::GreenwoodTripp::new(0.05, 0.01, 0.4e-6, 82.6e9).unwrap();
     let (height, apex) = (3.9e-3, 0.5 * 3.9e-3 + 0.3e-3);
     let k = 8e-6 / (apex * apex);
@@ -1542,7 +1542,7 @@ fn reciprocating_barrel(cells: usize, transport: Transport) -> (f64, f64, f64, u
     s.solve(&inp, &params).unwrap();
     let (steps, period) = (400, 0.02);
     let dt = period / steps as f64;
-    let (mut worst, mut net, mut iters, mut fallbacks) = (0.0f64, 0.0, 0, 0);
+    let (mut worst, mut net, mut iters, mut fallbacks, mut frozen) = (0.0f64, 0.0, 0, 0, 0);
     for k in 1..=steps {
         let u = 10.0 * (2.0 * std::f64::consts::PI * k as f64 / steps as f64).cos();
         inp.u_mean = 0.5 * u;
@@ -1554,24 +1554,25 @@ fn reciprocating_barrel(cells: usize, transport: Transport) -> (f64, f64, f64, u
             .unwrap_or_else(|e| panic!("{cells} cells, step {k}: {e}"));
         iters += info.iterations;
         fallbacks += usize::from(info.upwind_fallback);
+        frozen += usize::from(info.limiter_frozen);
         let (ql, qr) = s.edge_fluxes();
         worst = worst.max((s.bdf2_content() - q0 - dt * (ql - qr)).abs() / s.content());
         net -= dt * ql;
     }
-    (worst, net, iters as f64 / steps as f64, fallbacks)
+    (worst, net, iters as f64 / steps as f64, fallbacks, frozen)
 }
 
 /// The net oil the reciprocating loaded barrel ring (see `reciprocating_barrel`: reversals, moving
 /// rupture and reformation fronts, load border) moves out of its left edge in one period, on 60, 120, 240
 /// cells. Upwind converges at first order (measured -2.4050 / -2.4833 / -2.5160e-9 m²: 4.4 % from 60 to
 /// 240 cells, asserted > 3 % so the study can tell the schemes apart); MUSCL's 60-cell value is within
-/// 1 % of its 240-cell value (measured 0.01 %) and of upwind's first-order Richardson extrapolation
+/// 1 % of its 240-cell value (measured 0.05 %) and of upwind's first-order Richardson extrapolation
 /// 2 N_240 - N_120 (measured 0.27 %; 1 %: that extrapolation keeps upwind's higher-order remainder, its
 /// difference ratio being 0.42, not 0.5). The oil balance of every step closes to the Newton tolerance with
 /// both (asserted 2e-8 of the content: tol 1e-11 of the flux scale; measured <= 4.8e-9). MUSCL's Newton:
-/// measured 4.0 / 4.8 / 6.9 iterations per step (upwind 3.5 / 3.8 / 4.6) and 2 / 2 / 11 of the 400
-/// steps solved by the upwind fallback (asserted <= 20; at 480 cells 12 iterations and 49 fallbacks: the
-/// limiter's switches at the fronts slow Newton on fine grids).
+/// measured 3.9 / 4.7 / 6.4 iterations per step (upwind 3.5 / 3.8 / 4.6), 2 / 1 / 9 of the 400 steps
+/// finished with the limiter frozen (asserted <= 20) and no upwind fallback (asserted; at 480 cells: 10.9
+/// iterations, 48 frozen, no fallback).
 #[test]
 fn muscl_net_transport_of_a_reciprocating_ring_converges_on_a_coarse_grid() {
     let up: Vec<_> = [60, 120, 240]
@@ -1584,11 +1585,12 @@ fn muscl_net_transport_of_a_reciprocating_ring_converges_on_a_coarse_grid() {
         .collect();
     for (k, (u, m)) in up.iter().zip(&mu).enumerate() {
         println!(
-            "{} cells: net oil out of the left edge upwind {:.6e} / MUSCL {:.6e} m2; balance {:.1e} / {:.1e}; Newton {:.2} / {:.2}; fallbacks {}",
-            60 << k, u.1, m.1, u.0, m.0, u.2, m.2, m.3
+            "{} cells: net oil out of the left edge upwind {:.6e} / MUSCL {:.6e} m2; balance {:.1e} / {:.1e}; Newton {:.2} / {:.2}; frozen {}, fallbacks {}",
+            60 << k, u.1, m.1, u.0, m.0, u.2, m.2, m.4, m.3
         );
         assert!(u.0 < 2e-8 && m.0 < 2e-8, "oil balance {:e} / {:e}", u.0, m.0);
-        assert!(u.3 == 0 && m.3 <= 20, "fallbacks {}", m.3);
+        assert!(u.3 == 0 && u.4 == 0, "upwind has no limiter");
+        assert!(m.3 == 0 && m.4 <= 20, "MUSCL: {} frozen, {} fallbacks", m.4, m.3);
     }
     let rel_up = ((up[0].1 - up[2].1) / up[2].1).abs();
     assert!(rel_up > 0.03, "upwind 60 vs 240 cells: {rel_up}");

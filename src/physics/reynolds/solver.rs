@@ -6,8 +6,9 @@
 //! flux through two half cells in series.
 use crate::physics::{ContactCurve, FlowFactors};
 
-/// Newton iterations a [`Transport::Muscl`] step gets before it is solved with the upwind transport
-/// (a converging transient step takes 2–6).
+/// Newton iterations a [`Transport::Muscl`] step gets before its limiter is frozen, and the frozen
+/// attempt gets before the step is solved with the upwind transport (a converging transient step takes
+/// 2–6, up to ~15 at a reversal: 10 froze 10x as many steps).
 const MUSCL_MAX_ITER: usize = 20;
 
 /// Cavitation model.
@@ -57,9 +58,13 @@ pub enum Transport {
     /// Transient steps only: a steady solve uses [`Transport::Upwind`] (with no time term the limiter's
     /// switches at a steady reformation front made Newton cycle: the pocketed slider of the steady tests
     /// stalled at 1.7e-2 on 16000 cells). A transient step whose Newton has not converged in 20 iterations
-    /// (the limiter switching at a moving front) is solved again from its start with the upwind transport
-    /// ([`ReynoldsInfo::upwind_fallback`]; the single top ring at 0.25 deg steps: 1 step in 2500 at 60 cells,
-    /// 1 in 1100 at 480).
+    /// (cycling between the limiter's branches at a moving front) is finished from its last iterate with
+    /// the limiter values phi of that iterate frozen, a smooth problem ([`ReynoldsInfo::limiter_frozen`]:
+    /// its reconstruction is still bounded by theta_U and theta_D, so a full cell still passes A_j); if
+    /// that fails too, the step is solved again from its start with the upwind transport
+    /// ([`ReynoldsInfo::upwind_fallback`]). Both keep the step conservative. The reciprocating loaded
+    /// barrel ring of the tests (400 steps): 2 / 1 / 9 / 48 frozen steps at 60 / 120 / 240 / 480 cells, no
+    /// fallback.
     Muscl,
 }
 
@@ -111,6 +116,9 @@ pub struct ReynoldsInfo {
     /// A [`Transport::Muscl`] step that did not converge and was solved with [`Transport::Upwind`]
     /// (`iterations` includes the failed attempt).
     pub upwind_fallback: bool,
+    /// A [`Transport::Muscl`] step whose Newton cycled and was finished with the limiter values of its last
+    /// iterate frozen (`iterations` includes the first attempt).
+    pub limiter_frozen: bool,
 }
 
 /// Failure of the film solver.
@@ -424,6 +432,7 @@ struct Workspace {
     kf: Vec<[f64; 4]>,   // MUSCL: d tf[j] / d theta of cells j-2, j-1, j, j+1
     band: Vec<[f64; 5]>, // MUSCL: Newton rows over columns i-2..=i+2
     ub: Vec<[f64; 5]>,   // MUSCL: the band elimination's U rows over columns k..=k+4
+    phi: Vec<f64>,       // MUSCL: limiter value phi of each face, (tf - theta_U) = phi (theta_U - theta_UU) / 2
 }
 
 impl Workspace {
@@ -468,6 +477,7 @@ impl Workspace {
             kf: vec![[0.0; 4]; n + 1],
             band: vec![[0.0; 5]; n],
             ub: vec![[0.0; 5]; n],
+            phi: v(n + 1),
         }
     }
 }
@@ -569,6 +579,26 @@ fn muscl_face(tu: f64, tuu: f64, td: f64) -> (f64, f64, f64, f64) {
     // dH/dd1 = 2 d2² / (d1 + d2)², dH/dd2 = 2 d1² / (d1 + d2)²
     let (h1, h2) = (2.0 * d2 * d2 * inv * inv, 2.0 * d1 * d1 * inv * inv);
     (tu + 0.5 * hm, 1.0 + 0.5 * (h1 - h2), -0.5 * h1, 0.5 * h2)
+}
+
+/// [`muscl_face`] with the limiter frozen: theta_U + phi (theta_U - theta_UU) / 2 for a given limiter
+/// value phi (of an earlier iterate), kept between theta_U and theta_D (so a full upstream cell still gives
+/// theta_U), with its slopes (d/d theta_U, d/d theta_UU, d/d theta_D). Linear where the bound is not met.
+#[inline(always)]
+fn frozen_face(tu: f64, tuu: f64, td: f64, phi: f64) -> (f64, f64, f64, f64) {
+    let f = tu + 0.5 * phi * (tu - tuu);
+    let (lo, hi) = if tu <= td { (tu, td) } else { (td, tu) };
+    if f < lo || f > hi {
+        // the bound met is theta_U or theta_D
+        let b = if f < lo { lo } else { hi };
+        if b == tu {
+            (tu, 1.0, 0.0, 0.0)
+        } else {
+            (td, 0.0, 0.0, 1.0)
+        }
+    } else {
+        (f, 1.0 + 0.5 * phi, -0.5 * phi, 0.0)
+    }
 }
 
 /// Solve the banded system with two sub- and two super-diagonals, row i stored as `b[i][m]` = entry
@@ -790,6 +820,8 @@ pub struct FilmSolver {
     pc_cut: f64,
     // the last solve used the MUSCL transport ([`Transport::Muscl`] with JFO)
     muscl: bool,
+    // MUSCL with the limiter values frozen at those of an earlier iterate (`frozen_face`)
+    frozen: bool,
     ws: Workspace,
 }
 
@@ -820,6 +852,7 @@ impl FilmSolver {
             geom: (f64::NAN, 0.0, 0),
             pc_cut: f64::INFINITY,
             muscl: false,
+            frozen: false,
             ws: Workspace::new(n),
         };
         s.update_geometry();
@@ -1215,6 +1248,7 @@ impl FilmSolver {
         let ws = &mut self.ws;
         let full = mode != Cavitation::Jfo;
         let muscl = self.muscl && !full;
+        let frozen = self.frozen;
         for j in 0..=n {
             let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
             let pb = if j == n { pr } else { abs(&self.p, j) };
@@ -1226,7 +1260,14 @@ impl FilmSolver {
                     if j == 0 {
                         (1.0, [0.0; 4])
                     } else if j >= 2 && j < n {
-                        let (f, du, duu, dd) = muscl_face(th[j - 1], th[j - 2], th[j]);
+                        let (f, du, duu, dd) = if frozen {
+                            frozen_face(th[j - 1], th[j - 2], th[j], ws.phi[j])
+                        } else {
+                            let r = muscl_face(th[j - 1], th[j - 2], th[j]);
+                            let d1 = th[j - 1] - th[j - 2];
+                            ws.phi[j] = if d1 != 0.0 { 2.0 * (r.0 - th[j - 1]) / d1 } else { 0.0 };
+                            r
+                        };
                         (f, [duu, du, dd, 0.0])
                     } else {
                         (th[j - 1], [0.0, 1.0, 0.0, 0.0])
@@ -1234,7 +1275,14 @@ impl FilmSolver {
                 } else if j == n {
                     (1.0, [0.0; 4])
                 } else if j >= 1 && j + 1 < n {
-                    let (f, du, duu, dd) = muscl_face(th[j], th[j + 1], th[j - 1]);
+                    let (f, du, duu, dd) = if frozen {
+                        frozen_face(th[j], th[j + 1], th[j - 1], ws.phi[j])
+                    } else {
+                        let r = muscl_face(th[j], th[j + 1], th[j - 1]);
+                        let d1 = th[j] - th[j + 1];
+                        ws.phi[j] = if d1 != 0.0 { 2.0 * (r.0 - th[j]) / d1 } else { 0.0 };
+                        r
+                    };
                     (f, [0.0, dd, du, duu])
                 } else {
                     (th[j], [0.0, 0.0, 1.0, 0.0])
@@ -1391,6 +1439,18 @@ impl FilmSolver {
                         ReynoldsError::NotConverged { iterations, .. } => iterations,
                         _ => 0,
                     };
+                    if done > 0 {
+                        // cycling between the limiter's branches: Newton on the scheme with the limiter
+                        // values of the last iterate frozen (a smooth problem) from there
+                        self.frozen = true;
+                        let r = self.newton(inp, &first);
+                        self.frozen = false;
+                        if let Ok(mut info) = r {
+                            info.iterations += done;
+                            info.limiter_frozen = true;
+                            return Ok(info);
+                        }
+                    }
                     self.restore_start();
                     self.muscl = false;
                     self.newton(inp, params).map(|mut info| {
@@ -1444,6 +1504,7 @@ impl FilmSolver {
             iterations: first.iterations + info.iterations,
             residual: info.residual,
             upwind_fallback: info.upwind_fallback,
+            limiter_frozen: info.limiter_frozen,
         })
     }
 
@@ -1591,6 +1652,7 @@ impl FilmSolver {
             iterations: it,
             residual: norm,
             upwind_fallback: false,
+            limiter_frozen: false,
         })
     }
 
@@ -2052,7 +2114,8 @@ crate::physics::clone_by_fields!(Workspace {
     tf,
     kf,
     band,
-    ub
+    ub,
+    phi
 });
 crate::physics::clone_by_fields!(FilmSolver {
     profile,
@@ -2076,6 +2139,7 @@ crate::physics::clone_by_fields!(FilmSolver {
     geom,
     pc_cut,
     muscl,
+    frozen,
     ws
 });
 crate::physics::clone_by_fields!(GapProfile {
