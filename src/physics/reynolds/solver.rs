@@ -1439,11 +1439,20 @@ impl FilmSolver {
                         ReynoldsError::NotConverged { iterations, .. } => iterations,
                         _ => 0,
                     };
-                    if done > 0 {
+                    // the frozen attempt gets what is left of max_iter (at most MUSCL_MAX_ITER): a step
+                    // never takes more than max_iter iterations before the upwind fallback
+                    let left = MUSCL_MAX_ITER.min(params.max_iter.saturating_sub(done));
+                    if done > 0 && left > 0 {
                         // cycling between the limiter's branches: Newton on the scheme with the limiter
                         // values of the last iterate frozen (a smooth problem) from there
                         self.frozen = true;
-                        let r = self.newton(inp, &first);
+                        let r = self.newton(
+                            inp,
+                            &ReynoldsParams {
+                                max_iter: left,
+                                ..*params
+                            },
+                        );
                         self.frozen = false;
                         if let Ok(mut info) = r {
                             info.iterations += done;
