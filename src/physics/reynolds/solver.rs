@@ -65,6 +65,11 @@ pub enum Transport {
     /// ([`ReynoldsInfo::upwind_fallback`]). Both keep the step conservative. The reciprocating loaded
     /// barrel ring of the tests (400 steps): 2 / 1 / 9 / 48 frozen steps at 60 / 120 / 240 / 480 cells, no
     /// fallback.
+    ///
+    /// Measured (refine_ring_pack): the top ring alone moves 0.0495 / 0.0450 / 0.0431 / 0.0421 mm³ of oil up
+    /// per cycle at 60 / 120 / 240 / 480 cells (upwind 0.103 / 0.072 / 0.057 / 0.049): the error at 60 cells
+    /// is ~7x smaller, but it still halves per doubling: what is left is first order at the fronts
+    /// (reformation and rupture sit at cell centres) and extrema (second-order edge faces moved it < 2 %).
     Muscl,
 }
 
