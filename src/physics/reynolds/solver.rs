@@ -1432,8 +1432,9 @@ impl FilmSolver {
         }
         if self.muscl {
             // A limited reconstruction's switches (at fronts and extrema) can make Newton cycle; a step that
-            // has not converged in MUSCL_MAX_ITER iterations is solved again from its start with the upwind
-            // transport (still conservative: the step's fluxes are then the upwind ones throughout).
+            // has not converged in MUSCL_MAX_ITER iterations is finished with the limiter frozen, else solved
+            // again from its start with the upwind transport (conservative either way: the step's fluxes
+            // are those of the scheme it converged with, throughout).
             let first = ReynoldsParams {
                 max_iter: params.max_iter.min(MUSCL_MAX_ITER),
                 ..*params
@@ -2012,7 +2013,9 @@ impl FilmSolver {
                 (false, _) if i + 1 == n => theta_in,
                 (false, _) => self.theta[i + 1],
             };
-            // MUSCL: theta_i is the cell mean of its linear reconstruction, the centre value itself
+            // MUSCL: the mean of the fills reconstructed at the cell's two faces (with theta_i itself the
+            // starved barrel ring's friction converged at first order: 129.92 / 129.86 / 129.80 / 129.76 N/m
+            // at 60 / 120 / 240 / 480 cells, with the face mean 129.69 / 129.71 / 129.72 / 129.72)
             let theta_c = if self.muscl {
                 let (fu, fd) = if fwd {
                     (if i == 0 { theta_in } else { ws.tf[i] }, ws.tf[i + 1])
