@@ -2,7 +2,9 @@
 //! and Swift–Stieber differences, bad input) and of the single-ring cycle.
 use topo::physics::contact::NoContact;
 use topo::physics::flow_factors::Smooth;
-use topo::physics::reynolds::{Cavitation, FilmInput, FilmSolver, GapProfile, ReynoldsError, ReynoldsParams, Supply};
+use topo::physics::reynolds::{
+    Cavitation, FilmInput, FilmSolver, GapProfile, ReynoldsError, ReynoldsParams, Supply, TimeScheme, Transport,
+};
 
 fn rel(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
@@ -1042,7 +1044,6 @@ fn bdf2_squeeze_with_substepped_steps_conserves_every_step() {
     // replaced by 4 implicit-Euler sub-steps of dt/4 followed by the constant-step history reset that the
     // ring's retry does (RingFilm::substeps). Every step, BDF2 or sub-stepped, must change the conserved
     // content by dt x the (sub-step mean) net edge inflow.
-    use topo::physics::reynolds::TimeScheme;
     let (mut s, hgap, steps, dt, inp) = squeeze_plates();
     // converge to round-off: the per-step balance is then the scheme's bookkeeping alone
     let bdf2 = ReynoldsParams {
@@ -1411,4 +1412,191 @@ fn loaded_barrel_ring_film_and_friction_converge_on_the_face_grid() {
             assert!(rel(f, f_ref) < 3e-3, "{supply:?} u {u}: friction {f} vs {f_ref}");
         }
     }
+}
+
+/// Cell means of the band theta0(x) = base + amp sin²(pi (x - x0) / w) on [x0, x0 + w] (base elsewhere),
+/// from its antiderivative (exact, so the initial and exact fields carry no sampling error).
+fn band_cell_means(n: usize, length: f64, base: f64, amp: f64, x0: f64, w: f64) -> Vec<f64> {
+    let prim = |x: f64| {
+        let s = (x - x0).clamp(0.0, w);
+        base * x + amp * (0.5 * s - w / (4.0 * std::f64::consts::PI) * (2.0 * std::f64::consts::PI * s / w).sin())
+    };
+    let dx = length / n as f64;
+    (0..n)
+        .map(|i| (prim((i + 1) as f64 * dx) - prim(i as f64 * dx)) / dx)
+        .collect()
+}
+
+/// A partly filled band (theta 0.3 + 0.4 sin², 0.3 mm wide) carried through a wide flat gap (20 um over
+/// 1 mm, no pressure anywhere: pure Couette transport) by a 2 m/s surface (u_m = 1 m/s) for 0.4 mm. The
+/// exact solution is the band translated by u_m t (d(theta h)/dt + u_m d(theta h)/dx = 0); BDF2 at a fixed
+/// Courant number 0.25, so space and time errors fall together. Returns (L1 error of theta over the band
+/// width, relative mass-balance error of the march, largest theta, smallest theta, mean Newton
+/// iterations).
+fn advect_band(n: usize, transport: Transport) -> (f64, f64, f64, f64, f64) {
+    let (length, h0, um) = (1e-3, 20e-6, 1.0);
+    let (base, amp, x0, w, travel) = (0.3, 0.4, 0.1e-3, 0.3e-3, 0.4e-3);
+    let dx = length / n as f64;
+    let dt = 0.25 * dx / um;
+    let steps = (travel / (um * dt)).round() as usize;
+    let mut s = FilmSolver::new(GapProfile::from_fn(n, length, |_| 0.0).unwrap(), h0);
+    s.set_fill(&band_cell_means(n, length, base, amp, x0, w), 0.0);
+    let inp = FilmInput {
+        // the supply film carries theta = base in: 2 u_m h_s = u_m base h0
+        supply_left: Supply::Film(0.5 * base * h0),
+        dt: Some(dt),
+        ..steady_input(0.01, 2.0 * um)
+    };
+    let params = ReynoldsParams {
+        tol: 1e-12,
+        scheme: TimeScheme::Bdf2,
+        transport,
+        ..Default::default()
+    };
+    let q0 = s.bdf2_content();
+    let mut net = 0.0;
+    let mut iters = 0;
+    for _ in 0..steps {
+        let info = s.solve(&inp, &params).unwrap();
+        assert!(!info.upwind_fallback, "n = {n}: a smooth band needs no upwind fallback");
+        iters += info.iterations;
+        let (ql, qr) = s.edge_fluxes();
+        net += dt * (ql - qr);
+    }
+    let exact = band_cell_means(n, length, base, amp, x0 + um * dt * steps as f64, w);
+    let th = s.theta();
+    assert!(
+        s.pressure().iter().all(|&p| p == 0.0),
+        "n = {n}: pure Couette, no pressure"
+    );
+    let l1 = th.iter().zip(&exact).map(|(a, b)| (a - b).abs()).sum::<f64>() * dx / w;
+    let mass = (s.bdf2_content() - q0 - net).abs() / q0;
+    let tmax = th.iter().cloned().fold(0.0, f64::max);
+    let tmin = th.iter().cloned().fold(1.0, f64::min);
+    (l1, mass, tmax, tmin, iters as f64 / steps as f64)
+}
+
+/// [`Transport::Muscl`] against the exact translation of a partly filled band (see `advect_band`) on 50,
+/// 100, 200 cells: its L1 error falls at least 2.8x per doubling (observed order >= 1.5: van Leer clips
+/// the band's crest, first order there; measured 3.07x and 3.41x), upwind's at most 2.2x (first order with
+/// its pre-asymptotic diffusion: measured 1.53x, 1.69x), and at 200 cells MUSCL's error is below 1/5 of
+/// upwind's (measured 1.8e-3 vs 4.5e-2). Both conserve the oil to round-off (the conserved BDF2 content
+/// changes by the edge fluxes' dt sums: asserted 1e-12 of the content, measured <= 2.4e-14) and create no
+/// new extremum (TVD: theta stays within [0.3, 0.7]). Newton takes few iterations with the exact
+/// Jacobian (asserted mean <= 4 per step, measured 2.5-3.1; upwind's problem is linear here: 1).
+#[test]
+fn muscl_transport_translates_a_partly_filled_band_at_second_order() {
+    let mut last: Option<(f64, f64)> = None;
+    for n in [50, 100, 200] {
+        let (eu, mu_, umax, umin, iu) = advect_band(n, Transport::Upwind);
+        let (em, mm, mmax, mmin, im) = advect_band(n, Transport::Muscl);
+        println!(
+            "{n} cells: L1 error upwind {eu:.4e} / MUSCL {em:.4e}; mass {mu_:.1e} / {mm:.1e}; theta in [{umin:.4}, {umax:.4}] / [{mmin:.4}, {mmax:.4}]; Newton {iu:.2} / {im:.2} per step"
+        );
+        for (m, tmax, tmin) in [(mu_, umax, umin), (mm, mmax, mmin)] {
+            assert!(m < 1e-12, "n = {n}: mass balance {m:e}");
+            // slack 1e-10: the Newton tolerance (1e-12 of the flux scale) accumulated over up to 320 steps
+            assert!(
+                tmax <= 0.7 + 1e-10 && tmin >= 0.3 - 1e-10,
+                "n = {n}: new extremum [{tmin}, {tmax}]"
+            );
+        }
+        assert!(im <= 4.0, "n = {n}: MUSCL Newton {im} per step");
+        if let Some((pu, pm)) = last {
+            assert!(pu / eu < 2.2, "n = {n}: upwind error ratio {}", pu / eu);
+            assert!(pm / em > 2.8, "n = {n}: MUSCL error ratio {}", pm / em);
+        }
+        if n == 200 {
+            assert!(em < 0.2 * eu, "MUSCL {em} vs upwind {eu}");
+        }
+        last = Some((eu, em));
+    }
+}
+
+/// The loaded barrel ring of `barrel_ring` (Greenwood–Tripp contact, 20 kN/m, 1 um supply films at both
+/// edges) over one reciprocation u = 10 cos(2 pi t / 20 ms) m/s in 400 BDF2 steps from the steady film at
+/// 10 m/s: (worst per-step oil balance relative to the content, net oil out of the left edge over the
+/// period m², mean Newton iterations per step, upwind fallbacks).
+fn reciprocating_barrel(cells: usize, transport: Transport) -> (f64, f64, f64, usize, usize) {
+    let gt = topo::characterise::contact::GreenwoodTripp::new(0.05, 0.01, 0.4e-6, 82.6e9).unwrap();
+    let (height, apex) = (3.9e-3, 0.5 * 3.9e-3 + 0.3e-3);
+    let k = 8e-6 / (apex * apex);
+    let prof = GapProfile::from_fn(cells, height, |x| k * (x - apex).powi(2)).unwrap();
+    let mut s = FilmSolver::new(prof, 1e-6);
+    let mut inp = FilmInput {
+        sigma: 0.4e-6,
+        contact: &gt,
+        boundary_friction: 0.1,
+        supply_left: Supply::Film(1e-6),
+        supply_right: Supply::Film(1e-6),
+        load: Some(2e4),
+        ..steady_input(0.01, 10.0)
+    };
+    let params = ReynoldsParams {
+        tol: 1e-11,
+        max_iter: 300,
+        scheme: TimeScheme::Bdf2,
+        transport,
+        ..Default::default()
+    };
+    s.solve(&inp, &params).unwrap();
+    let (steps, period) = (400, 0.02);
+    let dt = period / steps as f64;
+    let (mut worst, mut net, mut iters, mut fallbacks, mut frozen) = (0.0f64, 0.0, 0, 0, 0);
+    for k in 1..=steps {
+        let u = 10.0 * (2.0 * std::f64::consts::PI * k as f64 / steps as f64).cos();
+        inp.u_mean = 0.5 * u;
+        inp.u_slide = u;
+        inp.dt = Some(dt);
+        let q0 = s.bdf2_content();
+        let info = s
+            .solve(&inp, &params)
+            .unwrap_or_else(|e| panic!("{cells} cells, step {k}: {e}"));
+        iters += info.iterations;
+        fallbacks += usize::from(info.upwind_fallback);
+        frozen += usize::from(info.limiter_frozen);
+        let (ql, qr) = s.edge_fluxes();
+        worst = worst.max((s.bdf2_content() - q0 - dt * (ql - qr)).abs() / s.content());
+        net -= dt * ql;
+    }
+    (worst, net, iters as f64 / steps as f64, fallbacks, frozen)
+}
+
+/// The net oil the reciprocating loaded barrel ring (see `reciprocating_barrel`: reversals, moving
+/// rupture and reformation fronts, load border) moves out of its left edge in one period, on 60, 120, 240
+/// cells. Upwind converges at first order (measured -2.4050 / -2.4833 / -2.5160e-9 m²: 4.4 % from 60 to
+/// 240 cells, asserted > 3 % so the study can tell the schemes apart); MUSCL's 60-cell value is within
+/// 1 % of its 240-cell value (measured 0.05 %) and of upwind's first-order Richardson extrapolation
+/// 2 N_240 - N_120 (measured 0.27 %; 1 %: that extrapolation keeps upwind's higher-order remainder, its
+/// difference ratio being 0.42, not 0.5). The oil balance of every step closes to the Newton tolerance with
+/// both (asserted 2e-8 of the content: tol 1e-11 of the flux scale; measured <= 4.8e-9). MUSCL's Newton:
+/// measured 3.9 / 4.7 / 6.4 iterations per step (upwind 3.5 / 3.8 / 4.6), 2 / 1 / 9 of the 400 steps
+/// finished with the limiter frozen (asserted <= 20) and no upwind fallback (asserted; at 480 cells: 10.9
+/// iterations, 48 frozen, no fallback).
+#[test]
+fn muscl_net_transport_of_a_reciprocating_ring_converges_on_a_coarse_grid() {
+    let up: Vec<_> = [60, 120, 240]
+        .iter()
+        .map(|&n| reciprocating_barrel(n, Transport::Upwind))
+        .collect();
+    let mu: Vec<_> = [60, 120, 240]
+        .iter()
+        .map(|&n| reciprocating_barrel(n, Transport::Muscl))
+        .collect();
+    for (k, (u, m)) in up.iter().zip(&mu).enumerate() {
+        println!(
+            "{} cells: net oil out of the left edge upwind {:.6e} / MUSCL {:.6e} m2; balance {:.1e} / {:.1e}; Newton {:.2} / {:.2}; frozen {}, fallbacks {}",
+            60 << k, u.1, m.1, u.0, m.0, u.2, m.2, m.4, m.3
+        );
+        assert!(u.0 < 2e-8 && m.0 < 2e-8, "oil balance {:e} / {:e}", u.0, m.0);
+        assert!(u.3 == 0 && u.4 == 0, "upwind has no limiter");
+        assert!(m.3 == 0 && m.4 <= 20, "MUSCL: {} frozen, {} fallbacks", m.4, m.3);
+    }
+    let rel_up = ((up[0].1 - up[2].1) / up[2].1).abs();
+    assert!(rel_up > 0.03, "upwind 60 vs 240 cells: {rel_up}");
+    let rel_mu = ((mu[0].1 - mu[2].1) / mu[2].1).abs();
+    assert!(rel_mu < 0.01, "MUSCL 60 vs 240 cells: {rel_mu}");
+    let richardson = 2.0 * up[2].1 - up[1].1;
+    let rel_r = ((mu[0].1 - richardson) / richardson).abs();
+    assert!(rel_r < 0.01, "MUSCL 60 cells vs upwind extrapolated: {rel_r}");
 }
