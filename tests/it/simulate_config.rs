@@ -107,3 +107,22 @@ fn impossible_value_and_unknown_key_are_errors() {
     );
     assert!(error_of(&dir).contains("temperatures.groove"));
 }
+
+/// `numerics.muscl_transport` selects the film solver's Couette transport; absent, it is on (MUSCL), and a
+/// value that is not a boolean names the key.
+#[test]
+fn muscl_transport_key_selects_the_transport() {
+    use topo::physics::reynolds::Transport;
+    use topo::pipeline::simulate::build_model;
+    let transport = |dir: &Path| {
+        let cfg = ModelConfig::load(dir).unwrap();
+        build_model(&cfg, &cfg.load_map[0], 0.4e-6).unwrap().params.transport
+    };
+    assert_eq!(transport(&pipelines()), Transport::Muscl);
+    let (_d, dir) = edited("simulate.toml", "muscl_transport = true", "muscl_transport = false");
+    assert_eq!(transport(&dir), Transport::Upwind);
+    let (_d, dir) = edited("simulate.toml", "muscl_transport = true", "");
+    assert_eq!(transport(&dir), Transport::Muscl);
+    let (_d, dir) = edited("simulate.toml", "muscl_transport = true", "muscl_transport = \"yes\"");
+    assert!(error_of(&dir).contains("muscl_transport"), "{}", error_of(&dir));
+}

@@ -236,7 +236,7 @@ pub struct SimulateSettings {
     /// Extrapolate the liner film's slow drift between cycles (`liner_film_extrapolation`).
     pub film_extrapolation: bool,
     /// Second-order (MUSCL, van Leer) Couette transport of the partly filled face film instead of
-    /// first-order upwind (`muscl_transport`, default false; see `reynolds::Transport`).
+    /// first-order upwind (`muscl_transport`, default true; see `reynolds::Transport`).
     pub muscl_transport: bool,
     /// Optional effects.
     pub effects: Effects,
@@ -580,7 +580,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         max_cycles: int(&n, "max_cycles", 1.0, 100.0)?,
         periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
         film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
-        muscl_transport: n.flag_or("muscl_transport", false)?,
+        muscl_transport: n.flag_or("muscl_transport", true)?,
         effects: Effects {
             ring_lift: e.flag_or("ring_lift", true)?,
             twist: e.flag_or("twist", false)?,
