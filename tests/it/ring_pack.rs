@@ -67,6 +67,22 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
     }
 }
 
+/// The default numerics of pipelines/simulate.toml: crank step (deg), face cells per ring, liner cells.
+fn default_numerics(cfg: &ModelConfig) -> (f64, usize, usize) {
+    let s = &cfg.settings;
+    (s.crank_step.to_degrees(), s.cells_per_ring, s.liner_cells)
+}
+
+/// The rated point (LP5) at these numerics from the default start, at most `cycles` cycles, without the
+/// liner-film extrapolation (refinement runs compare the cycles themselves).
+fn refinement_run(cfg: &ModelConfig, step_deg: f64, cells: usize, liner: usize, cycles: usize) -> RingPackResult {
+    let mut m = model(cfg, 5, step_deg, cells);
+    m.liner_cells = liner;
+    m.max_cycles = cycles;
+    m.film_extrapolation = false;
+    run(cfg, &m, 5)
+}
+
 /// Issue 5's refinement study at the default numerics of pipelines/simulate.toml (0.25 deg, 60 face cells,
 /// 4000 liner cells, MUSCL transport; rated point, 3 cycles from the same start). Measured:
 ///
@@ -84,18 +100,8 @@ fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
 #[test]
 fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
     let cfg = config();
-    let (step, cells, liner) = (
-        cfg.settings.crank_step.to_degrees(),
-        cfg.settings.cells_per_ring,
-        cfg.settings.liner_cells,
-    );
-    let at = |step: f64, cells: usize, liner: usize| {
-        let mut m = model(&cfg, 5, step, cells);
-        m.liner_cells = liner;
-        m.max_cycles = 3;
-        m.film_extrapolation = false;
-        run(&cfg, &m, 5)
-    };
+    let (step, cells, liner) = default_numerics(&cfg);
+    let at = |step: f64, cells: usize, liner: usize| refinement_run(&cfg, step, cells, liner, 3);
     let a = at(step, cells, liner);
     let b = at(0.5 * step, cells, 2 * liner);
     let d_power = crate::common::rel(a.mean_power, b.mean_power);
@@ -163,18 +169,8 @@ fn halving_step_and_grid_changes_friction_power_and_blowby_little() {
 #[test]
 fn refined_periodic_state_moves_less_than_one_percent() {
     let cfg = config();
-    let (step, cells, liner) = (
-        cfg.settings.crank_step.to_degrees(),
-        cfg.settings.cells_per_ring,
-        cfg.settings.liner_cells,
-    );
-    let at = |step: f64, cells: usize, liner: usize| {
-        let mut m = model(&cfg, 5, step, cells);
-        m.liner_cells = liner;
-        m.max_cycles = 40;
-        m.film_extrapolation = false;
-        run(&cfg, &m, 5)
-    };
+    let (step, cells, liner) = default_numerics(&cfg);
+    let at = |step: f64, cells: usize, liner: usize| refinement_run(&cfg, step, cells, liner, 40);
     let a = at(step, cells, liner);
     let e = at(0.5 * step, 2 * cells, 2 * liner);
     let (d_power, d_blowby) = (
