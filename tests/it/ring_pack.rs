@@ -268,9 +268,10 @@ fn rigid_ring_limit_matches_the_dynamic_ring_where_no_ring_can_lift() {
 /// exactly as on the new liner (the load balance takes the depth into the offset), while the liner worn by
 /// the new liner's own wear over 20 h runs in where it wore: the pocket at the top ring's reversal tilts
 /// the gap there and the wear rate where the liner is worn deepest falls (Archard wear is self-limiting;
-/// measured −42 % here, −40 to −58 % at 0.25–0.5 deg and 2–4 cycles). The peak rate anywhere is not a
-/// measure of this: 20 h of wear fed back in one jump leave a steep shoulder at the pocket's edge, where the
-/// peak moves (+2 % at these numerics, up to +22 % at 4 cycles; a run-in in steps would round it off).
+/// measured −48 % here; with upwind transport −40 to −58 % at 0.25–0.5 deg and 2–4 cycles). The peak rate
+/// anywhere is not a measure of this: 20 h of wear fed back in one jump leave a steep shoulder at the
+/// pocket's edge, where the peak moves (+3 % at these numerics, with upwind up to +22 % at 4 cycles; a
+/// run-in in steps would round it off).
 #[test]
 fn a_worn_liner_runs_in() {
     let cfg = config();
