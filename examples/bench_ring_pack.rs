@@ -2,7 +2,8 @@
 //!
 //! The default engine of `pipelines/` (three rings, gas network, axial dynamics, twist, wear, LOC) at one
 //! load point of the map (default 5: 1600 rpm, 110 %) on a smooth-flow-factor, Greenwood–Tripp surface
-//! (σ 0.4 µm, ηβσ 0.05, σ/β 0.01, E* 82.6 GPa). Prints CPU seconds per cycle, cycles to periodicity,
+//! (σ 0.4 µm, ηβσ 0.05, σ/β 0.01, E* 82.6 GPa), after the settling cycles of `simulate.toml` as `topo
+//! simulate` runs a case. Prints CPU seconds per cycle of both stages, cycles to periodicity,
 //! Newton iterations per ring step and the summary figures.
 use std::path::Path;
 use std::time::Instant;
@@ -11,7 +12,7 @@ use topo::physics::contact::CachedContact;
 use topo::physics::flow_factors::Smooth;
 use topo::physics::ring_pack::run_ring_pack;
 use topo::pipeline::simulate::config::ModelConfig;
-use topo::pipeline::simulate::{build_model, cylinder_model};
+use topo::pipeline::simulate::{build_model, cylinder_model, settling_model};
 
 fn cpu_time() -> f64 {
     std::fs::read_to_string("/proc/thread-self/schedstat")
@@ -44,6 +45,22 @@ fn main() {
     )
     .expect("gt");
     let contact = CachedContact::new(&contact, sigma);
+    // the settling cycles of simulate.toml first (coarse numerics), as `topo simulate` runs a case
+    let mut model = model;
+    if let Some(coarse) = settling_model(&cfg, &lp, sigma).expect("settling model") {
+        let (t0, c0) = (Instant::now(), cpu_time());
+        let r = run_ring_pack(&coarse, cyl.as_ref(), &Smooth, &contact).expect("settling run");
+        let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);
+        println!(
+            "settling: {} cycles at {:.2} deg, {} face cells: {:.3} s CPU/cycle ({:.3} s wall/cycle), {cpu:.2} s CPU in all",
+            r.cycles,
+            coarse.step.to_degrees(),
+            cfg.settings.settle_cells_per_ring,
+            cpu / r.cycles as f64,
+            wall / r.cycles as f64
+        );
+        model.start = Some(r.end_state);
+    }
     let (t0, c0) = (Instant::now(), cpu_time());
     let r = run_ring_pack(&model, cyl.as_ref(), &Smooth, &contact).expect("run");
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_time() - c0);

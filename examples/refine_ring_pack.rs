@@ -5,6 +5,7 @@
 //! * `step`: crank step 1, 0.5, 0.25, 0.125, 0.0625 deg with the liner record refined with it;
 //! * `cells`: face cells 40, 60, 80, 120, 160, 240 per ring;
 //! * `all`: the defaults against step and liner halved with the face cells doubled (the criterion);
+//! * `settle`: the defaults alone (with CYCLES ~100: how the pack approaches its periodic state);
 //! * `ring`: the default top ring alone (`RingCycleConfig::default_top_ring`, fired, 0.4 µm supplied from
 //!   below) until periodic, face cells 60 … 480: friction work and the net oil it moves up per cycle.
 //!
@@ -44,6 +45,9 @@ fn main() {
         m.liner_cells = liner;
         m.max_cycles = cycles;
         m.film_extrapolation = false;
+        if let Some(t) = std::env::var("TOL").ok().and_then(|s| s.parse().ok()) {
+            m.periodic_tolerance = t;
+        }
         run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack")
     };
     let row = |label: String, r: &RingPackResult, base: Option<&RingPackResult>| {
@@ -76,6 +80,56 @@ fn main() {
                 row(format!("step {s} deg"), &r, last.as_ref());
                 last = Some(r);
             }
+        }
+        "settle" => row("defaults".into(), &run(step0, cells0, liner0), None),
+        "presettle" => {
+            // coarse settling cycles (SETTLE, at SETTLE_STEP deg and SETTLE_CELLS), then FINE default cycles
+            let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|s| s.parse().ok()).unwrap_or(d);
+            let (nc, sc, cc, nf) = (
+                env("SETTLE", 24.0) as usize,
+                env("SETTLE_STEP", 1.0),
+                env("SETTLE_CELLS", 40.0) as usize,
+                env("FINE", 4.0) as usize,
+            );
+            let mut c = cfg.clone();
+            c.settings.crank_step = sc.to_radians();
+            c.settings.cells_per_ring = cc;
+            let mut m = build_model(&c, &c.load_map[lp - 1], 0.4e-6).expect("model");
+            m.max_cycles = nc;
+            m.periodic_tolerance = 1e-9;
+            m.film_extrapolation = false;
+            let t = std::time::Instant::now();
+            let coarse = run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack");
+            let tc = t.elapsed().as_secs_f64();
+            row(
+                format!("{nc} settling cycles at {sc} deg, {cc} cells ({tc:.1} s)"),
+                &coarse,
+                None,
+            );
+            let mut m = build_model(&cfg, &cfg.load_map[lp - 1], 0.4e-6).expect("model");
+            m.max_cycles = nf;
+            m.start = Some(coarse.end_state.clone());
+            let t = std::time::Instant::now();
+            let fine = run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack");
+            let tf = t.elapsed().as_secs_f64();
+            row(format!("then {nf} cycles at the defaults ({tf:.1} s)"), &fine, None);
+            let mut m = build_model(&cfg, &cfg.load_map[lp - 1], 0.4e-6).expect("model");
+            let t = std::time::Instant::now();
+            let plain = run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack");
+            row(
+                format!(
+                    "defaults alone ({} cycles, {:.1} s)",
+                    m.max_cycles,
+                    t.elapsed().as_secs_f64()
+                ),
+                &plain,
+                None,
+            );
+            m.max_cycles = cycles;
+            m.film_extrapolation = false;
+            m.periodic_tolerance = 2e-4;
+            let reference = run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack");
+            row("reference".into(), &reference, None);
         }
         "cells" => {
             let mut last: Option<RingPackResult> = None;

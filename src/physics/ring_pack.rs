@@ -182,8 +182,36 @@ pub struct RingPackModel {
     pub film_extrapolation: bool,
     /// The worn liner the rings run on (wear depth along the liner, added to the gap), or a new liner.
     pub worn_liner: Option<LinerProfile>,
+    /// The state to start from (a settling run's [`RingPackResult::end_state`]: its liner film, gas, ring
+    /// positions and land oil), or the default start (uniform `initial_liner_film`, gas at the first step's
+    /// pressures, rings on their lower flanks).
+    pub start: Option<PackState>,
     /// Film solver controls.
     pub params: ReynoldsParams,
+}
+
+/// The slow state of a ring pack between cycles (at the cycle's start angle): what a continuation needs to
+/// pick up where a run ended, also at other numerics (the liner film is kept as cell means, the ring films
+/// are not kept: they settle within a cycle).
+#[derive(Debug, Clone)]
+pub struct PackState {
+    /// Liner oil film, m, in equal cells over the record's length.
+    liner_film: Vec<f64>,
+    /// The gas network (chamber masses and temperatures).
+    gas: RingPackGas,
+    /// Each ring's axial state and lift fraction.
+    axial: Vec<AxialModel>,
+    lift: [f64; 3],
+    /// Oil on the top land and the 2nd land, m³.
+    top_land: f64,
+    land2: f64,
+}
+
+impl PackState {
+    /// The liner oil film, m, in equal cells over the record's length.
+    pub fn liner_film(&self) -> &[f64] {
+        &self.liner_film
+    }
 }
 
 /// Acceleration of the liner film's approach to its periodic state.
@@ -402,6 +430,8 @@ pub struct RingPackResult {
     /// Oil returned to the crankcase per cycle (scraped into the oil ring's relief and drains, pushed back
     /// down at the oil ring's lower edge, run off the liner below the oil ring), kg.
     pub oil_returned: f64,
+    /// The pack's state at the end of the last cycle (the start of a continuation: [`RingPackModel::start`]).
+    pub end_state: PackState,
     /// Mean Newton iterations per ring step.
     pub mean_iterations: f64,
     /// Film solves per ring step of the last cycle (1 without twist; the twist search's trials with it).
@@ -454,6 +484,9 @@ pub fn run_ring_pack(
     let stroke = model.crank.stroke();
     let pack_depth = model.rings.iter().map(|r| r.position + r.height).fold(0.0, f64::max);
     let mut liner = LinerFilm::new(stroke + pack_depth + 1e-3, model.liner_cells, model.initial_liner_film);
+    if let Some(st) = &model.start {
+        liner.set_cells(&st.liner_film);
+    }
     let s_top_tdc = model.rings[0].position;
     let liner_t = |s: f64| model.liner_temperature.at(s - s_top_tdc);
     // Evaporation flux per liner cell (its temperature does not change within a run).
@@ -549,6 +582,16 @@ pub fn run_ring_pack(
     let mut film_trial = films.clone();
     let mut axial: Vec<AxialModel> = model.rings.iter().map(|r| r.axial.clone()).collect();
     let mut lift = [0.0f64; 3];
+    if let Some(st) = &model.start {
+        gas.clone_from(&st.gas);
+        // a ring keeps its model (rigid or in its groove), started from the state it had
+        for (a, b) in axial.iter_mut().zip(&st.axial) {
+            if std::mem::discriminant(a) == std::mem::discriminant(b) {
+                a.clone_from(b);
+            }
+        }
+        lift = st.lift;
+    }
     let mut tilt = [0.0f64; 3];
     // Each ring's slope of the twist residual from its last solve: the first step of the next search.
     let mut twist_slope = [1.0f64; 3];
@@ -636,6 +679,9 @@ pub fn run_ring_pack(
     let mut cycles = 0;
     let mut throw_off = ThrowOff::new(model.throw_off_factor, model.gas_geometry.land_clearance[0], model.bore);
     let mut books = OilBooks::default();
+    if let Some(st) = &model.start {
+        (books.top_land, books.land2) = (st.top_land, st.land2);
+    }
     let mut summary_work = [[0.0f64; 2]; 3];
     let mut ring_wear: Vec<RingWear> = Vec::new();
     let mut liner_wear = new_liner_wear(model, stroke + pack_depth)?;
@@ -1086,6 +1132,19 @@ pub fn run_ring_pack(
         oil_balance,
         oil_in: books.inflow * rho_ref,
         oil_returned: books.drained * rho_ref,
+        end_state: PackState {
+            liner_film: {
+                let dz = liner.length() / model.liner_cells as f64;
+                (0..model.liner_cells)
+                    .map(|c| liner.read(c as f64 * dz, (c + 1) as f64 * dz))
+                    .collect()
+            },
+            gas,
+            axial,
+            lift,
+            top_land: books.top_land,
+            land2: books.land2,
+        },
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         mean_twist_evaluations: twist_evaluations as f64 / (n_rings as f64 * steps as f64),
         twist_unbalanced_steps: twist_unbalanced,

@@ -193,6 +193,59 @@ fn refined_periodic_state_moves_less_than_one_percent() {
     assert!(d_power < 0.01 && d_blowby < 0.01, "{d_power:.2e} / {d_blowby:.2e}");
 }
 
+/// The settling cycles of pipelines/simulate.toml (24 at 1 deg and 40 face cells, then 3 at the defaults
+/// from their end state) against 8 plain cycles at the defaults, of about the same cost, at the rated
+/// point: the liner oil between the top two rings settles over ~100 cycles, so the settled run must be at
+/// least 3x closer to the 40-cycle run than the plain one and within 3 % of it in friction power, its
+/// blow-by within 1 % (measured: 984.9 W and 899.0 W against 994.5 W, −1.0 % and −9.6 %; blow-by −0.03 %:
+/// the gas network and ring positions come with the end state).
+#[test]
+fn settling_cycles_bring_the_pack_near_its_long_run() {
+    use topo::pipeline::simulate::settling_model;
+    let cfg = config();
+    let lp = &cfg.load_map[4];
+    let cyl = cylinder_model(&cfg, lp).unwrap();
+    let gt = contact();
+    let cc = CachedContact::new(&gt, 0.4e-6);
+    let go = |m: &RingPackModel| run_ring_pack(m, cyl.as_ref(), &Smooth, &cc).unwrap();
+    let coarse = settling_model(&cfg, lp, 0.4e-6)
+        .unwrap()
+        .expect("the shipped numerics settle");
+    let mut fine = build_model(&cfg, lp, 0.4e-6).unwrap();
+    fine.start = Some(go(&coarse).end_state);
+    let settled = go(&fine);
+    let mut plain = build_model(&cfg, lp, 0.4e-6).unwrap();
+    plain.start = None;
+    plain.max_cycles = 8;
+    let plain = go(&plain);
+    let reference = refinement_run(
+        &cfg,
+        cfg.settings.crank_step.to_degrees(),
+        cfg.settings.cells_per_ring,
+        cfg.settings.liner_cells,
+        40,
+    );
+    let (d_settled, d_plain) = (
+        crate::common::rel(settled.mean_power, reference.mean_power),
+        crate::common::rel(plain.mean_power, reference.mean_power),
+    );
+    println!(
+        "settled {:.2} W, plain 8 cycles {:.2} W, 40 cycles {:.2} W ({:.2} %, {:.2} %); blow-by {:.4e} / {:.4e} kg/s",
+        settled.mean_power,
+        plain.mean_power,
+        reference.mean_power,
+        100.0 * d_settled,
+        100.0 * d_plain,
+        settled.blow_by,
+        reference.blow_by
+    );
+    assert!(
+        d_settled < 0.03 && d_settled < d_plain / 3.0,
+        "{d_settled:.3} vs {d_plain:.3}"
+    );
+    assert!(crate::common::rel(settled.blow_by, reference.blow_by) < 0.01);
+}
+
 /// A cylinder held at one pressure and temperature (a pressurised rig, no combustion).
 struct SteadyCylinder(f64);
 

@@ -63,7 +63,7 @@ fn shipped_model_matches_physics_md_engine() {
 #[test]
 fn hash_changes_with_any_file() {
     let base = ModelConfig::load(&pipelines()).unwrap().hash;
-    let (_d, dir) = edited("simulate.toml", "max_cycles = 8", "max_cycles = 7");
+    let (_d, dir) = edited("simulate.toml", "max_cycles = 3", "max_cycles = 2");
     assert_ne!(ModelConfig::load(&dir).unwrap().hash, base);
 }
 

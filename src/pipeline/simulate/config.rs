@@ -238,6 +238,13 @@ pub struct SimulateSettings {
     /// Second-order (MUSCL, van Leer) Couette transport of the partly filled face film instead of
     /// first-order upwind (`muscl_transport`, default true; see `reynolds::Transport`).
     pub muscl_transport: bool,
+    /// Settling cycles run at the coarse `settle_crank_step` and `settle_cells_per_ring` before the cycles at
+    /// the numerics above, which start from their end state (`settle_cycles`, 0 = none).
+    pub settle_cycles: usize,
+    /// Crank step of the settling cycles, rad (`settle_crank_step`).
+    pub settle_crank_step: f64,
+    /// Face cells per ring of the settling cycles (`settle_cells_per_ring`).
+    pub settle_cells_per_ring: usize,
     /// Optional effects.
     pub effects: Effects,
     /// Wear and friction constants.
@@ -581,6 +588,9 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
         film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
         muscl_transport: n.flag_or("muscl_transport", true)?,
+        settle_cycles: int(&n, "settle_cycles", 0.0, 1000.0)?,
+        settle_crank_step: n.quantity_in("settle_crank_step", Angle, 1e-4, 0.05)?,
+        settle_cells_per_ring: int(&n, "settle_cells_per_ring", 20.0, 2000.0)?,
         effects: Effects {
             ring_lift: e.flag_or("ring_lift", true)?,
             twist: e.flag_or("twist", false)?,

@@ -301,6 +301,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         periodic_tolerance: s.periodic_tolerance,
         film_extrapolation: s.film_extrapolation,
         worn_liner: None,
+        start: None,
         params: ReynoldsParams {
             // 1e-8 of the largest flux, at least one Newton step per step: the cycle's oil balance closes to ~1e-6
             tol: 1e-8,
@@ -390,18 +391,56 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
     let run = |m: &RingPackModel| {
         run_ring_pack(m, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
     };
+    // the settling cycles at the coarse numerics, whose end state the cycles at the chosen numerics start from
+    let settled = |m: &RingPackModel| -> Result<RingPackModel> {
+        match settling_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))? {
+            Some(coarse) => Ok(RingPackModel {
+                start: Some(
+                    run(&RingPackModel {
+                        worn_liner: m.worn_liner.clone(),
+                        ..coarse
+                    })?
+                    .end_state,
+                ),
+                ..m.clone()
+            }),
+            None => Ok(m.clone()),
+        }
+    };
     let t_worn = cfg.settings.effects.worn_liner_time;
     if t_worn <= 0.0 {
-        return run(&model);
+        return run(&settled(&model)?);
     }
-    // Worn liner (thesis 2.19): the new liner's wear rate over the running time, then the pack on it.
-    let new_liner = run(&model)?;
+    // Worn liner (thesis 2.19): the new liner's wear rate over the running time, then the pack on it (from the
+    // new liner's end state).
+    let new_liner = run(&settled(&model)?)?;
     let mut worn = new_liner.liner_wear_profile.clone();
     worn.depth.iter_mut().for_each(|d| *d *= t_worn);
     run(&RingPackModel {
         worn_liner: Some(worn),
+        start: Some(new_liner.end_state),
         ..model
     })
+}
+
+/// The model of the settling cycles (`settle_cycles` at `settle_crank_step` and `settle_cells_per_ring`,
+/// without the liner-film extrapolation, run in full), or `None` when there are none.
+///
+/// # Errors
+/// As [`build_model`].
+pub fn settling_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Option<RingPackModel>> {
+    let s = &cfg.settings;
+    if s.settle_cycles == 0 {
+        return Ok(None);
+    }
+    let mut coarse = cfg.clone();
+    coarse.settings.crank_step = s.settle_crank_step;
+    coarse.settings.cells_per_ring = s.settle_cells_per_ring;
+    let mut m = build_model(&coarse, lp, sigma)?;
+    m.max_cycles = s.settle_cycles;
+    m.periodic_tolerance = 0.0;
+    m.film_extrapolation = false;
+    Ok(Some(m))
 }
 
 /// Crank-angle traces of one case (one row per crank step of the last cycle).
