@@ -193,12 +193,12 @@ fn refined_periodic_state_moves_less_than_one_percent() {
     assert!(d_power < 0.01 && d_blowby < 0.01, "{d_power:.2e} / {d_blowby:.2e}");
 }
 
-/// The settling cycles of pipelines/simulate.toml (24 at 1 deg and 40 face cells, then 3 at the defaults
+/// The settling cycles of pipelines/simulate.toml (20 at 1 deg and 40 face cells, then 3 at the defaults
 /// from their end state) against 8 plain cycles at the defaults, of about the same cost, at the rated
 /// point: the liner oil between the top two rings settles over ~100 cycles, so the settled run must be at
 /// least 3x closer to the 40-cycle run than the plain one and within 3 % of it in friction power, its
-/// blow-by within 1 % (measured: 984.9 W and 899.0 W against 994.5 W, −1.0 % and −9.6 %; blow-by −0.03 %:
-/// the gas network and ring positions come with the end state).
+/// blow-by within 1 % (measured: 975.3 W and 899.0 W against 994.5 W, −1.9 % and −9.6 % (24 settling
+/// cycles: −1.0 %); blow-by +0.04 %: the gas network and ring positions come with the end state).
 #[test]
 fn settling_cycles_bring_the_pack_near_its_long_run() {
     use topo::pipeline::simulate::settling_model;

@@ -407,13 +407,33 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
             None => Ok(m.clone()),
         }
     };
+    // A case whose settling (or its continuation) fails, e.g. a coarse step the film cannot take, runs from
+    // the default start instead, with the cycles the settling would have cost (24 at 1 deg and 40 cells are
+    // 4 cycles at 0.25 deg and 60 cells), and says so.
+    let settled_or_cold = |m: &RingPackModel| -> Result<RingPackResult> {
+        match settled(m).and_then(|w| run(&w)) {
+            Ok(r) => Ok(r),
+            Err(e) if cfg.settings.settle_cycles > 0 => {
+                let s = &cfg.settings;
+                let cost = s.settle_cycles as f64
+                    * (s.crank_step / s.settle_crank_step)
+                    * (s.settle_cells_per_ring as f64 / s.cells_per_ring as f64);
+                eprintln!("note: {case}: settling failed ({e}); running from the default start instead");
+                run(&RingPackModel {
+                    max_cycles: m.max_cycles + cost.ceil() as usize,
+                    ..m.clone()
+                })
+            }
+            Err(e) => Err(e),
+        }
+    };
     let t_worn = cfg.settings.effects.worn_liner_time;
     if t_worn <= 0.0 {
-        return run(&settled(&model)?);
+        return settled_or_cold(&model);
     }
     // Worn liner (thesis 2.19): the new liner's wear rate over the running time, then the pack on it (from the
     // new liner's end state).
-    let new_liner = run(&settled(&model)?)?;
+    let new_liner = settled_or_cold(&model)?;
     let mut worn = new_liner.liner_wear_profile.clone();
     worn.depth.iter_mut().for_each(|d| *d *= t_worn);
     run(&RingPackModel {
