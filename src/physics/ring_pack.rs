@@ -205,12 +205,19 @@ pub struct PackState {
     /// Oil on the top land and the 2nd land, m³.
     top_land: f64,
     land2: f64,
+    /// Cycles run to reach this state, over all the runs that led to it.
+    cycles_run: usize,
 }
 
 impl PackState {
     /// The liner oil film, m, in equal cells over the record's length.
     pub fn liner_film(&self) -> &[f64] {
         &self.liner_film
+    }
+
+    /// Cycles run to reach this state, over all the runs that led to it.
+    pub fn cycles_run(&self) -> usize {
+        self.cycles_run
     }
 }
 
@@ -1144,6 +1151,7 @@ pub fn run_ring_pack(
             lift,
             top_land: books.top_land,
             land2: books.land2,
+            cycles_run: model.start.as_ref().map_or(0, |s| s.cycles_run) + cycles,
         },
         mean_iterations: iterations as f64 / (n_lands as f64 * steps as f64),
         mean_twist_evaluations: twist_evaluations as f64 / (n_rings as f64 * steps as f64),

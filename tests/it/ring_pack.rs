@@ -244,6 +244,8 @@ fn settling_cycles_bring_the_pack_near_its_long_run() {
         "{d_settled:.3} vs {d_plain:.3}"
     );
     assert!(crate::common::rel(settled.blow_by, reference.blow_by) < 0.01);
+    // the state counts the cycles behind it (the summary's `cycles_before`)
+    assert_eq!(settled.end_state.cycles_run(), coarse.max_cycles + settled.cycles);
 }
 
 /// A cylinder held at one pressure and temperature (a pressurised rig, no combustion).

@@ -748,6 +748,12 @@ impl SummaryRow {
         );
         put("cycles".into(), "1", "cycles run", r.cycles as f64);
         put(
+            "cycles_before".into(),
+            "1",
+            "cycles run before these (the settling cycles; 0 when the case ran from the default start)",
+            (r.end_state.cycles_run() - r.cycles) as f64,
+        );
+        put(
             "periodic".into(),
             "1",
             "1 if the periodicity tolerance was met",
