@@ -6,6 +6,8 @@
 //! * `cells`: face cells 40, 60, 80, 120, 160, 240 per ring;
 //! * `all`: the defaults against step and liner halved with the face cells doubled (the criterion);
 //! * `settle`: the defaults alone (with CYCLES ~100: how the pack approaches its periodic state);
+//! * `presettle`: settling cycles (env SETTLE, SETTLE_STEP deg, SETTLE_CELLS) then FINE cycles at the
+//!   defaults from their end state, against the defaults alone and a CYCLES-capped reference;
 //! * `ring`: the default top ring alone (`RingCycleConfig::default_top_ring`, fired, 0.4 µm supplied from
 //!   below) until periodic, face cells 60 … 480: friction work and the net oil it moves up per cycle.
 //!
@@ -18,7 +20,7 @@ use topo::physics::reynolds::Supply;
 use topo::physics::ring_cycle::{run_ring_cycle, RingCycleConfig, SimpleFiredCylinder};
 use topo::physics::ring_pack::{run_ring_pack, RingPackResult};
 use topo::pipeline::simulate::config::ModelConfig;
-use topo::pipeline::simulate::{build_model, cylinder_model};
+use topo::pipeline::simulate::{build_model, cylinder_model, settling_model};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -92,12 +94,14 @@ fn main() {
                 env("FINE", 4.0) as usize,
             );
             let mut c = cfg.clone();
-            c.settings.crank_step = sc.to_radians();
-            c.settings.cells_per_ring = cc;
-            let mut m = build_model(&c, &c.load_map[lp - 1], 0.4e-6).expect("model");
-            m.max_cycles = nc;
-            m.periodic_tolerance = 1e-9;
-            m.film_extrapolation = false;
+            (
+                c.settings.settle_cycles,
+                c.settings.settle_crank_step,
+                c.settings.settle_cells_per_ring,
+            ) = (nc, sc.to_radians(), cc);
+            let m = settling_model(&c, &c.load_map[lp - 1], 0.4e-6)
+                .expect("model")
+                .expect("SETTLE > 0");
             let t = std::time::Instant::now();
             let coarse = run_ring_pack(&m, cylinder.as_ref(), &Smooth, &contact).expect("ring pack");
             let tc = t.elapsed().as_secs_f64();

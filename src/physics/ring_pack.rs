@@ -241,8 +241,10 @@ impl PackState {
 /// 1–8 leave 90–100 % of the reservoir's excess (per-1-mm ratios ~70 % of the zone's), and larger factors
 /// overshoot at full load (r in [0.5, 0.95] with the factor up to 19 put the top ring 10 % above its
 /// periodic work at LP4). So the two jumps stay small: they take the fast part of the drift; at the default
-/// numerics the 8-cycle pack power is 0.5–1.9 % short of the periodic one at LP2–5, 7, 8 and 4.0–4.6 % at
-/// LP1 and LP6, never beyond it.
+/// numerics with first-order upwind transport the 8-cycle pack power was 0.5–1.9 % short of the periodic
+/// one at LP2–5, 7, 8 and 4.0–4.6 % at LP1 and LP6, never beyond it. With MUSCL transport the drift runs over
+/// ~100 cycles and 8 cycles fall 8–10 % short: the pipeline's settling cycles (`settle_cycles`, run at
+/// coarse numerics before the case) cover that drift instead.
 #[derive(Debug, Clone, Default)]
 struct LinerExtrapolation {
     samples: Vec<Vec<f64>>,

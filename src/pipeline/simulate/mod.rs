@@ -408,8 +408,8 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
         }
     };
     // A case whose settling (or its continuation) fails, e.g. a coarse step the film cannot take, runs from
-    // the default start instead, with the cycles the settling would have cost (24 at 1 deg and 40 cells are
-    // 4 cycles at 0.25 deg and 60 cells), and says so.
+    // the default start instead, with the cycles the settling would have cost (20 at 1 deg and 40 cells are
+    // 3.3, rounded up to 4, cycles at 0.25 deg and 60 cells), and says so.
     let settled_or_cold = |m: &RingPackModel| -> Result<RingPackResult> {
         match settled(m).and_then(|w| run(&w)) {
             Ok(r) => Ok(r),
