@@ -489,6 +489,26 @@ impl Workspace {
 
 use crate::special::erfc;
 
+/// The face of two half cells in series when one or both conduct no Poiseuille flux (g = phi_x h^3/12 = 0,
+/// percolation): the limit of the series formulas of `coefficients` (g = 1/(r_l + r_r), r = half/g;
+/// a = (a_l r_l + a_r r_r) g) as g_l or g_r -> 0, written as g = g_l g_r/(g_l + g_r) and
+/// a = (a_l g_r + a_r g_l)/(g_l + g_r), which stay finite there. Returns (g, dg, a, da).
+fn closed_series(half: f64, l: (f64, f64, f64, f64), r: (f64, f64, f64, f64)) -> (f64, f64, f64, f64) {
+    let ((gl, al, dgl, dal), (gr, ar, dgr, dar)) = (l, r);
+    let s = gl + gr;
+    if !(s > 0.0) {
+        return (0.0, 0.0, 0.5 * (al + ar), 0.5 * (dal + dar));
+    }
+    let inv = 1.0 / s;
+    // 1/(half/g_l + half/g_r) and its derivative, as in the open case
+    let g = gl * gr * inv / half;
+    let dg = (dgl * gr * gr + dgr * gl * gl) * inv * inv / half;
+    let num = al * gr + ar * gl;
+    let a = num * inv;
+    let da = (dal * gr + al * dgr + dar * gl + ar * dgl) * inv - num * (dgl + dgr) * inv * inv;
+    (g, dg, a, da)
+}
+
 /// Solve the tridiagonal system (lo, di, up) for two right-hand sides in place (`y` and `z` become the
 /// solutions) by a twisted ("burn at both ends") factorisation, elimination from both ends meeting at the
 /// middle row: the same arithmetic as the Thomas algorithm per row, but
@@ -1132,6 +1152,17 @@ impl FilmSolver {
                 // Step on the face: two half cells in series, flux continuous (exact for piecewise-constant h).
                 let (gl, al, dgl, dal) = ctx.side(hl);
                 let (gr, ar, dgr, dar) = ctx.side(hr);
+                if !(gl > 0.0 && gr > 0.0) {
+                    // A half cell below percolation (phi_x h^3 = 0): the series resistances below are
+                    // infinite and their Couette weights inf/inf. The limit of the same formulas: no
+                    // Poiseuille flux, Couette flux of the closed half; both closed, their mean.
+                    let (g, dg, a, da) = closed_series(half, (gl, al, dgl, dal), (gr, ar, dgr, dar));
+                    ws.g[j] = g;
+                    ws.dg[j] = dg;
+                    ws.a[j] = a;
+                    ws.da[j] = da;
+                    continue;
+                }
                 let (rl, rr) = (half / gl, half / gr);
                 let (drl, drr) = (-half * dgl / (gl * gl), -half * dgr / (gr * gr));
                 let gg = 1.0 / (rl + rr);
@@ -2284,6 +2315,50 @@ mod tests {
                 assert!((nu - du).abs() < 1e-4 && (nuu - duu).abs() < 1e-4 && (nd - dd).abs() < 1e-4);
             }
         }
+    }
+
+    #[test]
+    fn closed_series_face_is_the_limit_of_the_open_one() {
+        // the open face's series formulas (coefficients): g = 1/(half/gl + half/gr), a = (al rl + ar rr) g
+        let open = |half: f64, gl: f64, al: f64, gr: f64, ar: f64| {
+            let (rl, rr) = (half / gl, half / gr);
+            let g = 1.0 / (rl + rr);
+            (g, (al * rl + ar * rr) * g)
+        };
+        let half = 0.5e-5;
+        let (al, ar) = (3.0e-7, 5.0e-7);
+        for &gr in &[1e-12, 3e-15] {
+            // the open formulas approach the closed one as gl -> 0 (finite), and are NaN at gl = 0
+            let (g_near, a_near) = open(half, 1e-40 * gr, al, gr, ar);
+            let (g, _, a, _) = closed_series(half, (0.0, al, 0.0, 0.0), (gr, ar, 0.0, 0.0));
+            assert!(open(half, 0.0, al, gr, ar).1.is_nan());
+            assert_eq!(g, 0.0);
+            assert!(g_near < 1e-35 * gr / half, "g {g_near}");
+            assert!((a - al).abs() < 1e-12 * al && (a_near - al).abs() < 1e-12 * al, "a {a} {a_near}");
+            // with both open, the closed form equals the open formulas (same function, other arithmetic)
+            let (g2, _, a2, _) = closed_series(half, (0.4 * gr, al, 0.0, 0.0), (gr, ar, 0.0, 0.0));
+            let (g2o, a2o) = open(half, 0.4 * gr, al, gr, ar);
+            assert!((g2 - g2o).abs() < 1e-14 * g2o && (a2 - a2o).abs() < 1e-14 * a2o.abs());
+        }
+        // derivative of g and a by central differences along a path g_l(h), g_r(h), a(h) through g_l = 0+
+        let path = |h: f64| {
+            let gl = 2e-13 * h * h;
+            let gr = 1e-12 * (1.0 + h);
+            (gl, 1e-7 * (1.0 + h), 4e-13 * h, 1e-7, gr, 5e-7 * (1.0 + 2.0 * h), 1e-12, 1e-6)
+        };
+        let h = 0.3;
+        let eval = |h: f64| {
+            let (gl, al, dgl, dal, gr, ar, dgr, dar) = path(h);
+            closed_series(half, (gl, al, dgl, dal), (gr, ar, dgr, dar))
+        };
+        let (_, dg, _, da) = eval(h);
+        let e = 1e-6;
+        let (gp, _, ap, _) = eval(h + e);
+        let (gm, _, am, _) = eval(h - e);
+        assert!(((gp - gm) / (2.0 * e) - dg).abs() < 1e-6 * dg.abs(), "dg");
+        assert!(((ap - am) / (2.0 * e) - da).abs() < 1e-6 * da.abs(), "da");
+        // both closed: no Poiseuille flux, the mean Couette flux
+        assert_eq!(closed_series(half, (0.0, al, 0.0, 1.0), (0.0, ar, 0.0, 3.0)), (0.0, 0.0, 0.5 * (al + ar), 2.0));
     }
 
     #[test]
