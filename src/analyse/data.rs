@@ -64,9 +64,59 @@ pub const ROUGHNESS_COLUMNS: [&str; 38] = [
 /// prescribed cylinder pressure): kept as [`Summary::conditions`] for labelling, not fitted.
 pub const CONDITION_COLUMNS: [&str; 3] = ["speed_rpm", "load_pct", "p_cyl_peak_bar"];
 
-/// Solver diagnostics in the summary (Newton iterations, the oil-mass balance check): neither outputs nor
-/// conditions.
-pub const DIAGNOSTIC_COLUMNS: [&str; 2] = ["mean_newton_iterations", "oil_balance"];
+/// Bookkeeping columns of the summary (how the case ran: cycles, settling cycles, the periodicity flag, the
+/// oil-mass balance check, Newton iterations): never fitted. `periodic` selects the rows the fits use.
+pub const BOOKKEEPING_COLUMNS: [&str; 5] = ["cycles", "cycles_before", "periodic", "oil_balance", "mean_newton_iterations"];
+
+/// The summary column that says whether a case reached its periodic state (1) or stopped at `max_cycles` (0).
+pub const PERIODIC: &str = "periodic";
+
+/// The physical outputs of the whole pack the trends regress (thesis chapter 4: friction 4.3, wear 4.4, oil
+/// consumption 4.5; plus blow-by and the 2nd-land pressure). Together with [`RING_OUTPUT_FAMILIES`] this is
+/// the explicit set of outputs: any other Float64 column (bookkeeping, diagnostics, columns added later) is
+/// listed in the report as not analysed, never fitted.
+pub const PACK_OUTPUTS: [&str; 11] = [
+    "friction_power_W_total",
+    "fmep_bar_total",
+    "wear_rate_um_h_liner",
+    "wear_volume_mm3_h_liner",
+    "oil_consumption_g_h_evaporation",
+    "oil_consumption_g_h_throw_off",
+    "oil_consumption_g_h_blow_up",
+    "oil_consumption_g_h_total",
+    "blowby_l_min",
+    "p2_peak_bar",
+    "p2_rms_bar",
+];
+
+/// Physical outputs per ring: a column `<family>_<ring>` (ring name one token: `top`, `second`, `oil`).
+pub const RING_OUTPUT_FAMILIES: [&str; 6] = [
+    "friction_power_W",
+    "fmep_bar",
+    "h_min_um",
+    "asperity_share",
+    "wear_rate_um_h",
+    "max_lift",
+];
+
+/// Whether a summary column is one of the physical outputs the trends regress ([`PACK_OUTPUTS`], or a
+/// [`RING_OUTPUT_FAMILIES`] member followed by one ring-name token of letters and digits).
+pub fn is_physical_output(name: &str) -> bool {
+    PACK_OUTPUTS.contains(&name)
+        || RING_OUTPUT_FAMILIES.iter().any(|f| {
+            name.strip_prefix(f)
+                .and_then(|rest| rest.strip_prefix('_'))
+                .is_some_and(|ring| !ring.is_empty() && ring.chars().all(|c| c.is_ascii_alphanumeric()))
+        })
+}
+
+/// Options of the analysis.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct AnalyseOptions {
+    /// Fit the rows whose case did not end periodic too (default: they are left out of every fit and counted
+    /// per load point; `topo analyse --include-non-periodic`).
+    pub include_non_periodic: bool,
+}
 
 /// A Float64 column with its unit (from the `topo:unit` field metadata, else the name's unit suffix).
 #[derive(Debug, Clone, PartialEq)]
@@ -90,10 +140,18 @@ pub struct Summary {
     pub dynamics: Vec<String>,
     /// The [`PREDICTORS`] columns, in that order (µm).
     pub predictors: Vec<NamedColumn>,
-    /// Every output column (Float64, not a key, roughness, condition or diagnostic column), in table order.
+    /// The physical output columns ([`is_physical_output`]), in table order.
     pub outputs: Vec<NamedColumn>,
     /// The [`CONDITION_COLUMNS`] the summary has (speed, load), per row.
     pub conditions: Vec<NamedColumn>,
+    /// Float64 columns that are neither outputs, roughness nor conditions (the [`BOOKKEEPING_COLUMNS`] and any
+    /// other column): read, not fitted; the report names them.
+    pub not_analysed: Vec<String>,
+    /// Per row: whether the case ended periodic (the [`PERIODIC`] column; null or NaN counts as not periodic).
+    /// `None` when the summary has no such column (every row is then fitted).
+    pub periodic: Option<Vec<bool>>,
+    /// Whether the rows that are not periodic are fitted ([`AnalyseOptions::include_non_periodic`]).
+    pub include_non_periodic: bool,
     /// Row groups: (dynamics, load point or `None` = pooled over load points, row indices), dynamics in
     /// first-seen order, then load points ascending, then pooled — in order of first appearance.
     pub groups: Vec<Group>,
@@ -106,8 +164,11 @@ pub struct Group {
     pub dynamics: String,
     /// Load point; `None` for the pooled group.
     pub load_point: Option<i64>,
-    /// Indices into the [`Summary`] row vectors.
+    /// Indices into the [`Summary`] row vectors: the rows the fits use.
     pub rows: Vec<usize>,
+    /// The group's rows whose case did not end periodic: left out of `rows` by default, in `rows` too with
+    /// [`AnalyseOptions::include_non_periodic`].
+    pub not_periodic: Vec<usize>,
 }
 
 impl Group {
@@ -115,6 +176,19 @@ impl Group {
     pub fn label(&self) -> String {
         self.load_point
             .map_or_else(|| "pooled".to_string(), |lp| lp.to_string())
+    }
+
+    /// Rows of the group left out of the fits because their case did not end periodic.
+    pub fn excluded(&self) -> Vec<usize> {
+        self.not_periodic.iter().copied().filter(|r| !self.rows.contains(r)).collect()
+    }
+
+    /// Every row of the group, fitted or not, ascending.
+    pub fn all_rows(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self.rows.iter().chain(&self.not_periodic).copied().collect();
+        v.sort_unstable();
+        v.dedup();
+        v
     }
 }
 
@@ -127,7 +201,7 @@ impl Summary {
     /// The operating conditions of a group's first row, e.g. `1200 rpm, 25 % load` (empty when the summary
     /// has no condition columns).
     pub fn condition_label(&self, g: &Group) -> String {
-        let Some(&r) = g.rows.first() else {
+        let Some(&r) = g.all_rows().first() else {
             return String::new();
         };
         if g.load_point.is_none() {
@@ -239,14 +313,25 @@ fn str_values(df: &DataFrame, name: &str, path: &Path) -> Result<Vec<String>, An
     Ok(ca.iter().map(|v| v.unwrap_or_default().to_string()).collect())
 }
 
+/// [`read_summary_with`] with the default options: rows that are not periodic are left out of the groups'
+/// fitted rows.
+///
+/// # Errors
+/// As [`read_summary_with`].
+pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseError> {
+    read_summary_with(summary, surfaces, &AnalyseOptions::default())
+}
+
 /// Read `summary` (one row per surface × load point × dynamics) with polars. Roughness predictors are
 /// taken from the summary when it has them, else joined by `surface_id` from `surfaces` (the ingest table).
+/// The groups' fitted rows leave out the cases that did not end periodic unless
+/// `options.include_non_periodic`.
 ///
 /// # Errors
 /// [`AnalyseError::Read`] when a file cannot be read; [`AnalyseError::Column`] for a missing or mistyped
-/// key or predictor column, or a surface without a row in `surfaces`; [`AnalyseError::NoOutputs`] when
-/// the summary has no output column.
-pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseError> {
+/// key, predictor or `periodic` column, or a surface without a row in `surfaces`;
+/// [`AnalyseError::NoOutputs`] when the summary has no output column.
+pub fn read_summary_with(summary: &Path, surfaces: &Path, options: &AnalyseOptions) -> Result<Summary, AnalyseError> {
     let df = read_df(summary)?;
     let surface_id = str_values(&df, SURFACE_ID, summary)?;
     let dynamics = str_values(&df, DYNAMICS, summary)?;
@@ -314,13 +399,18 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
         });
     }
 
-    let (mut outputs, mut conditions) = (Vec::new(), Vec::new());
+    let (mut outputs, mut conditions, mut not_analysed) = (Vec::new(), Vec::new(), Vec::new());
     for (name, dt) in df.schema().iter() {
         let name = name.as_str();
         if *dt != DataType::Float64 || [SURFACE_ID, LOAD_POINT, DYNAMICS].contains(&name) {
             continue;
         }
-        if ROUGHNESS_COLUMNS.iter().any(|r| name.starts_with(r)) || DIAGNOSTIC_COLUMNS.contains(&name) {
+        if ROUGHNESS_COLUMNS.iter().any(|r| name.starts_with(r)) {
+            continue;
+        }
+        let is_condition = CONDITION_COLUMNS.contains(&name);
+        if !is_condition && !is_physical_output(name) {
+            not_analysed.push(name.to_string());
             continue;
         }
         let col = NamedColumn {
@@ -328,7 +418,7 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
             unit: units.get(name).cloned().unwrap_or_else(|| unit_from_name(name)),
             values: f64_values(&df, name, summary)?,
         };
-        if CONDITION_COLUMNS.contains(&name) {
+        if is_condition {
             conditions.push(col);
         } else {
             outputs.push(col);
@@ -339,8 +429,17 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
             path: summary.to_path_buf(),
         });
     }
+    let periodic = periodic_values(&df, summary)?;
 
-    let groups = group_rows(&df, summary, &dynamics, &load_point)?;
+    let mut groups = group_rows(&df, summary, &dynamics, &load_point)?;
+    if let Some(per) = &periodic {
+        for g in &mut groups {
+            g.not_periodic = g.rows.iter().copied().filter(|&r| !per[r]).collect();
+            if !options.include_non_periodic {
+                g.rows.retain(|&r| per[r]);
+            }
+        }
+    }
     Ok(Summary {
         surface_id,
         load_point,
@@ -348,8 +447,43 @@ pub fn read_summary(summary: &Path, surfaces: &Path) -> Result<Summary, AnalyseE
         predictors,
         outputs,
         conditions,
+        not_analysed,
+        periodic,
+        include_non_periodic: options.include_non_periodic,
         groups,
     })
+}
+
+/// The [`PERIODIC`] column as flags (Float64 1/0 as `topo simulate` writes it, or Boolean); null and NaN
+/// are not periodic. `None` when the summary has no such column.
+fn periodic_values(df: &DataFrame, path: &Path) -> Result<Option<Vec<bool>>, AnalyseError> {
+    let Ok(col) = df.column(PERIODIC) else {
+        return Ok(None);
+    };
+    let bad = |detail: String| AnalyseError::Column {
+        path: path.to_path_buf(),
+        column: PERIODIC.into(),
+        detail,
+    };
+    match col.dtype() {
+        DataType::Boolean => Ok(Some(
+            col.bool()
+                .map_err(|e| bad(e.to_string()))?
+                .iter()
+                .map(|v| v.unwrap_or(false))
+                .collect(),
+        )),
+        DataType::Float64 => {
+            let v = f64_values(df, PERIODIC, path)?;
+            if let Some(x) = v.iter().find(|x| x.is_finite() && **x != 0.0 && **x != 1.0) {
+                return Err(bad(format!(
+                    "value {x}: expected 1 (periodic) or 0 (max_cycles reached); re-run `topo simulate --all`"
+                )));
+            }
+            Ok(Some(v.iter().map(|&x| x == 1.0).collect()))
+        }
+        other => Err(bad(format!("expected Float64 (1/0) or Boolean, found {other}"))),
+    }
 }
 
 /// Row groups by (dynamics, load point) and by dynamics alone (pooled), with polars `group_by_stable`
@@ -384,6 +518,7 @@ fn group_rows(
                 dynamics: d.clone(),
                 load_point: Some(load_point[r[0]]),
                 rows: r.clone(),
+                not_periodic: Vec::new(),
             })
             .collect();
         per_lp.sort_by_key(|g| g.load_point);
@@ -392,6 +527,7 @@ fn group_rows(
             dynamics: d.clone(),
             load_point: None,
             rows,
+            not_periodic: Vec::new(),
         });
     }
     Ok(groups)
@@ -400,6 +536,20 @@ fn group_rows(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_physical_outputs_are_outputs() {
+        for b in BOOKKEEPING_COLUMNS {
+            assert!(!is_physical_output(b), "{b} is bookkeeping");
+        }
+        for o in ["h_min_um_top", "fmep_bar_second", "max_lift_oil", "fmep_bar_total", "blowby_l_min"] {
+            assert!(is_physical_output(o), "{o}");
+        }
+        // A derived column (an extrapolated limit, a per-ring diagnostic) is not an output until listed.
+        for o in ["h_min_um_top_limit", "h_min_um_", "fmep_bar", "blowby_l_min_limit", "speed_rpm", "cycles_top"] {
+            assert!(!is_physical_output(o), "{o}");
+        }
+    }
 
     #[test]
     fn units_from_names() {

@@ -16,7 +16,7 @@ pub mod report;
 pub mod table;
 pub mod trends;
 
-pub use data::{read_summary, NamedColumn, Summary, PREDICTORS};
+pub use data::{read_summary, read_summary_with, AnalyseOptions, NamedColumn, Summary, PREDICTORS};
 pub use ols::{ols, ols_with_intercept, vif, OlsError, OlsFit};
 pub use report::write_report;
 pub use trends::{compute_trends, TrendRow, Trends};
@@ -43,8 +43,8 @@ pub enum AnalyseError {
         /// what is wrong
         detail: String,
     },
-    /// The summary has no Float64 output column besides keys and roughness.
-    #[error("{path}: no output column (Float64, not a key or roughness column) to analyse")]
+    /// The summary has none of the physical output columns (`data::PACK_OUTPUTS`, `data::RING_OUTPUT_FAMILIES`).
+    #[error("{path}: no physical output column (Float64, e.g. fmep_bar_total, blowby_l_min) to analyse: is it a summary.parquet of `topo simulate`?")]
     NoOutputs {
         /// the summary table
         path: PathBuf,
@@ -90,18 +90,31 @@ pub struct AnalyseReport {
     pub report_path: PathBuf,
 }
 
+/// [`analyse_with`] with the default options (rows that are not periodic left out of the fits).
+///
+/// # Errors
+/// As [`analyse_with`].
+pub fn analyse(out_dir: &Path) -> Result<AnalyseReport, AnalyseError> {
+    analyse_with(out_dir, &AnalyseOptions::default())
+}
+
 /// The whole stage on `out_dir`: read `summary.parquet` (and `surfaces.parquet` if the summary lacks the
-/// roughness columns), fit, write `trends.parquet`, the figures and `report.md`.
+/// roughness columns), fit the physical outputs on the periodic rows (all rows with
+/// `options.include_non_periodic`), write `trends.parquet`, the figures and `report.md`.
 ///
 /// # Errors
 /// [`AnalyseError`] when an input cannot be read or an output cannot be written. Fits that cannot be made
 /// are rows with `status = "error"`, not errors.
-pub fn analyse(out_dir: &Path) -> Result<AnalyseReport, AnalyseError> {
+pub fn analyse_with(out_dir: &Path, options: &AnalyseOptions) -> Result<AnalyseReport, AnalyseError> {
     let summary_path = out_dir.join("summary.parquet");
-    let summary = read_summary(&summary_path, &out_dir.join("surfaces.parquet"))?;
+    let summary = read_summary_with(&summary_path, &out_dir.join("surfaces.parquet"), options)?;
     let trends = compute_trends(&summary);
     let trends_path = out_dir.join("trends.parquet");
-    let batch = table::trends_batch(&trends.rows, &summary_path.display().to_string())?;
+    let batch = table::trends_batch(
+        &trends.rows,
+        &summary_path.display().to_string(),
+        summary.include_non_periodic,
+    )?;
     write_parquet_atomic(&trends_path, &batch)?;
     let (plots, plot_warnings) = write_plots(out_dir, &summary, &trends);
     let report_path = write_report(out_dir, &summary, &trends, &plots)?;

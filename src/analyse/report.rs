@@ -165,6 +165,20 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
          correlated parameters inflate each other's variance). Every fit, load point and output is in \
          `trends.parquet`; fits that could not be made have `status = \"error\"` and the reason.\n"
     );
+    let _ = writeln!(s, "{}\n", periodic_sentence(summary));
+    if !summary.not_analysed.is_empty() {
+        let _ = writeln!(
+            s,
+            "Not analysed (bookkeeping and diagnostics of the runs, or columns that are not among the physical \
+             outputs): {}.\n",
+            summary
+                .not_analysed
+                .iter()
+                .map(|n| format!("`{}`", md_escape(n)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let failed = trends.rows.iter().filter(|r| r.status == "error").count();
     if failed > 0 {
         let _ = writeln!(
@@ -199,6 +213,9 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             })
             .collect();
         let _ = writeln!(s, "Load points: {}.\n", conds.join("; "));
+        if summary.periodic.is_some() {
+            write_periodic_table(&mut s, summary, &lp_groups);
+        }
         let _ = writeln!(
             s,
             "### Findings\n\nGenerated from the single-parameter fits below (a slope counts at p < 0.05, two-sided; \
@@ -269,6 +286,10 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             let _ = write!(header, " {n} / mean |");
             rule.push_str("---|");
         }
+        if summary.periodic.is_some() {
+            header.push_str(" periodic |");
+            rule.push_str("---|");
+        }
         let _ = writeln!(s, "{header}\n{rule}");
         let mean_of = |o: &NamedColumn| {
             let v: Vec<f64> = reference
@@ -279,7 +300,7 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
                 .collect();
             v.iter().sum::<f64>() / v.len() as f64
         };
-        for (k, &r) in reference.rows.iter().enumerate() {
+        for (k, &r) in reference.all_rows().iter().enumerate() {
             let _ = write!(s, "| {} | {} |", k + 1, md_escape(&summary.surface_id[r]));
             for p in &summary.predictors {
                 let _ = write!(s, " {} |", sig(p.values[r]));
@@ -289,6 +310,14 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
             }
             if let Some(o) = mains.first() {
                 let _ = write!(s, " {} |", sig(o.values[r] / mean_of(o)));
+            }
+            if let Some(per) = &summary.periodic {
+                let cell = match (per[r], reference.rows.contains(&r)) {
+                    (true, _) => "yes",
+                    (false, true) => "no (fitted)",
+                    (false, false) => "no (not fitted)",
+                };
+                let _ = write!(s, " {cell} |");
             }
             let _ = writeln!(s);
         }
@@ -307,7 +336,7 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
                 let _ = write!(s, " {} |", md_escape(&label(&o.name, &o.unit)));
             }
             let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(comps.len()));
-            for (k, &r) in reference.rows.iter().enumerate() {
+            for (k, &r) in reference.all_rows().iter().enumerate() {
                 let _ = write!(s, "| {} | {} |", k + 1, md_escape(&summary.surface_id[r]));
                 for o in &comps {
                     let _ = write!(s, " {} |", sig(o.values[r]));
@@ -320,8 +349,8 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
         // 2. Spread across surfaces per load point (thesis: variance of the dimensionless friction, 4.3; of LOC, 4.5).
         let _ = writeln!(
             s,
-            "### Spread across surfaces\n\nSample variance over the surfaces of value/mean, per load point \
-             (dimensionless). The thesis reports the variance of friction normalised by the rig measurement, \
+            "### Spread across surfaces\n\nSample variance over the surfaces of value/mean, per load point, over \
+             the rows the fits use (dimensionless). The thesis reports the variance of friction normalised by the rig measurement, \
              0.0066 (2D) and 0.0173 (3D), and of oil consumption, 0.0025 (2D) and 0.0016 (3D); normalising \
              by the mean instead makes the numbers comparable in kind, not equal.\n"
         );
@@ -512,6 +541,54 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
         "## Reading the tables\n\n```python\nimport polars as pl\nt = pl.read_parquet(\"out/trends.parquet\")\nt.filter((pl.col(\"status\") == \"ok\") & (pl.col(\"term\") != \"intercept\"))\n```\n"
     );
     s
+}
+
+/// One sentence on the rows the fits use: how many cases did not end periodic and whether they are fitted.
+fn periodic_sentence(summary: &Summary) -> String {
+    let Some(per) = &summary.periodic else {
+        return "The summary has no `periodic` column: every row is fitted (whether each case reached its \
+                periodic state is not known)."
+            .into();
+    };
+    let n = per.len();
+    let bad = per.iter().filter(|p| !**p).count();
+    if bad == 0 {
+        return format!("All {n} cases ended periodic (`periodic` = 1): every row is fitted.");
+    }
+    if summary.include_non_periodic {
+        format!(
+            "**{bad} of {n} cases did not end periodic** (`periodic` = 0: `max_cycles` reached) and are fitted \
+             with the others (`--include-non-periodic`); per load point in the table below and in \
+             `n_not_periodic_in_fit` of `trends.parquet`."
+        )
+    } else {
+        format!(
+            "**{bad} of {n} cases did not end periodic** (`periodic` = 0: `max_cycles` reached): they are left out \
+             of every fit, the spread and the relative values (listed in the per-surface tables, counted per load \
+             point below and in `n_excluded_not_periodic` of `trends.parquet`; `topo analyse \
+             --include-non-periodic` fits them too)."
+        )
+    }
+}
+
+/// Per load point of one dynamics model: rows, rows not periodic, rows fitted.
+fn write_periodic_table(s: &mut String, summary: &Summary, lp_groups: &[&Group]) {
+    let _ = writeln!(
+        s,
+        "| load point | cases | not periodic | {} | fitted |\n|---|---|---|---|---|",
+        if summary.include_non_periodic {
+            "not periodic, fitted"
+        } else {
+            "left out of the fits"
+        }
+    );
+    for g in lp_groups {
+        let total = g.all_rows().len();
+        let bad = g.not_periodic.len();
+        let col = if summary.include_non_periodic { bad } else { g.excluded().len() };
+        let _ = writeln!(s, "| {} | {total} | {bad} | {col} | {} |", g.label(), g.rows.len());
+    }
+    let _ = writeln!(s);
 }
 
 /// Per-ring wear and per-component oil consumption (thesis Figures 4.15 and 4.17), when the summary has them.

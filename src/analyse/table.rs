@@ -8,11 +8,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Build the `trends.parquet` batch. `source` names the summary file the trends were computed from (schema
-/// metadata `topo:source`).
+/// metadata `topo:source`); `include_non_periodic` whether rows that are not periodic were fitted (schema
+/// metadata `topo:non_periodic_rows`).
 ///
 /// # Errors
 /// [`TableError::Encode`] if Arrow rejects the columns (a bug).
-pub fn trends_batch(rows: &[TrendRow], source: &str) -> Result<RecordBatch, TableError> {
+pub fn trends_batch(rows: &[TrendRow], source: &str, include_non_periodic: bool) -> Result<RecordBatch, TableError> {
     let s = |f: &dyn Fn(&TrendRow) -> &str| -> ArrayRef { Arc::new(StringArray::from_iter_values(rows.iter().map(f))) };
     let f = |g: &dyn Fn(&TrendRow) -> f64| -> ArrayRef { Arc::new(Float64Array::from_iter_values(rows.iter().map(g))) };
     let per_row = "per row: see estimate_unit";
@@ -28,6 +29,8 @@ pub fn trends_batch(rows: &[TrendRow], source: &str) -> Result<RecordBatch, Tabl
         field("estimate_unit", DataType::Utf8, false, "", "unit of estimate, std_error, ci_low, ci_high: output per predictor unit (single), output per standard deviation (multiple), output (intercept)"),
         field("n", DataType::UInt32, false, "", "rows (surfaces) used in the fit"),
         field("n_dropped", DataType::UInt32, false, "", "rows of the group left out because a value was NaN"),
+        field("n_excluded_not_periodic", DataType::UInt32, false, "", "rows of the group left out because their case did not end periodic (summary column periodic = 0); 0 with --include-non-periodic"),
+        field("n_not_periodic_in_fit", DataType::UInt32, false, "", "rows in the fit whose case did not end periodic (only with --include-non-periodic)"),
         field("estimate", DataType::Float64, false, per_row, "OLS coefficient (QR least squares)"),
         field("std_error", DataType::Float64, false, per_row, "standard error sqrt(s^2 (X'X)^-1)_jj"),
         field("t_value", DataType::Float64, false, "", "t statistic estimate/std_error"),
@@ -60,6 +63,8 @@ pub fn trends_batch(rows: &[TrendRow], source: &str) -> Result<RecordBatch, Tabl
         s(&|r| &r.estimate_unit),
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n as u32))),
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_dropped as u32))),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_excluded_not_periodic as u32))),
+        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_not_periodic_in_fit as u32))),
         f(&|r| r.estimate),
         f(&|r| r.std_error),
         f(&|r| r.t_value),
@@ -80,6 +85,15 @@ pub fn trends_batch(rows: &[TrendRow], source: &str) -> Result<RecordBatch, Tabl
         "trends",
         &[
             ("topo:source", source.to_string()),
+            (
+                "topo:non_periodic_rows",
+                if include_non_periodic {
+                    "included in the fits (--include-non-periodic); counted in n_not_periodic_in_fit"
+                } else {
+                    "left out of the fits; counted in n_excluded_not_periodic"
+                }
+                .to_string(),
+            ),
             (
                 "topo:method",
                 "OLS by Householder QR (nalgebra); SE from s^2 (X'X)^-1; 95 % intervals and p-values from the Student t distribution (regularised incomplete beta, special.rs); multiple fit on z-scores (sample SD) of Sa, Sk, Spk, Svk with VIF from auxiliary regressions".to_string(),

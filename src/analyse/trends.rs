@@ -28,6 +28,11 @@ pub struct TrendRow {
     pub n: usize,
     /// Rows of the group left out because a value was NaN.
     pub n_dropped: usize,
+    /// Rows of the group left out because their case did not end periodic (0 with
+    /// [`super::AnalyseOptions::include_non_periodic`]).
+    pub n_excluded_not_periodic: usize,
+    /// Rows in the fit whose case did not end periodic (only with `include_non_periodic`).
+    pub n_not_periodic_in_fit: usize,
     /// Coefficient estimate.
     pub estimate: f64,
     /// Its standard error.
@@ -92,10 +97,42 @@ pub struct Trends {
 struct Ctx<'a> {
     output: &'a NamedColumn,
     group: &'a Group,
+    /// Per summary row: whether its case ended periodic (`None`: the summary does not say).
+    periodic: Option<&'a [bool]>,
+}
+
+/// The rows of a fit: indices into the group's fitted rows, and how many were left out for NaN.
+struct Used<'a> {
+    keep: &'a [usize],
+    dropped: usize,
 }
 
 impl Ctx<'_> {
-    fn base(&self, set: &str, n: usize, n_dropped: usize) -> TrendRow {
+    /// Rows left out of every fit of the group because not periodic.
+    fn excluded(&self) -> usize {
+        self.group.not_periodic.len() - self.not_periodic_fitted()
+    }
+
+    fn not_periodic_fitted(&self) -> usize {
+        self.group.rows.iter().filter(|r| self.group.not_periodic.contains(r)).count()
+    }
+
+    fn base(&self, set: &str, used: &Used) -> TrendRow {
+        let (n, n_dropped) = (used.keep.len(), used.dropped);
+        let excluded = self.excluded();
+        let in_fit = self.periodic.map_or(0, |per| {
+            used.keep.iter().filter(|&&i| !per[self.group.rows[i]]).count()
+        });
+        let mut notes = Vec::new();
+        if n_dropped > 0 {
+            notes.push(format!("{n_dropped} rows with NaN left out"));
+        }
+        if excluded > 0 {
+            notes.push(format!("{excluded} rows not periodic left out"));
+        }
+        if in_fit > 0 {
+            notes.push(format!("{in_fit} rows not periodic fitted (include_non_periodic)"));
+        }
         TrendRow {
             output: self.output.name.clone(),
             output_unit: self.output.unit.clone(),
@@ -106,6 +143,8 @@ impl Ctx<'_> {
             estimate_unit: String::new(),
             n,
             n_dropped,
+            n_excluded_not_periodic: excluded,
+            n_not_periodic_in_fit: in_fit,
             estimate: f64::NAN,
             std_error: f64::NAN,
             t_value: f64::NAN,
@@ -120,19 +159,23 @@ impl Ctx<'_> {
             predictor_mean: f64::NAN,
             predictor_sd: f64::NAN,
             status: "ok".into(),
-            message: if n_dropped > 0 {
-                format!("{n_dropped} rows with NaN left out")
-            } else {
-                String::new()
-            },
+            message: notes.join("; "),
         }
     }
 
-    fn error(&self, set: &str, n: usize, n_dropped: usize, message: String) -> TrendRow {
+    fn error(&self, set: &str, used: &Used, message: String) -> TrendRow {
+        let message = if self.group.rows.is_empty() && !self.group.not_periodic.is_empty() {
+            format!(
+                "all {} rows of the group are not periodic and left out (`topo analyse --include-non-periodic` fits them): {message}",
+                self.group.not_periodic.len()
+            )
+        } else {
+            message
+        };
         TrendRow {
             status: "error".into(),
             message,
-            ..self.base(set, n, n_dropped)
+            ..self.base(set, used)
         }
     }
 
@@ -141,7 +184,7 @@ impl Ctx<'_> {
         set: &str,
         fit: &OlsFit,
         terms: &[(String, String, f64, f64, f64)],
-        n_dropped: usize,
+        used: &Used,
     ) -> Vec<TrendRow> {
         terms
             .iter()
@@ -162,7 +205,7 @@ impl Ctx<'_> {
                 vif: *vif,
                 predictor_mean: *mean,
                 predictor_sd: *sd,
-                ..self.base(set, fit.n, n_dropped)
+                ..self.base(set, used)
             })
             .collect()
     }
@@ -182,7 +225,11 @@ pub fn compute_trends(summary: &Summary) -> Trends {
     let mut out = Trends::default();
     for output in &summary.outputs {
         for group in &summary.groups {
-            let ctx = Ctx { output, group };
+            let ctx = Ctx {
+                output,
+                group,
+                periodic: summary.periodic.as_deref(),
+            };
             let y_all: Vec<f64> = group.rows.iter().map(|&r| output.values[r]).collect();
             let x_all: Vec<Vec<f64>> = summary
                 .predictors
@@ -192,7 +239,10 @@ pub fn compute_trends(summary: &Summary) -> Trends {
             // Single-variable fits.
             for (p, x) in summary.predictors.iter().zip(&x_all) {
                 let keep = finite_rows(&[&y_all, x]);
-                let dropped = y_all.len() - keep.len();
+                let used = Used {
+                    keep: &keep,
+                    dropped: y_all.len() - keep.len(),
+                };
                 let y: Vec<f64> = keep.iter().map(|&i| y_all[i]).collect();
                 let xv: Vec<f64> = keep.iter().map(|&i| x[i]).collect();
                 match ols_with_intercept(&[(&p.name, &xv)], &y) {
@@ -208,7 +258,7 @@ pub fn compute_trends(summary: &Summary) -> Trends {
                             ),
                             (p.name.clone(), per(&output.unit, &p.unit), f64::NAN, mean, sd),
                         ];
-                        out.rows.extend(ctx.rows_of_fit(&p.name, &fit, &terms, dropped));
+                        out.rows.extend(ctx.rows_of_fit(&p.name, &fit, &terms, &used));
                         out.single.push(SingleFit {
                             output: output.name.clone(),
                             predictor: p.name.clone(),
@@ -219,14 +269,17 @@ pub fn compute_trends(summary: &Summary) -> Trends {
                             fit,
                         });
                     }
-                    Err(e) => out.rows.push(ctx.error(&p.name, keep.len(), dropped, e.to_string())),
+                    Err(e) => out.rows.push(ctx.error(&p.name, &used, e.to_string())),
                 }
             }
             // Multiple regression on the standardised four.
             let mut cols: Vec<&[f64]> = vec![&y_all];
             cols.extend(x_all.iter().map(|v| v.as_slice()));
             let keep = finite_rows(&cols);
-            let dropped = y_all.len() - keep.len();
+            let used = Used {
+                keep: &keep,
+                dropped: y_all.len() - keep.len(),
+            };
             let y: Vec<f64> = keep.iter().map(|&i| y_all[i]).collect();
             let z: Vec<(Vec<f64>, f64, f64)> = x_all
                 .iter()
@@ -257,9 +310,9 @@ pub fn compute_trends(summary: &Summary) -> Trends {
                             *sd,
                         ));
                     }
-                    out.rows.extend(ctx.rows_of_fit(MULTIPLE, &fit, &terms, dropped));
+                    out.rows.extend(ctx.rows_of_fit(MULTIPLE, &fit, &terms, &used));
                 }
-                Err(e) => out.rows.push(ctx.error(MULTIPLE, keep.len(), dropped, e.to_string())),
+                Err(e) => out.rows.push(ctx.error(MULTIPLE, &used, e.to_string())),
             }
         }
     }

@@ -408,41 +408,124 @@ fn analyse_cli_exit_codes() {
     assert!(dir.path().join("trends.parquet").exists() && dir.path().join("report.md").exists());
 }
 
-#[test]
-fn trends_table_reads_back_in_python_as_an_analyst_would() {
-    let python = Path::new("/work/venv-peers/bin/python");
-    if !python.exists() {
-        println!("skipped: {} not found (needs polars and pyarrow)", python.display());
-        return;
+/// Arrow type of a trends column as polars names it (`str(dtype)`), for the comparison with what polars read.
+fn polars_dtype(t: &DataType) -> String {
+    match t {
+        DataType::Utf8 => "String".into(),
+        DataType::Int64 => "Int64".into(),
+        DataType::UInt32 => "UInt32".into(),
+        DataType::Boolean => "Boolean".into(),
+        DataType::Float64 => "Float64".into(),
+        other => format!("{other:?} (no polars name here)"),
     }
+}
+
+/// What polars and pyarrow read from the synthetic summary's trends.parquet (tests/fixtures/README.md).
+fn trends_readback_fixture() -> serde_json::Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trends_readback_polars.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The same facts as `trends_readback.py` prints, read from `path` with arrow-rs.
+fn trends_facts(path: &Path) -> serde_json::Value {
+    let t = topo::tables::read_parquet(path).unwrap();
+    let s = |n: &str| topo::tables::column_str(&t, n, path).unwrap();
+    let (status, term, group, output, dynamics, set, unit) = (
+        s("status"),
+        s("term"),
+        s("group"),
+        s("output"),
+        s("dynamics"),
+        s("predictor_set"),
+        s("estimate_unit"),
+    );
+    let estimate = topo::tables::column_f64(&t, "estimate", path).unwrap();
+    let ok = (0..t.num_rows()).filter(|&i| status[i] == "ok" && term[i] != "intercept");
+    let ok_slopes = ok.clone().count();
+    let k: Vec<usize> = ok
+        .filter(|&i| output[i] == "fmep_bar_total" && dynamics[i] == "2d" && group[i] == "2" && set[i] == "Spk_um")
+        .collect();
+    assert_eq!(k.len(), 1);
+    let lp = t.column_by_name("load_point").unwrap();
+    let pooled: Vec<usize> = (0..t.num_rows()).filter(|&i| group[i] == "pooled").collect();
+    let schema = t.schema();
+    serde_json::json!({
+        "height": t.num_rows(),
+        "ok_slopes": ok_slopes,
+        "dtypes": schema.fields().iter().map(|f| (f.name().clone(), polars_dtype(f.data_type()).into()))
+            .collect::<serde_json::Map<String, serde_json::Value>>(),
+        "units": schema.fields().iter().filter_map(|f| f.metadata().get("topo:unit").map(|u| (f.name().clone(), u.clone().into())))
+            .collect::<serde_json::Map<String, serde_json::Value>>(),
+        "table": schema.metadata().get("topo:table").cloned().unwrap_or_default(),
+        "pooled_rows": pooled.len(),
+        "pooled_null_load_point": pooled.iter().filter(|&&i| lp.is_null(i)).count(),
+        "fmep_Spk_lp2": {"estimate": estimate[k[0]], "estimate_unit": unit[k[0]]},
+    })
+}
+
+/// `want` (what a peer read) against `got` (arrow-rs on the fresh file), key by key; the peer's
+/// `read_by` is provenance, not data. Floats to 1e-12 relative (one JSON round trip).
+fn assert_same_facts(got: &serde_json::Value, want: &serde_json::Value, what: &str) {
+    let want = want.as_object().unwrap();
+    for (k, w) in want.iter().filter(|(k, _)| *k != "read_by") {
+        let g = &got[k];
+        match (g.as_f64(), w.as_f64()) {
+            (Some(a), Some(b)) if !(g.is_u64() && w.is_u64()) => {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-300), "{what}: {k}: {a} vs {b}")
+            }
+            _ if g.is_object() && w.is_object() && k == "fmep_Spk_lp2" => assert_same_facts(g, w, what),
+            _ => assert_eq!(g, w, "{what}: {k}"),
+        }
+    }
+    assert_eq!(
+        got.as_object().unwrap().len(),
+        want.len() - usize::from(want.contains_key("read_by")),
+        "{what}: the same facts"
+    );
+}
+
+#[test]
+fn trends_table_has_the_schema_and_values_polars_read() {
+    // tests/fixtures/trends_readback_polars.json is what polars and pyarrow read (trends_readback.py) from
+    // the trends.parquet of this synthetic summary: column dtypes, units, row counts and the Spk slope of
+    // FMEP (1.5 bar/um by construction). The file written today must carry the same, read by arrow-rs.
     let dir = tempfile::tempdir().unwrap();
     write_synthetic(dir.path());
-    analyse(dir.path()).unwrap();
-    let script = r#"
-import sys
-try:
-    import polars as pl, pyarrow.parquet as pq
-except ImportError as e:
-    print("SKIP", e); sys.exit(0)
-path = sys.argv[1]
-t = pl.read_parquet(path)
-ok = t.filter((pl.col("status") == "ok") & (pl.col("term") != "intercept"))
-r = ok.filter((pl.col("output") == "fmep_bar_total") & (pl.col("dynamics") == "2d")
-              & (pl.col("load_point") == 2) & (pl.col("predictor_set") == "Spk_um"))
-assert r.height == 1, r
-assert abs(r["estimate"][0] - 1.5) < 1e-12 and r["estimate_unit"][0] == "bar/um"
-pooled = t.filter(pl.col("group") == "pooled")
-assert pooled["load_point"].null_count() == pooled.height and pooled["pooled"].all()
-assert t.schema["load_point"] == pl.Int64 and t.schema["n"] == pl.UInt32
-schema = pq.read_schema(path)
-assert schema.field("predictor_sd").metadata[b"topo:unit"] == b"um"
-assert schema.metadata[b"topo:table"] == b"trends"
-print("OK", t.height, ok.height)
-"#;
+    let r = analyse(dir.path()).unwrap();
+    assert_same_facts(&trends_facts(&r.trends_path), &trends_readback_fixture(), "trends.parquet vs polars");
+}
+
+/// The interpreter named by `TOPO_PEER_PYTHON` (a Python with polars and pyarrow); a clear failure when the
+/// variable is unset or does not run, for the ignored peer tests that need it.
+pub(crate) fn peer_python() -> std::path::PathBuf {
+    let p = std::env::var_os("TOPO_PEER_PYTHON").unwrap_or_else(|| {
+        panic!("set TOPO_PEER_PYTHON to a Python interpreter with polars and pyarrow (e.g. python3 -m venv v && v/bin/pip install polars pyarrow; TOPO_PEER_PYTHON=v/bin/python)")
+    });
+    let p = std::path::PathBuf::from(p);
+    let o = std::process::Command::new(&p)
+        .args(["-c", "import polars, pyarrow"])
+        .output()
+        .unwrap_or_else(|e| panic!("TOPO_PEER_PYTHON={}: {e}", p.display()));
+    assert!(
+        o.status.success(),
+        "TOPO_PEER_PYTHON={} cannot import polars and pyarrow: {}",
+        p.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    p
+}
+
+#[test]
+#[ignore = "needs a Python with polars and pyarrow: TOPO_PEER_PYTHON=/path/to/python cargo test --release --test it analyse::trends_table_reads_back -- --ignored"]
+fn trends_table_reads_back_in_python_as_an_analyst_would() {
+    let python = peer_python();
+    let dir = tempfile::tempdir().unwrap();
+    write_synthetic(dir.path());
+    let r = analyse(dir.path()).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/trends_readback.py");
     let o = std::process::Command::new(python)
-        .arg("-c")
         .arg(script)
-        .arg(dir.path().join("trends.parquet"))
+        .arg(&r.trends_path)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -451,11 +534,201 @@ print("OK", t.height, ok.height)
         "python failed:\n{stdout}\n{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    if stdout.starts_with("SKIP") {
-        println!("skipped: {stdout}");
-        return;
+    println!("{stdout}");
+    let peer: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    // What the peer reads today is what arrow-rs reads and what the committed fixture says (else the
+    // fixture is stale: the peer's JSON above replaces it, after review).
+    assert_same_facts(&trends_facts(&r.trends_path), &peer, "arrow-rs vs polars today");
+    let fixture = trends_readback_fixture();
+    let strip = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        v.as_object_mut().unwrap().remove("read_by");
+        v
+    };
+    assert_eq!(strip(&peer), strip(&fixture), "stale fixture; the peer read:\n{stdout}");
+}
+
+// ---- cases that are not periodic, bookkeeping columns ----
+
+fn fixture_path() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/summary_15_liners.parquet")
+}
+
+/// The cases of the variant below that did not end periodic: one surface at load point 1 (the report's
+/// reference load point), four at load point 3, every surface at load point 8.
+fn not_periodic_in_variant(surface: &str, lp: i64) -> bool {
+    (lp == 1 && surface == "liner_07")
+        || (lp == 3 && ["liner_02", "liner_05", "liner_09", "liner_14"].contains(&surface))
+        || lp == 8
+}
+
+/// The real summary (tests/fixtures/summary_15_liners.parquet) with its `periodic` column replaced by
+/// [`not_periodic_in_variant`], written as `dir/summary.parquet`; returns the batch written.
+fn write_periodic_variant(dir: &Path) -> RecordBatch {
+    let path = fixture_path();
+    let b = topo::tables::read_parquet(&path).unwrap();
+    let ids = topo::tables::column_str(&b, "surface_id", &path).unwrap();
+    let lp = b
+        .column_by_name("load_point")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<Int64Array>()
+        .unwrap()
+        .values()
+        .to_vec();
+    let idx = b.schema().index_of("periodic").unwrap();
+    let mut cols = b.columns().to_vec();
+    cols[idx] = Arc::new(Float64Array::from_iter_values(
+        (0..b.num_rows()).map(|r| if not_periodic_in_variant(&ids[r], lp[r]) { 0.0 } else { 1.0 }),
+    ));
+    let nb = RecordBatch::try_new(b.schema(), cols).unwrap();
+    topo::tables::write_parquet_atomic(&dir.join("summary.parquet"), &nb).unwrap();
+    nb
+}
+
+/// Slope of y on x by the closed form b = Sxy/Sxx (sums, not the QR of topo::analyse) over `rows`.
+fn slope_by_sums(x: &[f64], y: &[f64], rows: &[usize]) -> f64 {
+    let n = rows.len() as f64;
+    let xm = rows.iter().map(|&r| x[r]).sum::<f64>() / n;
+    let ym = rows.iter().map(|&r| y[r]).sum::<f64>() / n;
+    let sxy: f64 = rows.iter().map(|&r| (x[r] - xm) * (y[r] - ym)).sum();
+    let sxx: f64 = rows.iter().map(|&r| (x[r] - xm).powi(2)).sum();
+    sxy / sxx
+}
+
+#[test]
+fn analyse_fits_physical_outputs_of_periodic_cases_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = write_periodic_variant(dir.path());
+    let path = dir.path().join("summary.parquet");
+    let ids = topo::tables::column_str(&b, "surface_id", &path).unwrap();
+    let lp: Vec<i64> = b
+        .column_by_name("load_point")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<Int64Array>()
+        .unwrap()
+        .values()
+        .to_vec();
+    let r = analyse(dir.path()).unwrap();
+
+    // The outputs are the physical ones, named here by hand from the summary's schema: pack totals, per
+    // ring (top, second, oil) friction power, FMEP, smallest film, asperity share, wear rate, lift; liner
+    // wear, oil consumption per component, blow-by, 2nd-land pressure. Bookkeeping is read, never fitted.
+    let mut want: Vec<String> = vec!["friction_power_W_total".into(), "fmep_bar_total".into()];
+    for ring in ["top", "second", "oil"] {
+        for f in ["friction_power_W", "fmep_bar", "h_min_um", "asperity_share", "wear_rate_um_h", "max_lift"] {
+            want.push(format!("{f}_{ring}"));
+        }
     }
-    assert!(stdout.starts_with("OK"), "{stdout}");
+    for o in [
+        "wear_rate_um_h_liner",
+        "wear_volume_mm3_h_liner",
+        "oil_consumption_g_h_evaporation",
+        "oil_consumption_g_h_throw_off",
+        "oil_consumption_g_h_blow_up",
+        "oil_consumption_g_h_total",
+        "blowby_l_min",
+        "p2_peak_bar",
+        "p2_rms_bar",
+    ] {
+        want.push(o.into());
+    }
+    let mut got: Vec<String> = r.summary.outputs.iter().map(|o| o.name.clone()).collect();
+    got.sort();
+    want.sort();
+    assert_eq!(got, want, "the physical outputs, no more, no less");
+    let mut book = r.summary.not_analysed.clone();
+    book.sort();
+    assert_eq!(book, ["cycles", "mean_newton_iterations", "oil_balance", "periodic"]);
+    assert!(
+        r.trends.rows.iter().all(|t| !book.contains(&t.output)),
+        "no bookkeeping column is regressed"
+    );
+
+    // Load point 3: 11 of 15 rows fitted. The Spk slope of FMEP equals the closed form on those 11 rows and
+    // differs from the one on all 15 (so the exclusion is what the fit saw).
+    let x = topo::tables::column_f64(&b, "Spk_um", &path).unwrap();
+    let y = topo::tables::column_f64(&b, "fmep_bar_total", &path).unwrap();
+    let at3: Vec<usize> = (0..ids.len()).filter(|&i| lp[i] == 3).collect();
+    let periodic3: Vec<usize> = at3.iter().copied().filter(|&i| !not_periodic_in_variant(&ids[i], 3)).collect();
+    assert_eq!((at3.len(), periodic3.len()), (15, 11));
+    let (b_per, b_all) = (slope_by_sums(&x, &y, &periodic3), slope_by_sums(&x, &y, &at3));
+    let t = row(&r.trends.rows, "fmep_bar_total", "2d", Some(3), "Spk_um", "Spk_um");
+    assert_eq!((t.n, t.n_excluded_not_periodic, t.n_not_periodic_in_fit), (11, 4, 0));
+    // Sums and QR agree to rounding of O(n) terms: 1e-10 relative.
+    assert!(((t.estimate - b_per) / b_per).abs() < 1e-10, "{} vs {b_per}", t.estimate);
+    assert!(((b_all - b_per) / b_per).abs() > 1e-3, "the variant must move the slope: {b_all} vs {b_per}");
+    assert!(t.message.contains("4 rows not periodic left out"), "{}", t.message);
+    // Load point 8: every case not periodic, so no fit, and the error row says why and what to do.
+    let at8: Vec<&TrendRow> = r.trends.rows.iter().filter(|t| t.load_point == Some(8)).collect();
+    assert_eq!(at8.len(), want.len() * 5, "one error row per output × predictor set");
+    assert!(at8.iter().all(|t| t.status == "error"
+        && t.n == 0
+        && t.n_excluded_not_periodic == 15
+        && t.message.contains("--include-non-periodic")));
+    // Pooled: 105 − 1 − 4 − 15.
+    let t = row(&r.trends.rows, "blowby_l_min", "2d", None, "Sa_um", "Sa_um");
+    assert_eq!((t.n, t.n_excluded_not_periodic), (85, 20));
+
+    // trends.parquet carries the count per row (arrow-rs reads it back).
+    let tb = topo::tables::read_parquet(&r.trends_path).unwrap();
+    let col = |name: &str| -> Vec<u32> {
+        tb.column_by_name(name)
+            .unwrap_or_else(|| panic!("trends.parquet has no {name}"))
+            .as_any()
+            .downcast_ref::<arrow_array::UInt32Array>()
+            .unwrap()
+            .values()
+            .to_vec()
+    };
+    let excluded = col("n_excluded_not_periodic");
+    let in_fit = col("n_not_periodic_in_fit");
+    let groups = topo::tables::column_str(&tb, "group", &r.trends_path).unwrap();
+    for (k, g) in groups.iter().enumerate() {
+        let want = match g.as_str() {
+            "1" => 1,
+            "3" => 4,
+            "8" => 15,
+            "pooled" => 20,
+            _ => 0,
+        };
+        assert_eq!((excluded[k], in_fit[k]), (want, 0), "group {g}");
+    }
+    assert!(tb
+        .schema()
+        .metadata()
+        .get("topo:non_periodic_rows")
+        .is_some_and(|m| m.contains("left out")));
+
+    // report.md: the count per load point, the excluded surface marked in the per-surface table.
+    let md = std::fs::read_to_string(&r.report_path).unwrap();
+    for line in [
+        "| 1 | 15 | 1 | 1 | 14 |",
+        "| 3 | 15 | 4 | 4 | 11 |",
+        "| 5 | 15 | 0 | 0 | 15 |",
+        "| 8 | 15 | 15 | 15 | 0 |",
+    ] {
+        assert!(md.contains(line), "report lacks `{line}`");
+    }
+    assert!(md.contains("**20 of 105 cases did not end periodic**"));
+    let liner7 = md.lines().find(|l| l.contains("| liner_07 |")).expect("liner_07 in the table");
+    assert!(liner7.ends_with("| no (not fitted) |"), "{liner7}");
+    assert!(md.contains("Not analysed") && md.contains("`mean_newton_iterations`"));
+
+    // --include-non-periodic: every row fitted, the non-periodic ones counted as in the fit.
+    let opts = topo::analyse::AnalyseOptions {
+        include_non_periodic: true,
+    };
+    let s = topo::analyse::read_summary_with(&path, &dir.path().join("surfaces.parquet"), &opts).unwrap();
+    let tr = topo::analyse::compute_trends(&s);
+    let t = row(&tr.rows, "fmep_bar_total", "2d", Some(3), "Spk_um", "Spk_um");
+    assert_eq!((t.n, t.n_excluded_not_periodic, t.n_not_periodic_in_fit), (15, 0, 4));
+    assert!(((t.estimate - b_all) / b_all).abs() < 1e-10, "{} vs {b_all}", t.estimate);
+    let t = row(&tr.rows, "fmep_bar_total", "2d", Some(8), "Spk_um", "Spk_um");
+    assert_eq!((t.status.as_str(), t.n, t.n_not_periodic_in_fit), ("ok", 15, 15));
+    let md = topo::analyse::report::render_report(&s, &tr, &[], dir.path());
+    assert!(md.contains("| 3 | 15 | 4 | 4 | 15 |") && md.contains("`--include-non-periodic`"));
 }
 
 // ---- the polars reader on a real summary ----
@@ -465,8 +738,14 @@ fn polars_reader_reads_a_real_summary_like_arrow_rs() {
     // A summary.parquet written by `topo run` (tests/fixtures/README.md). polars reads it for the analysis;
     // arrow-rs (topo::tables, the writer's library) is an independent reader of the same file: every output
     // and predictor value must agree bit for bit, and units must be the `topo:unit` metadata.
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/summary_15_liners.parquet");
-    let s = topo::analyse::read_summary(&path, Path::new("/nonexistent/surfaces.parquet")).unwrap();
+    let path = fixture_path();
+    // Every row, periodic or not, so that the groups below are the table's; the summary has the roughness
+    // columns, so the (absent) surfaces table is never opened.
+    let opts = topo::analyse::AnalyseOptions {
+        include_non_periodic: true,
+    };
+    let absent = tempfile::tempdir().unwrap();
+    let s = topo::analyse::read_summary_with(&path, &absent.path().join("surfaces.parquet"), &opts).unwrap();
     let b = topo::tables::read_parquet(&path).unwrap();
     assert_eq!(s.surface_id.len(), 105, "15 surfaces × 7 load points");
     assert_eq!(s.surface_id.len(), b.num_rows());
@@ -538,6 +817,14 @@ fn polars_reader_reads_a_real_summary_like_arrow_rs() {
             .iter()
             .all(|&r| g.load_point.is_none_or(|l| s.load_point[r] == l)));
     }
+    // The periodic flags as polars read them, against arrow-rs: rows with periodic = 0 per group.
+    let per = arrow_f64("periodic");
+    for g in &s.groups {
+        let want: Vec<usize> = g.rows.iter().copied().filter(|&r| per[r] == 0.0).collect();
+        assert_eq!(g.not_periodic, want, "load point {:?}", g.load_point);
+    }
+    let n_not = per.iter().filter(|&&p| p == 0.0).count();
+    println!("summary_15_liners.parquet: {n_not} of {} rows not periodic", per.len());
     assert_eq!(
         s.condition_label(&s.groups[0]),
         "1200 rpm, 25 % load",
