@@ -1,6 +1,6 @@
 //! `topo simulate` batches (issue 6): a case runs once, a re-run skips it, `force` redoes it, shards split
 //! the case list exactly, failures are listed and leave no stale rows, and the summary reads back in Python
-//! the way an analyst reads it.
+//! the way an analyst reads it (pyarrow, with a committed fixture of what it read).
 use std::path::PathBuf;
 use topo::pipeline::simulate::batch::{
     assemble_summary, case_summary_path, run_cases, trace_plot_path, traces_path, BatchInputs, Case, Shard,
@@ -97,26 +97,146 @@ fn cases_skip_when_up_to_date_and_failures_are_listed() {
     assert_eq!(r4.done.len(), 1);
     assert_eq!(assemble_summary(std::slice::from_ref(&out), &out).unwrap(), 1);
 
-    // The analyst's view: pyarrow reads the summary and a unit from the field metadata.
-    let python = PathBuf::from("/work/venv-peers/bin/python");
-    if !python.exists() {
-        println!("skipped the Python read-back: {} not found", python.display());
-        return;
+    // The analyst's view: what pyarrow read from a batch like this one (tests/fixtures/README.md), read
+    // here with arrow-rs from the files just written.
+    let fixture = summary_readback_fixture();
+    let got = batch_facts(&out);
+    assert_matches_peer(&got, &fixture, "summary.parquet and traces vs pyarrow's read of them");
+}
+
+/// What pyarrow read from the summary and traces of this batch (tests/fixtures/summary_readback_pyarrow.json).
+fn summary_readback_fixture() -> serde_json::Value {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/summary_readback_pyarrow.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Arrow type as pyarrow prints it (`str(field.type)`).
+fn pyarrow_type(t: &arrow_schema::DataType) -> String {
+    use arrow_schema::DataType as D;
+    match t {
+        D::Float64 => "double".into(),
+        D::Float32 => "float".into(),
+        D::Int64 => "int64".into(),
+        D::Int32 => "int32".into(),
+        D::UInt32 => "uint32".into(),
+        D::UInt64 => "uint64".into(),
+        D::Utf8 => "string".into(),
+        D::LargeUtf8 => "large_string".into(),
+        D::Boolean => "bool".into(),
+        other => format!("{other:?}"),
     }
-    let script = format!(
-        "import pyarrow.parquet as pq\nt = pq.read_table({:?})\nassert t.num_rows == 1\nf = t.schema.field('fmep_bar_total')\nprint(f.metadata[b'topo:unit'].decode(), t.column('surface_id')[0].as_py(), t.column('load_point')[0].as_py())\nimport pyarrow.dataset as ds\nd = ds.dataset({:?}, format='parquet', partitioning='hive')\nprint(d.to_table().num_rows)\n",
-        out.join("summary.parquet").display().to_string(),
-        out.join("traces").display().to_string()
-    );
+}
+
+/// The facts `summary_readback.py` prints, read with arrow-rs from `out/summary.parquet` and the trace files
+/// under `out/traces/surface=<id>/` (the hive partition key from the folder name, as pyarrow takes it).
+fn batch_facts(out: &std::path::Path) -> serde_json::Value {
+    use serde_json::{json, Map, Value};
+    let path = out.join("summary.parquet");
+    let t = topo::tables::read_parquet(&path).unwrap();
+    let types: Map<String, Value> = t
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| (f.name().clone(), pyarrow_type(f.data_type()).into()))
+        .collect();
+    let units: Map<String, Value> = t
+        .schema()
+        .fields()
+        .iter()
+        .filter_map(|f| f.metadata().get("topo:unit").map(|u| (f.name().clone(), u.clone().into())))
+        .collect();
+    let lp = t
+        .column_by_name("load_point")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<arrow_array::Int64Array>()
+        .unwrap()
+        .value(0);
+    let (mut trace_rows, mut partitions, mut trace_types) = (0, Vec::new(), Map::new());
+    for part in std::fs::read_dir(out.join("traces")).unwrap() {
+        let part = part.unwrap().path();
+        let name = part.file_name().unwrap().to_string_lossy().to_string();
+        let value = name.strip_prefix("surface=").unwrap_or_else(|| panic!("{name}: not a hive partition"));
+        partitions.push(Value::from(value));
+        for f in std::fs::read_dir(&part).unwrap() {
+            let b = topo::tables::read_parquet(&f.unwrap().path()).unwrap();
+            trace_rows += b.num_rows();
+            for fl in b.schema().fields() {
+                trace_types.insert(fl.name().clone(), pyarrow_type(fl.data_type()).into());
+            }
+        }
+    }
+    // pyarrow adds the partition key as a column of the dataset
+    trace_types.insert("surface".into(), "string".into());
+    partitions.sort_by(|a, b| a.as_str().cmp(&b.as_str()));
+    json!({
+        "summary_rows": t.num_rows(),
+        "summary_types": types,
+        "summary_units": units,
+        "surface_id": topo::tables::column_str(&t, "surface_id", &path).unwrap()[0],
+        "load_point": lp,
+        "trace_rows": trace_rows,
+        "trace_types": trace_types,
+        "trace_partition_values": partitions,
+    })
+}
+
+/// The fresh files against what the peer read: every column the peer read is there with its type and unit
+/// (columns added since are allowed: the peer read every type they use), the same keys and row counts.
+fn assert_matches_peer(got: &serde_json::Value, peer: &serde_json::Value, what: &str) {
+    for k in ["summary_rows", "surface_id", "load_point", "trace_rows", "trace_partition_values"] {
+        assert_eq!(got[k], peer[k], "{what}: {k}");
+    }
+    for k in ["summary_types", "summary_units", "trace_types"] {
+        let (g, p) = (got[k].as_object().unwrap(), peer[k].as_object().unwrap());
+        for (name, v) in p {
+            assert_eq!(g.get(name), Some(v), "{what}: {k}: column {name}");
+        }
+        if k.ends_with("types") {
+            let known: Vec<&serde_json::Value> = p.values().collect();
+            for (name, v) in g {
+                assert!(known.contains(&v), "{what}: {k}: column {name} of type {v}, a type the peer never read");
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs a Python with pyarrow: TOPO_PEER_PYTHON=/path/to/python cargo test --release --test it simulate_batch::summary_and_traces_read_back -- --ignored"]
+fn summary_and_traces_read_back_in_pyarrow() {
+    let python = crate::analyse::peer_python();
+    let dir = tempfile::tempdir().unwrap();
+    let out = crate::readers::pipeline_out(dir.path());
+    let cfg = quick_config();
+    let inputs = BatchInputs {
+        out: out.clone(),
+        scans: vec![],
+        characterise_settings: None,
+        force: false,
+    };
+    let case = Case {
+        surface: "gauss".into(),
+        load_point: 3,
+    };
+    let r = run_cases(&cfg, std::slice::from_ref(&case), &inputs, &|_, _| {}).unwrap();
+    assert_eq!(r.done, vec![case], "{:?}", r.failures);
+    assert_eq!(assemble_summary(std::slice::from_ref(&out), &out).unwrap(), 1);
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/summary_readback.py");
     let o = std::process::Command::new(&python)
-        .arg("-c")
-        .arg(&script)
+        .arg(script)
+        .arg(out.join("summary.parquet"))
+        .arg(out.join("traces"))
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8_lossy(&o.stdout);
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "bar gauss 3", "{text}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    println!("{stdout}");
+    let peer: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     // one row per crank step of the last cycle: 720 deg / 1 deg
-    assert_eq!(lines[1], "720", "{text}");
+    assert_eq!(peer["trace_rows"], 720, "{stdout}");
+    assert_eq!(peer["summary_units"]["fmep_bar_total"], "bar");
+    // What pyarrow reads today is what arrow-rs reads, and the committed fixture is what it read then (else
+    // the fixture is stale: the peer's JSON above replaces it, after review).
+    assert_matches_peer(&batch_facts(&out), &peer, "arrow-rs vs pyarrow today");
+    assert_matches_peer(&peer, &summary_readback_fixture(), "pyarrow today vs the fixture");
 }
