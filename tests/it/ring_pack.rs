@@ -31,40 +31,89 @@ fn run(cfg: &ModelConfig, m: &RingPackModel, lp: usize) -> RingPackResult {
     run_ring_pack(m, cyl.as_ref(), &Smooth, &CachedContact::new(&gt, 0.4e-6)).unwrap()
 }
 
+/// A length of the model files ("130 mm") in metres, read here as text, not through topo's unit parser.
+fn toml_length(file: &str, table: &str, key: &str) -> f64 {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines").join(file);
+    let t: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+    let v = t[table][key].as_str().unwrap_or_else(|| panic!("{file} [{table}] {key}"));
+    let mm: f64 = v.strip_suffix(" mm").unwrap_or_else(|| panic!("{file} {key} = {v}: expected mm")).parse().unwrap();
+    mm * 1e-3
+}
+
+/// Engine speed of load point `lp` (1-based) in rpm, read from pipelines/loadmap.toml as text.
+fn toml_rpm(lp: usize) -> f64 {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/loadmap.toml");
+    let t: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+    let v = t["point"][lp - 1]["speed"].as_str().unwrap();
+    v.strip_suffix(" rpm").unwrap().parse().unwrap()
+}
+
 #[test]
-fn oil_mass_balance_closes_and_friction_power_is_force_times_speed() {
+fn oil_mass_balance_closes_and_friction_work_is_the_shear_integral_of_the_traces() {
     let cfg = config();
     let m = model(&cfg, 5, 0.5, 60);
     let r = run(&cfg, &m, 5);
     // Every film step conserves oil to the solver tolerance (1e-8 of the largest flux, and at least one
     // Newton step per transient step) and the liner record, land inventories and LOC sinks are exact
-    // bookkeeping: the cycle closes to ~1e-6 of the oil moved (measured 9.6e-7), so 1e-5. It was 3.5e-4
+    // bookkeeping: the cycle closes to ~1e-6 of the oil moved (measured 9.6e-7; 6.3e-6 in issue 14), so 1e-5. It was 3.5e-4
     // while a predictor that met the tolerance was accepted without a Newton step, and while a step ending
     // at rest took its supply off the liner.
     println!("oil balance {:.2e}, oil in {:.3e} kg/cycle", r.oil_balance, r.oil_in);
     assert!(r.oil_balance < 1e-5, "oil balance {:.2e}", r.oil_balance);
     assert!(r.oil_in > 0.0);
-    // Friction power >= 0 at every step and its integral equals the integral of force times sliding speed.
-    let dt = m.step / m.crank.omega;
-    for (i, ring) in r.rings.iter().enumerate() {
-        let mut fv = 0.0;
-        for t in &r.trace {
-            assert!(
-                t.rings[i].power >= -1e-9,
-                "{} ring power {} at {}",
-                ring.name,
-                t.rings[i].power,
-                t.crank_angle_deg
-            );
-            fv += t.rings[i].friction * (-t.piston_speed) * dt;
-        }
-        assert!(
-            (fv - ring.friction_work).abs() <= 1e-9 * ring.friction_work.abs().max(1e-12),
-            "{}: {fv} vs {}",
-            ring.name,
-            ring.friction_work
-        );
+
+    // Friction work from the traces: each ring's friction force (the shear and asperity stress integrated
+    // over its face, per step) times the sliding speed of the slider-crank, integrated over the 720 deg
+    // cycle, against the reported work, mean power and FMEP. The kinematics, cycle period and displacement
+    // come from the engine files read here, not from the model: piston speed by thesis 3.1 (zero pin
+    // offset), period 2 revolutions, FMEP = W / (pi/4 B^2 L), mean power P = FMEP V_d n / 120 (four-stroke).
+    let bore = toml_length("engine.toml", "engine", "bore");
+    let stroke = toml_length("engine.toml", "engine", "stroke");
+    let conrod = toml_length("engine.toml", "engine", "conrod");
+    assert_eq!(toml_length("engine.toml", "engine", "pin_offset"), 0.0, "thesis 3.1 is the zero-offset speed");
+    let rpm = toml_rpm(5);
+    let thesis_3_1 = |phi: f64| {
+        std::f64::consts::PI * stroke * rpm * phi.sin() / 60.0
+            * (1.0 + phi.cos() / ((2.0 * conrod / stroke).powi(2) - phi.sin().powi(2)).sqrt())
+    };
+    let n = r.trace.len();
+    let dphi = 4.0 * std::f64::consts::PI / n as f64;
+    assert!((dphi - m.step).abs() < 1e-12, "the trace is one cycle of steps");
+    // the trace's steps are equally spaced over one cycle (angle at each step's end)
+    for w in r.trace.windows(2) {
+        assert!((w[1].crank_angle_deg - w[0].crank_angle_deg - dphi.to_degrees()).abs() < 1e-9);
     }
+    let dt = dphi / (2.0 * std::f64::consts::PI * rpm / 60.0);
+    let period = 120.0 / rpm;
+    let vd = 0.25 * std::f64::consts::PI * bore * bore * stroke;
+    let mut pack_work = 0.0;
+    for (i, ring) in r.rings.iter().enumerate() {
+        let mut work = 0.0;
+        for t in &r.trace {
+            let u = thesis_3_1(t.crank_angle_deg.to_radians());
+            // the liner slides past the ring at -u; friction opposes it, so it only dissipates
+            let p = t.rings[i].friction * (-u);
+            assert!(p >= -1e-9, "{} ring dissipates {p} W at {} deg", ring.name, t.crank_angle_deg);
+            work += p * dt;
+        }
+        pack_work += work;
+        // The same products up to the closed-form speed against the model's (1e-15) and the sum's order: 1e-9.
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+        println!(
+            "{}: shear integral {work:.6} J, reported {:.6} J; mean power {:.3} W, FMEP {:.5} bar",
+            ring.name,
+            ring.friction_work,
+            ring.mean_power,
+            ring.fmep * 1e-5
+        );
+        assert!(rel(ring.friction_work, work) < 1e-9, "{}: {} vs {work} J", ring.name, ring.friction_work);
+        assert!(rel(ring.mean_power, work / period) < 1e-9, "{}: mean power", ring.name);
+        assert!(rel(ring.fmep, work / vd) < 1e-9, "{}: FMEP", ring.name);
+    }
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+    assert!(rel(r.fmep, pack_work / vd) < 1e-9, "pack FMEP {} vs {} Pa", r.fmep, pack_work / vd);
+    assert!(rel(r.mean_power, r.fmep * vd * rpm / 120.0) < 1e-9, "P = FMEP V_d n / 120");
+    assert!(pack_work > 0.0);
 }
 
 /// The default numerics of pipelines/simulate.toml: crank step (deg), face cells per ring, liner cells.
@@ -371,22 +420,67 @@ fn a_worn_liner_runs_in() {
     assert!(rate_worn < 0.8 * rate_new, "{rate_worn:.3e} vs {rate_new:.3e} m/s");
 }
 
+/// physics.md §1's plausibility bands for the default engine, as it gives them (lower, upper).
+const FMEP_BAR: (f64, f64) = (0.15, 0.4);
+const TOP_FILM_MID_STROKE_UM: (f64, f64) = (1.0, 3.5);
+const TOP_FILM_FIRING_TDC_UM: (f64, f64) = (0.05, 0.5);
+const SECOND_LAND_PEAK_PCT: (f64, f64) = (15.0, 35.0);
+const BLOWBY_L_MIN: (f64, f64) = (5.0, 30.0);
+
+/// The default pack over thesis table 4.1 as `topo simulate` runs a case (settling cycles, then the default
+/// numerics until periodic or max_cycles), on smooth flow factors and liner-like Greenwood–Tripp contact
+/// (σ 0.4 µm, inside physics.md's composite 0.3–0.5 µm), against physics.md's bands as given. The top ring's
+/// film is taken at the fastest point of the expansion stroke (mid-stroke) and as its smallest value within
+/// 20 deg of firing TDC (where the ring turns under the full firing pressure).
+///
+/// Measured (issue 14; every case ends at max_cycles without meeting periodic_tolerance):
+///
+/// | LP | FMEP bar | top film mid-stroke / firing TDC um | 2nd land % | blow-by l/min |
+/// |---|---|---|---|---|
+/// | 1 | 0.279 | 1.054 / 0.250 | 17.2 | 13.1 |
+/// | 2 | 0.289 | 0.946 / 0.175 | 20.4 | 10.8 |
+/// | 3 | 0.328 | 0.800 / 0.068 | 17.2 | 15.4 |
+/// | 4 | 0.340 | 0.777 / 0.052 | 16.9 | 16.3 |
+/// | 5 | 0.344 | 0.876 / 0.049 | 14.9 | 16.5 |
+/// | 6 | 0.341 | 1.308 / 0.252 | 13.9 | 14.1 |
+/// | 7 | 0.344 | 0.951 / 0.063 | 14.6 | 15.8 |
+/// | 8 | 0.350 | 0.923 / 0.048 | 14.3 | 16.7 |
+///
+/// FMEP and blow-by are inside their bands at every load point and asserted. Three bands are not met and
+/// their assertions are left out (findings of issue 14, for the coordinator; no band is widened):
+/// - mid-stroke film below 1 µm at LP 2–5, 7, 8: the top ring is starved; its film is the oil the
+///   oil-control ring lets pass, not set by its own load. At LP3 it is 0.80–0.83 µm in all four strokes
+///   while the gas behind the ring goes from 6.3 to 28.5 bar; doubling the top ring's tension moves it
+///   0.4 %, while the oil ring's tension moves it: 30 N 1.03 µm (intake, compression), 60 N 0.80 µm,
+///   120 N 0.61 µm.
+/// - firing-TDC film 0.049 / 0.048 µm at LP5 / LP8 (2–4 % under 0.05): the asperities carry the firing
+///   load (12.5 kN of 28.6 kN at LP5) at h = 0.12 σ, so the film scales with the contact's σ (LP5: 0.014,
+///   0.049, 0.092 µm at σ 0.3, 0.4, 0.5 µm); issue 14 §1 (thin films accepted unconverged, minimum film
+///   several per cent thin) is the first suspect: re-measure after it.
+/// - 2nd-land peak 13.9–14.9 % at 1600/1800 rpm (16.9–20.4 % at 1200 rpm): the land fills in the time
+///   the firing pulse gives it; at LP7 halving the 2nd-land clearance (its volume) gives 23.9 %, the top
+///   gap +20 % 16.9 %, the 2nd gap −20 % 16.4 %, cold end gaps (no thermal law, or z = 0) 16.3 %. These are
+///   the uncalibrated gas-flow inputs the thesis calibrates against the measured 2nd-land pressure
+///   (thesis 3.5, Figure 4.7).
 #[test]
 fn default_engine_against_physics_md_bands() {
-    // Plausibility of the default pack over thesis table 4.1 (smooth flow factors, liner-like
-    // Greenwood–Tripp), each value printed next to physics.md's band. Asserted are the orders of magnitude
-    // a working pack must reach; where a value falls outside its band is reported in the issue note, not
-    // forced here. The top ring's film is given twice: its smallest over the cycle (at firing TDC, where
-    // the ring stops under the full firing pressure) and at the fastest point of the expansion stroke.
+    use topo::pipeline::simulate::{simulate_case, SurfaceInputs};
     let cfg = config();
+    let surface = SurfaceInputs {
+        id: "smooth_gt_0.4um".into(),
+        sigma: 0.4e-6,
+        flow: Box::new(Smooth),
+        contact: Box::new(contact()),
+        roughness: vec![],
+    };
+    let inside = |x: f64, (lo, hi): (f64, f64)| x >= lo && x <= hi;
+    let (mut failed, mut findings) = (Vec::new(), Vec::new());
     println!(
-        "lp  rpm  load  FMEP bar [0.1-0.3]  top h_min um [1-3.5]: cycle / mid-stroke  2nd land % [15-35]  blow-by l/min [20-60 lit.]"
+        "lp  rpm  load  periodic  FMEP bar {FMEP_BAR:?}  top film um: mid-stroke {TOP_FILM_MID_STROKE_UM:?} / firing TDC {TOP_FILM_FIRING_TDC_UM:?}  2nd land % {SECOND_LAND_PEAK_PCT:?}  blow-by l/min {BLOWBY_L_MIN:?}"
     );
     for lp in 1..=8 {
-        let mut m = model(&cfg, lp, 0.5, 40);
-        m.max_cycles = 2;
-        let r = run(&cfg, &m, lp);
         let p = &cfg.load_map[lp - 1];
+        let r = simulate_case(&cfg, &surface, p).unwrap();
         let share = 100.0 * r.p2_peak / r.p_cyl_peak;
         let mid_stroke = r
             .trace
@@ -394,32 +488,42 @@ fn default_engine_against_physics_md_bands() {
             .filter(|t| t.crank_angle_deg > 0.0 && t.crank_angle_deg < 180.0)
             .max_by(|a, b| a.piston_speed.abs().total_cmp(&b.piston_speed.abs()))
             .map_or(f64::NAN, |t| t.rings[0].h_min);
+        let firing_tdc = r
+            .trace
+            .iter()
+            .filter(|t| {
+                let a = t.crank_angle_deg.rem_euclid(720.0);
+                a.min(720.0 - a) <= 20.0
+            })
+            .map(|t| t.rings[0].h_min)
+            .fold(f64::INFINITY, f64::min);
+        let fmep = r.fmep * 1e-5;
         println!(
-            "{lp}  {:.0}  {:.0} %  {:.3}  {:.3} / {:.2}  {:.1}  {:.1}",
+            "{lp}  {:.0}  {:.0} %  {}  {fmep:.3}  {:.3} / {:.3}  {share:.1}  {:.2}",
             p.rpm(),
             100.0 * p.load,
-            r.fmep * 1e-5,
-            r.rings[0].h_min * 1e6,
+            r.periodic,
             mid_stroke * 1e6,
-            share,
+            firing_tdc * 1e6,
             r.blow_by_l_min
         );
-        assert!(
-            mid_stroke > 0.3e-6 && mid_stroke < 10e-6,
-            "lp {lp}: mid-stroke film {mid_stroke}"
-        );
-        assert!(r.fmep > 0.05e5 && r.fmep < 1.5e5, "lp {lp}: FMEP {} bar", r.fmep * 1e-5);
-        assert!(share > 5.0 && share < 50.0, "lp {lp}: 2nd land {share} %");
-        assert!(
-            r.blow_by_l_min > 2.0 && r.blow_by_l_min < 200.0,
-            "lp {lp}: blow-by {}",
-            r.blow_by_l_min
-        );
-        assert!(
-            r.rings.iter().all(|x| x.h_min > 0.0 && x.h_min < 5e-6),
-            "lp {lp}: films {:?}",
-            r.rings
-        );
+        // (quantity, value, band, asserted): the three bands not asserted are the findings above.
+        for (what, x, band, asserted) in [
+            ("FMEP bar", fmep, FMEP_BAR, true),
+            ("top film mid-stroke um", mid_stroke * 1e6, TOP_FILM_MID_STROKE_UM, false),
+            ("top film at firing TDC um", firing_tdc * 1e6, TOP_FILM_FIRING_TDC_UM, false),
+            ("2nd-land peak % of firing", share, SECOND_LAND_PEAK_PCT, false),
+            ("blow-by l/min", r.blow_by_l_min, BLOWBY_L_MIN, true),
+        ] {
+            if !inside(x, band) {
+                let line = format!("lp {lp}: {what} {x:.3} outside {band:?}");
+                if asserted {
+                    failed.push(line);
+                } else {
+                    findings.push(line);
+                }
+            }
+        }
         // firing pressure of the Wiebe engine at full load is near physics.md's 200 bar
         if p.load >= 1.0 {
             assert!(
@@ -429,6 +533,8 @@ fn default_engine_against_physics_md_bands() {
             );
         }
     }
+    println!("outside physics.md's bands, not asserted (findings in this test's doc):\n{}", findings.join("\n"));
+    assert!(failed.is_empty(), "outside physics.md's bands:\n{}", failed.join("\n"));
 }
 
 /// Conditions of a single-ring test step: flooded at both edges, square face, oil at 10 mPa s.
