@@ -110,11 +110,7 @@ struct Used<'a> {
 impl Ctx<'_> {
     /// Rows left out of every fit of the group because not periodic.
     fn excluded(&self) -> usize {
-        self.group.not_periodic.len() - self.not_periodic_fitted()
-    }
-
-    fn not_periodic_fitted(&self) -> usize {
-        self.group.rows.iter().filter(|r| self.group.not_periodic.contains(r)).count()
+        self.group.excluded().len()
     }
 
     fn base(&self, set: &str, used: &Used) -> TrendRow {
@@ -164,11 +160,13 @@ impl Ctx<'_> {
     }
 
     fn error(&self, set: &str, used: &Used, message: String) -> TrendRow {
-        let message = if self.group.rows.is_empty() && !self.group.not_periodic.is_empty() {
+        let excluded = self.excluded();
+        let message = if self.group.rows.is_empty() && excluded > 0 {
             format!(
-                "all {} rows of the group are not periodic and left out (`topo analyse --include-non-periodic` fits them): {message}",
-                self.group.not_periodic.len()
+                "all {excluded} rows of the group are not periodic and left out (`topo analyse --include-non-periodic` fits them): {message}"
             )
+        } else if excluded > 0 {
+            format!("{message}; {excluded} rows not periodic left out (`topo analyse --include-non-periodic` fits them)")
         } else {
             message
         };
