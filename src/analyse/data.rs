@@ -66,7 +66,13 @@ pub const CONDITION_COLUMNS: [&str; 3] = ["speed_rpm", "load_pct", "p_cyl_peak_b
 
 /// Bookkeeping columns of the summary (how the case ran: cycles, settling cycles, the periodicity flag, the
 /// oil-mass balance check, Newton iterations): never fitted. `periodic` selects the rows the fits use.
-pub const BOOKKEEPING_COLUMNS: [&str; 5] = ["cycles", "cycles_before", "periodic", "oil_balance", "mean_newton_iterations"];
+pub const BOOKKEEPING_COLUMNS: [&str; 5] = [
+    "cycles",
+    "cycles_before",
+    "periodic",
+    "oil_balance",
+    "mean_newton_iterations",
+];
 
 /// The summary column that says whether a case reached its periodic state (1) or stopped at `max_cycles` (0).
 pub const PERIODIC: &str = "periodic";
@@ -180,7 +186,11 @@ impl Group {
 
     /// Rows of the group left out of the fits because their case did not end periodic.
     pub fn excluded(&self) -> Vec<usize> {
-        self.not_periodic.iter().copied().filter(|r| !self.rows.contains(r)).collect()
+        self.not_periodic
+            .iter()
+            .copied()
+            .filter(|r| !self.rows.contains(r))
+            .collect()
     }
 
     /// Every row of the group, fitted or not, ascending.
@@ -542,11 +552,24 @@ mod tests {
         for b in BOOKKEEPING_COLUMNS {
             assert!(!is_physical_output(b), "{b} is bookkeeping");
         }
-        for o in ["h_min_um_top", "fmep_bar_second", "max_lift_oil", "fmep_bar_total", "blowby_l_min"] {
+        for o in [
+            "h_min_um_top",
+            "fmep_bar_second",
+            "max_lift_oil",
+            "fmep_bar_total",
+            "blowby_l_min",
+        ] {
             assert!(is_physical_output(o), "{o}");
         }
         // A derived column (an extrapolated limit, a per-ring diagnostic) is not an output until listed.
-        for o in ["h_min_um_top_limit", "h_min_um_", "fmep_bar", "blowby_l_min_limit", "speed_rpm", "cycles_top"] {
+        for o in [
+            "h_min_um_top_limit",
+            "h_min_um_",
+            "fmep_bar",
+            "blowby_l_min_limit",
+            "speed_rpm",
+            "cycles_top",
+        ] {
             assert!(!is_physical_output(o), "{o}");
         }
     }

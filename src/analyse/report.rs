@@ -585,7 +585,11 @@ fn write_periodic_table(s: &mut String, summary: &Summary, lp_groups: &[&Group])
     for g in lp_groups {
         let total = g.all_rows().len();
         let bad = g.not_periodic.len();
-        let col = if summary.include_non_periodic { bad } else { g.excluded().len() };
+        let col = if summary.include_non_periodic {
+            bad
+        } else {
+            g.excluded().len()
+        };
         let _ = writeln!(s, "| {} | {total} | {bad} | {col} | {} |", g.label(), g.rows.len());
     }
     let _ = writeln!(s);

@@ -63,8 +63,12 @@ pub fn trends_batch(rows: &[TrendRow], source: &str, include_non_periodic: bool)
         s(&|r| &r.estimate_unit),
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n as u32))),
         Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_dropped as u32))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_excluded_not_periodic as u32))),
-        Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.n_not_periodic_in_fit as u32))),
+        Arc::new(UInt32Array::from_iter_values(
+            rows.iter().map(|r| r.n_excluded_not_periodic as u32),
+        )),
+        Arc::new(UInt32Array::from_iter_values(
+            rows.iter().map(|r| r.n_not_periodic_in_fit as u32),
+        )),
         f(&|r| r.estimate),
         f(&|r| r.std_error),
         f(&|r| r.t_value),

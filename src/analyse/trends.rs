@@ -116,9 +116,9 @@ impl Ctx<'_> {
     fn base(&self, set: &str, used: &Used) -> TrendRow {
         let (n, n_dropped) = (used.keep.len(), used.dropped);
         let excluded = self.excluded();
-        let in_fit = self.periodic.map_or(0, |per| {
-            used.keep.iter().filter(|&&i| !per[self.group.rows[i]]).count()
-        });
+        let in_fit = self
+            .periodic
+            .map_or(0, |per| used.keep.iter().filter(|&&i| !per[self.group.rows[i]]).count());
         let mut notes = Vec::new();
         if n_dropped > 0 {
             notes.push(format!("{n_dropped} rows with NaN left out"));
@@ -166,7 +166,9 @@ impl Ctx<'_> {
                 "all {excluded} rows of the group are not periodic and left out (`topo analyse --include-non-periodic` fits them): {message}"
             )
         } else if excluded > 0 {
-            format!("{message}; {excluded} rows not periodic left out (`topo analyse --include-non-periodic` fits them)")
+            format!(
+                "{message}; {excluded} rows not periodic left out (`topo analyse --include-non-periodic` fits them)"
+            )
         } else {
             message
         };

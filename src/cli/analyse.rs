@@ -46,7 +46,11 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     for w in &r.plot_warnings {
         eprintln!("plot not written: {w}");
     }
-    let not_periodic = r.summary.periodic.as_ref().map_or(0, |p| p.iter().filter(|x| !**x).count());
+    let not_periodic = r
+        .summary
+        .periodic
+        .as_ref()
+        .map_or(0, |p| p.iter().filter(|x| !**x).count());
     if not_periodic > 0 {
         eprintln!(
             "{not_periodic} of {} cases did not end periodic: {} (see report.md)",

@@ -492,7 +492,11 @@ fn trends_table_has_the_schema_and_values_polars_read() {
     let dir = tempfile::tempdir().unwrap();
     write_synthetic(dir.path());
     let r = analyse(dir.path()).unwrap();
-    assert_same_facts(&trends_facts(&r.trends_path), &trends_readback_fixture(), "trends.parquet vs polars");
+    assert_same_facts(
+        &trends_facts(&r.trends_path),
+        &trends_readback_fixture(),
+        "trends.parquet vs polars",
+    );
 }
 
 /// The interpreter named by `TOPO_PEER_PYTHON` (a Python with polars and pyarrow); a clear failure when the
@@ -578,9 +582,13 @@ fn write_periodic_variant(dir: &Path) -> RecordBatch {
         .to_vec();
     let idx = b.schema().index_of("periodic").unwrap();
     let mut cols = b.columns().to_vec();
-    cols[idx] = Arc::new(Float64Array::from_iter_values(
-        (0..b.num_rows()).map(|r| if not_periodic_in_variant(&ids[r], lp[r]) { 0.0 } else { 1.0 }),
-    ));
+    cols[idx] = Arc::new(Float64Array::from_iter_values((0..b.num_rows()).map(|r| {
+        if not_periodic_in_variant(&ids[r], lp[r]) {
+            0.0
+        } else {
+            1.0
+        }
+    })));
     let nb = RecordBatch::try_new(b.schema(), cols).unwrap();
     topo::tables::write_parquet_atomic(&dir.join("summary.parquet"), &nb).unwrap();
     nb
@@ -617,7 +625,14 @@ fn analyse_fits_physical_outputs_of_periodic_cases_only() {
     // wear, oil consumption per component, blow-by, 2nd-land pressure. Bookkeeping is read, never fitted.
     let mut want: Vec<String> = vec!["friction_power_W_total".into(), "fmep_bar_total".into()];
     for ring in ["top", "second", "oil"] {
-        for f in ["friction_power_W", "fmep_bar", "h_min_um", "asperity_share", "wear_rate_um_h", "max_lift"] {
+        for f in [
+            "friction_power_W",
+            "fmep_bar",
+            "h_min_um",
+            "asperity_share",
+            "wear_rate_um_h",
+            "max_lift",
+        ] {
             want.push(format!("{f}_{ring}"));
         }
     }
@@ -651,14 +666,25 @@ fn analyse_fits_physical_outputs_of_periodic_cases_only() {
     let x = topo::tables::column_f64(&b, "Spk_um", &path).unwrap();
     let y = topo::tables::column_f64(&b, "fmep_bar_total", &path).unwrap();
     let at3: Vec<usize> = (0..ids.len()).filter(|&i| lp[i] == 3).collect();
-    let periodic3: Vec<usize> = at3.iter().copied().filter(|&i| !not_periodic_in_variant(&ids[i], 3)).collect();
+    let periodic3: Vec<usize> = at3
+        .iter()
+        .copied()
+        .filter(|&i| !not_periodic_in_variant(&ids[i], 3))
+        .collect();
     assert_eq!((at3.len(), periodic3.len()), (15, 11));
     let (b_per, b_all) = (slope_by_sums(&x, &y, &periodic3), slope_by_sums(&x, &y, &at3));
     let t = row(&r.trends.rows, "fmep_bar_total", "2d", Some(3), "Spk_um", "Spk_um");
     assert_eq!((t.n, t.n_excluded_not_periodic, t.n_not_periodic_in_fit), (11, 4, 0));
     // Sums and QR agree to rounding of O(n) terms: 1e-10 relative.
-    assert!(((t.estimate - b_per) / b_per).abs() < 1e-10, "{} vs {b_per}", t.estimate);
-    assert!(((b_all - b_per) / b_per).abs() > 1e-3, "the variant must move the slope: {b_all} vs {b_per}");
+    assert!(
+        ((t.estimate - b_per) / b_per).abs() < 1e-10,
+        "{} vs {b_per}",
+        t.estimate
+    );
+    assert!(
+        ((b_all - b_per) / b_per).abs() > 1e-3,
+        "the variant must move the slope: {b_all} vs {b_per}"
+    );
     assert!(t.message.contains("4 rows not periodic left out"), "{}", t.message);
     // Load point 8: every case not periodic, so no fit, and the error row says why and what to do.
     let at8: Vec<&TrendRow> = r.trends.rows.iter().filter(|t| t.load_point == Some(8)).collect();
@@ -712,7 +738,10 @@ fn analyse_fits_physical_outputs_of_periodic_cases_only() {
         assert!(md.contains(line), "report lacks `{line}`");
     }
     assert!(md.contains("**20 of 105 cases did not end periodic**"));
-    let liner7 = md.lines().find(|l| l.contains("| liner_07 |")).expect("liner_07 in the table");
+    let liner7 = md
+        .lines()
+        .find(|l| l.contains("| liner_07 |"))
+        .expect("liner_07 in the table");
     assert!(liner7.ends_with("| no (not fitted) |"), "{liner7}");
     assert!(md.contains("Not analysed") && md.contains("`mean_newton_iterations`"));
 
@@ -724,7 +753,11 @@ fn analyse_fits_physical_outputs_of_periodic_cases_only() {
     let tr = topo::analyse::compute_trends(&s);
     let t = row(&tr.rows, "fmep_bar_total", "2d", Some(3), "Spk_um", "Spk_um");
     assert_eq!((t.n, t.n_excluded_not_periodic, t.n_not_periodic_in_fit), (15, 0, 4));
-    assert!(((t.estimate - b_all) / b_all).abs() < 1e-10, "{} vs {b_all}", t.estimate);
+    assert!(
+        ((t.estimate - b_all) / b_all).abs() < 1e-10,
+        "{} vs {b_all}",
+        t.estimate
+    );
     let t = row(&tr.rows, "fmep_bar_total", "2d", Some(8), "Spk_um", "Spk_um");
     assert_eq!((t.status.as_str(), t.n, t.n_not_periodic_in_fit), ("ok", 15, 15));
     let md = topo::analyse::report::render_report(&s, &tr, &[], dir.path());

@@ -35,8 +35,14 @@ fn run(cfg: &ModelConfig, m: &RingPackModel, lp: usize) -> RingPackResult {
 fn toml_length(file: &str, table: &str, key: &str) -> f64 {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines").join(file);
     let t: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
-    let v = t[table][key].as_str().unwrap_or_else(|| panic!("{file} [{table}] {key}"));
-    let mm: f64 = v.strip_suffix(" mm").unwrap_or_else(|| panic!("{file} {key} = {v}: expected mm")).parse().unwrap();
+    let v = t[table][key]
+        .as_str()
+        .unwrap_or_else(|| panic!("{file} [{table}] {key}"));
+    let mm: f64 = v
+        .strip_suffix(" mm")
+        .unwrap_or_else(|| panic!("{file} {key} = {v}: expected mm"))
+        .parse()
+        .unwrap();
     mm * 1e-3
 }
 
@@ -70,7 +76,11 @@ fn oil_mass_balance_closes_and_friction_work_is_the_shear_integral_of_the_traces
     let bore = toml_length("engine.toml", "engine", "bore");
     let stroke = toml_length("engine.toml", "engine", "stroke");
     let conrod = toml_length("engine.toml", "engine", "conrod");
-    assert_eq!(toml_length("engine.toml", "engine", "pin_offset"), 0.0, "thesis 3.1 is the zero-offset speed");
+    assert_eq!(
+        toml_length("engine.toml", "engine", "pin_offset"),
+        0.0,
+        "thesis 3.1 is the zero-offset speed"
+    );
     let rpm = toml_rpm(5);
     let thesis_3_1 = |phi: f64| {
         std::f64::consts::PI * stroke * rpm * phi.sin() / 60.0
@@ -93,7 +103,12 @@ fn oil_mass_balance_closes_and_friction_work_is_the_shear_integral_of_the_traces
             let u = thesis_3_1(t.crank_angle_deg.to_radians());
             // the liner slides past the ring at -u; friction opposes it, so it only dissipates
             let p = t.rings[i].friction * (-u);
-            assert!(p >= -1e-9, "{} ring dissipates {p} W at {} deg", ring.name, t.crank_angle_deg);
+            assert!(
+                p >= -1e-9,
+                "{} ring dissipates {p} W at {} deg",
+                ring.name,
+                t.crank_angle_deg
+            );
             work += p * dt;
         }
         pack_work += work;
@@ -106,13 +121,26 @@ fn oil_mass_balance_closes_and_friction_work_is_the_shear_integral_of_the_traces
             ring.mean_power,
             ring.fmep * 1e-5
         );
-        assert!(rel(ring.friction_work, work) < 1e-9, "{}: {} vs {work} J", ring.name, ring.friction_work);
+        assert!(
+            rel(ring.friction_work, work) < 1e-9,
+            "{}: {} vs {work} J",
+            ring.name,
+            ring.friction_work
+        );
         assert!(rel(ring.mean_power, work / period) < 1e-9, "{}: mean power", ring.name);
         assert!(rel(ring.fmep, work / vd) < 1e-9, "{}: FMEP", ring.name);
     }
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
-    assert!(rel(r.fmep, pack_work / vd) < 1e-9, "pack FMEP {} vs {} Pa", r.fmep, pack_work / vd);
-    assert!(rel(r.mean_power, r.fmep * vd * rpm / 120.0) < 1e-9, "P = FMEP V_d n / 120");
+    assert!(
+        rel(r.fmep, pack_work / vd) < 1e-9,
+        "pack FMEP {} vs {} Pa",
+        r.fmep,
+        pack_work / vd
+    );
+    assert!(
+        rel(r.mean_power, r.fmep * vd * rpm / 120.0) < 1e-9,
+        "P = FMEP V_d n / 120"
+    );
     assert!(pack_work > 0.0);
 }
 
@@ -510,8 +538,18 @@ fn default_engine_against_physics_md_bands() {
         // (quantity, value, band, asserted): the three bands not asserted are the findings above.
         for (what, x, band, asserted) in [
             ("FMEP bar", fmep, FMEP_BAR, true),
-            ("top film mid-stroke um", mid_stroke * 1e6, TOP_FILM_MID_STROKE_UM, false),
-            ("top film at firing TDC um", firing_tdc * 1e6, TOP_FILM_FIRING_TDC_UM, false),
+            (
+                "top film mid-stroke um",
+                mid_stroke * 1e6,
+                TOP_FILM_MID_STROKE_UM,
+                false,
+            ),
+            (
+                "top film at firing TDC um",
+                firing_tdc * 1e6,
+                TOP_FILM_FIRING_TDC_UM,
+                false,
+            ),
             ("2nd-land peak % of firing", share, SECOND_LAND_PEAK_PCT, false),
             ("blow-by l/min", r.blow_by_l_min, BLOWBY_L_MIN, true),
         ] {
@@ -533,7 +571,10 @@ fn default_engine_against_physics_md_bands() {
             );
         }
     }
-    println!("outside physics.md's bands, not asserted (findings in this test's doc):\n{}", findings.join("\n"));
+    println!(
+        "outside physics.md's bands, not asserted (findings in this test's doc):\n{}",
+        findings.join("\n")
+    );
     assert!(failed.is_empty(), "outside physics.md's bands:\n{}", failed.join("\n"));
 }
 

@@ -143,7 +143,11 @@ fn batch_facts(out: &std::path::Path) -> serde_json::Value {
         .schema()
         .fields()
         .iter()
-        .filter_map(|f| f.metadata().get("topo:unit").map(|u| (f.name().clone(), u.clone().into())))
+        .filter_map(|f| {
+            f.metadata()
+                .get("topo:unit")
+                .map(|u| (f.name().clone(), u.clone().into()))
+        })
         .collect();
     let lp = t
         .column_by_name("load_point")
@@ -156,7 +160,9 @@ fn batch_facts(out: &std::path::Path) -> serde_json::Value {
     for part in std::fs::read_dir(out.join("traces")).unwrap() {
         let part = part.unwrap().path();
         let name = part.file_name().unwrap().to_string_lossy().to_string();
-        let value = name.strip_prefix("surface=").unwrap_or_else(|| panic!("{name}: not a hive partition"));
+        let value = name
+            .strip_prefix("surface=")
+            .unwrap_or_else(|| panic!("{name}: not a hive partition"));
         partitions.push(Value::from(value));
         for f in std::fs::read_dir(&part).unwrap() {
             let b = topo::tables::read_parquet(&f.unwrap().path()).unwrap();
@@ -184,7 +190,13 @@ fn batch_facts(out: &std::path::Path) -> serde_json::Value {
 /// The fresh files against what the peer read: every column the peer read is there with its type and unit
 /// (columns added since are allowed: the peer read every type they use), the same keys and row counts.
 fn assert_matches_peer(got: &serde_json::Value, peer: &serde_json::Value, what: &str) {
-    for k in ["summary_rows", "surface_id", "load_point", "trace_rows", "trace_partition_values"] {
+    for k in [
+        "summary_rows",
+        "surface_id",
+        "load_point",
+        "trace_rows",
+        "trace_partition_values",
+    ] {
         assert_eq!(got[k], peer[k], "{what}: {k}");
     }
     for k in ["summary_types", "summary_units", "trace_types"] {
@@ -195,7 +207,10 @@ fn assert_matches_peer(got: &serde_json::Value, peer: &serde_json::Value, what: 
         if k.ends_with("types") {
             let known: Vec<&serde_json::Value> = p.values().collect();
             for (name, v) in g {
-                assert!(known.contains(&v), "{what}: {k}: column {name} of type {v}, a type the peer never read");
+                assert!(
+                    known.contains(&v),
+                    "{what}: {k}: column {name} of type {v}, a type the peer never read"
+                );
             }
         }
     }
