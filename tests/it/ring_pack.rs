@@ -482,9 +482,9 @@ const BLOWBY_L_MIN: (f64, f64) = (5.0, 30.0);
 ///   0.4 %, while the oil ring's tension moves it: 30 N 1.03 µm (intake, compression), 60 N 0.80 µm,
 ///   120 N 0.61 µm.
 /// - firing-TDC film 0.049 / 0.048 µm at LP5 / LP8 (2–4 % under 0.05): the asperities carry the firing
-///   load (12.5 kN of 28.6 kN at LP5) at h = 0.12 σ, so the film scales with the contact's σ (LP5: 0.014,
-///   0.049, 0.092 µm at σ 0.3, 0.4, 0.5 µm); issue 14 §1 (thin films accepted unconverged, minimum film
-///   several per cent thin) is the first suspect: re-measure after it.
+///   load (12.5 kN of 28.6 kN at LP5) at h = 0.12 σ, so the film is set by this test's contact input and
+///   scales with its σ (LP5: 0.014, 0.049, 0.092 µm at σ 0.3, 0.4, 0.5 µm). Not the film solver's
+///   tolerance (issue 14 §1): 0.04857 µm at LP5 with tol 1e-8, 1e-11 and 1e-13 alike.
 /// - 2nd-land peak 13.9–14.9 % at 1600/1800 rpm (16.9–20.4 % at 1200 rpm): the land fills in the time
 ///   the firing pulse gives it; at LP7 halving the 2nd-land clearance (its volume) gives 23.9 %, the top
 ///   gap +20 % 16.9 %, the 2nd gap −20 % 16.4 %, cold end gaps (no thermal law, or z = 0) 16.3 %. These are
