@@ -617,10 +617,14 @@ fn one_pass_sums(z: &[f64], complete: bool) -> Option<CentralSums> {
 /// mean, [`PowerSums::central`]). Σ|z - mean| is about the first-pass mean, which differs from the returned
 /// one by rounding only.
 fn two_pass_sums(z: &[f64], complete: bool) -> CentralSums {
+    // Partial sums of fixed CHUNKs added in chunk order (not rayon's reduce, whose tree follows the work
+    // stealing): the same bits at any thread count.
     let (sum, n) = z
         .par_chunks(CHUNK)
         .map(|c| if complete { (lane_sum(c), c.len()) } else { sum_count(c) })
-        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     let mean = if n > 0 { sum / n as f64 } else { 0.0 };
     let p = z
         .par_chunks(CHUNK)
@@ -631,7 +635,9 @@ fn two_pass_sums(z: &[f64], complete: bool) -> CentralSums {
                 chunk_one_pass_fast::<true, false>(c, mean, 0.0, &mut Vec::new())
             }
         })
-        .reduce(|| PowerSums::EMPTY, PowerSums::add);
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold(PowerSums::EMPTY, PowerSums::add);
     p.central(mean)
 }
 
@@ -684,22 +690,27 @@ pub fn hybrid_parameters(map: &HeightMap) -> Result<HybridParams, SurfaceError> 
     let (dx, dy) = (map.dx(), map.dy());
     let complete = map.is_complete();
     // One fused pass: row i contributes its x differences and the y differences and cells to row i + 1.
-    let acc = (0..ny)
+    // Fixed blocks of HYBRID_ROWS rows, each summed row by row, the blocks added in order: the same bits at
+    // any thread count.
+    let acc = (0..ny.div_ceil(HYBRID_ROWS))
         .into_par_iter()
-        .with_min_len(16)
         .map_init(
             || vec![0.0f64; nx],
-            |buf, i| {
-                let a = &z[i * nx..(i + 1) * nx];
-                let c = (i + 1 < ny).then(|| &z[(i + 1) * nx..(i + 2) * nx]);
-                if complete {
-                    hybrid_row_complete(a, c, dx, dy, buf)
-                } else {
-                    hybrid_row_masked(a, c, dx, dy)
-                }
+            |buf, blk| {
+                (blk * HYBRID_ROWS..((blk + 1) * HYBRID_ROWS).min(ny)).fold(HybridAcc::default(), |acc, i| {
+                    let a = &z[i * nx..(i + 1) * nx];
+                    let c = (i + 1 < ny).then(|| &z[(i + 1) * nx..(i + 2) * nx]);
+                    acc.add(if complete {
+                        hybrid_row_complete(a, c, dx, dy, buf)
+                    } else {
+                        hybrid_row_masked(a, c, dx, dy)
+                    })
+                })
             },
         )
-        .reduce(HybridAcc::default, HybridAcc::add);
+        .collect::<Vec<_>>()
+        .into_iter()
+        .fold(HybridAcc::default(), HybridAcc::add);
     if acc.nxp + acc.nyp == 0 {
         return Err(SurfaceError::TooFewPoints {
             what: "Sdq",
@@ -719,6 +730,9 @@ pub fn hybrid_parameters(map: &HeightMap) -> Result<HybridParams, SurfaceError> 
         sdr,
     })
 }
+
+/// Rows per work item of [`hybrid_parameters`] (a fixed block: its partial sums are added in block order).
+const HYBRID_ROWS: usize = 16;
 
 /// Partial sums of [`hybrid_parameters`]: Σ(Δz/dx)², pairs, Σ(Δz/dy)², pairs, Σ cell area excess, cells.
 #[derive(Default, Clone, Copy)]
@@ -1151,16 +1165,35 @@ fn correlation_rows(
     out
 }
 
+/// Bins of the angular amplitude spectrum of [`texture_direction`]: 0.5° over [0, 180).
+const DIRECTION_BINS: usize = 360;
+
 /// Texture direction (degrees, lay direction) from a half spectrum, see [`spatial_parameters`].
 fn texture_direction(spec: &[Complex64], my: usize, mx: usize, dx: f64, dy: f64) -> f64 {
-    const NB: usize = 360; // 0.5° bins over [0, 180)
-    let nh = mx / 2 + 1;
-    let bins = spec
-        .par_chunks(my)
+    let bins = angular_spectrum(spec, my, mx, dx, dy);
+    let (imax, _) = bins
+        .iter()
         .enumerate()
-        .fold(
-            || [0.0f64; NB],
-            |mut bins, (k, col)| {
+        .fold((0, f64::NEG_INFINITY), |a, (i, &v)| if v > a.1 { (i, v) } else { a });
+    (imax as f64 * 0.5 + 90.0) % 180.0
+}
+
+/// Σ|F| of a half spectrum (layout of [`half_spectrum`]) in [`DIRECTION_BINS`] bins of wave-vector direction
+/// (ISO 25178-2 §4.2.3, angular amplitude density), the zero frequency left out.
+fn angular_spectrum(spec: &[Complex64], my: usize, mx: usize, dx: f64, dy: f64) -> [f64; DIRECTION_BINS] {
+    const NB: usize = DIRECTION_BINS;
+    // Columns kx in fixed blocks of COLS, each binned column by column, the blocks' bins added in block
+    // order: the same bits at any thread count (rayon's fold/reduce would follow the work stealing).
+    const COLS: usize = 16;
+    let nh = mx / 2 + 1;
+    debug_assert_eq!(spec.len(), nh * my);
+    let partial: Vec<[f64; NB]> = spec
+        .par_chunks(my * COLS)
+        .enumerate()
+        .map(|(blk, cols)| {
+            let mut bins = [0.0f64; NB];
+            for (q, col) in cols.chunks(my).enumerate() {
+                let k = blk * COLS + q;
                 let fx = k as f64 / (mx as f64 * dx);
                 for (ky, c) in col.iter().enumerate() {
                     if k == 0 && ky == 0 {
@@ -1177,24 +1210,17 @@ fn texture_direction(spec: &[Complex64], my: usize, mx: usize, dx: f64, dy: f64)
                     // |F| as sqrt(re² + im²) (no overflow at these magnitudes; hypot is several times slower)
                     bins[b] += (c.re * c.re + c.im * c.im).sqrt();
                 }
-                bins
-            },
-        )
-        .reduce(
-            || [0.0f64; NB],
-            |mut a, b| {
-                for (x, y) in a.iter_mut().zip(b.iter()) {
-                    *x += y;
-                }
-                a
-            },
-        );
-    debug_assert_eq!(spec.len(), nh * my);
-    let (imax, _) = bins
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |a, (i, &v)| if v > a.1 { (i, v) } else { a });
-    (imax as f64 * 0.5 + 90.0) % 180.0
+            }
+            bins
+        })
+        .collect();
+    let mut bins = [0.0f64; NB];
+    for p in &partial {
+        for (x, y) in bins.iter_mut().zip(p) {
+            *x += y;
+        }
+    }
+    bins
 }
 
 /// atan2 with absolute error below 2e-5 rad (far below the 0.5° = 8.7e-3 rad bins it feeds): octant reduction
@@ -1789,6 +1815,63 @@ mod tests {
         );
         let map = HeightMap::new(Array2::from_shape_vec((ny, nx), flat.clone()).unwrap(), 1e-6, 1e-6).unwrap();
         assert_heights_match("flat", &height_parameters(&map).unwrap(), reference_heights(&flat, 0.0));
+    }
+
+    /// `f` in a local rayon pool of `threads` threads.
+    fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("rayon pool")
+            .install(f)
+    }
+
+    fn central_bits(c: &CentralSums) -> [u64; 8] {
+        [c.n as u64, c.mean.to_bits(), c.abs.to_bits(), c.m2.to_bits(), c.m3.to_bits(), c.m4.to_bits(), c.lo.to_bits(), c.hi.to_bits()]
+    }
+
+    /// Thread-count independence (ARCHITECTURE.md): the two-pass sums over 7 chunks of a complete and of a
+    /// masked map have the same bits with 1 and with 4 threads.
+    #[test]
+    fn two_pass_sums_have_the_same_bits_at_1_and_4_threads() {
+        let (ny, nx) = (601, 703);
+        for (kind, complete) in [("gauss", true), ("masked", false)] {
+            let z = test_surface(kind, ny, nx);
+            assert!(z.len() > 6 * CHUNK, "several work items");
+            let one = on_threads(1, || two_pass_sums(&z, complete));
+            let four = on_threads(4, || two_pass_sums(&z, complete));
+            assert_eq!(central_bits(&one), central_bits(&four), "{kind}: {one:?} vs {four:?}");
+        }
+    }
+
+    /// The same for Sdq and Sdr (601 rows: many row blocks), complete and masked.
+    #[test]
+    fn hybrid_parameters_have_the_same_bits_at_1_and_4_threads() {
+        let (ny, nx) = (601, 703);
+        for kind in ["gauss", "masked"] {
+            let z = test_surface(kind, ny, nx);
+            let map = HeightMap::new(Array2::from_shape_vec((ny, nx), z).unwrap(), 1e-6, 1.3e-6).unwrap();
+            let one = on_threads(1, || hybrid_parameters(&map).unwrap());
+            let four = on_threads(4, || hybrid_parameters(&map).unwrap());
+            assert_eq!(
+                [one.sdq.to_bits(), one.sdr.to_bits()],
+                [four.sdq.to_bits(), four.sdr.to_bits()],
+                "{kind}: {one:?} vs {four:?}"
+            );
+        }
+    }
+
+    /// The same for the angular amplitude spectrum behind Std (352 spectrum columns).
+    #[test]
+    fn angular_spectrum_has_the_same_bits_at_1_and_4_threads() {
+        let (ny, nx) = (601, 703);
+        let f = test_surface("gauss", ny, nx);
+        let spec = half_spectrum(&f, ny, nx, ny, nx, &mut FftPlanner::new());
+        let bits = |b: [f64; DIRECTION_BINS]| b.map(f64::to_bits);
+        let one = on_threads(1, || angular_spectrum(&spec, ny, nx, 1e-6, 1e-6));
+        let four = on_threads(4, || angular_spectrum(&spec, ny, nx, 1e-6, 1e-6));
+        let differ = one.iter().zip(&four).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        assert!(bits(one) == bits(four), "{differ} of {DIRECTION_BINS} bins differ");
     }
 
     #[test]

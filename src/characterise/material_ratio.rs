@@ -75,10 +75,22 @@ impl PartialEq for MaterialRatioCurve<'_> {
 /// bin gathered: exact); above it the window interior is taken bin by bin (see the module doc).
 const EXACT_WINDOW_MAX: usize = 1 << 20;
 
-/// Points per parallel work item of the passes over the heights.
 /// Bins gathered either side of each estimated Smr level (see `sk_family`).
 const LEVEL_MARGIN: usize = 8;
+/// Points per parallel work item of the streaming passes over the heights (sum, max, min).
 const CHUNK: usize = 1 << 16;
+/// Smallest part and most parts of the histogram and gather passes (see [`pass_part_len`]).
+const PASS_PART_MIN: usize = 1 << 18;
+const PASS_PARTS_MAX: usize = 8;
+
+/// Points per part of the histogram and gather passes over `n` heights. Each part builds its own histogram
+/// (each 1/32 of the whole map's bytes, so parts are few and large), merged in part order; the partition depends on
+/// `n` alone, never on the thread count, so the bin sums have the same bits at any thread count. Up to
+/// PASS_PARTS_MAX parts of at least PASS_PART_MIN points: 4 at 1024², 8 at 2048².
+fn pass_part_len(n: usize) -> usize {
+    let parts = n.div_ceil(PASS_PART_MIN).clamp(1, PASS_PARTS_MAX);
+    n.div_ceil(parts).max(1)
+}
 
 /// Σv, max v, min v of finite values, in 4 independent lanes (the explicit AVX2 kernel when the CPU has it).
 fn sum_max_min(c: &[f64]) -> (f64, f64, f64) {
@@ -313,16 +325,20 @@ impl<'a> MaterialRatioCurve<'a> {
                 have: n,
             });
         }
-        let (total, top, bot) = z.par_chunks(CHUNK).map(sum_max_min).reduce(
-            || (0.0, f64::NEG_INFINITY, f64::INFINITY),
-            |a, b| (a.0 + b.0, a.1.max(b.1), a.2.min(b.2)),
-        );
+        // Fixed CHUNKs, their partial sums added in chunk order: the same bits at any thread count.
+        let (total, top, bot) = z
+            .par_chunks(CHUNK)
+            .map(sum_max_min)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold((0.0, f64::NEG_INFINITY, f64::INFINITY), |a, b| {
+                (a.0 + b.0, a.1.max(b.1), a.2.min(b.2))
+            });
         let mean = total / n as f64;
         let nb = (n / 64).clamp(16, 1 << 20);
         let scale = if top > bot { nb as f64 / (top - bot) } else { 0.0 };
-        // One histogram per thread over a contiguous part of the heights, then merged.
-        let parts = rayon::current_num_threads().max(1);
-        let part = n.div_ceil(parts);
+        // One histogram per part of the heights (a partition fixed by n alone), merged in part order.
+        let part = pass_part_len(n);
         let hists: Vec<Vec<[f64; 2]>> = z.par_chunks(part).map(|c| histogram(c, top, scale, nb, mean)).collect();
         let (mut cnt, mut sum) = (vec![0usize; nb + 1], vec![0.0f64; nb + 1]);
         for b in 0..nb {
@@ -391,8 +407,7 @@ impl<'a> MaterialRatioCurve<'a> {
             off.push(off[i] + self.cnt[b + 1] - self.cnt[b]);
         }
         let runs = wanted_runs(&missing, nb);
-        let parts = rayon::current_num_threads().max(1);
-        let part = self.z.len().div_ceil(parts);
+        let part = pass_part_len(self.z.len());
         let got: Vec<(Vec<f64>, Vec<usize>)> = self
             .z
             .par_chunks(part)
@@ -1247,6 +1262,41 @@ mod tests {
             assert!((normal_cdf(x) - p).abs() < 2e-7 * p.max(1e-3), "{p}");
         }
         assert!((inverse_normal_cdf(0.975) - 1.959963984540054).abs() < 1e-8);
+    }
+
+    /// Thread-count independence (ARCHITECTURE.md): the curve of 1.1 M skewed heights (several parts of
+    /// the histogram and gather passes, the exact-window limit exceeded) gives the same bits for the Sk
+    /// family, the probability family, the volumes, Sxp and a few levels with 1 and with 4 threads.
+    #[test]
+    fn curve_has_the_same_bits_at_1_and_4_threads() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13565);
+        let z: Vec<f64> = (0..1_100_000)
+            .map(|_| {
+                let u: f64 = StandardNormal.sample(&mut rng);
+                1e-6 * if u < -1.0 { -0.6 + 4.0 * (u + 1.0) } else { 0.6 * u }
+            })
+            .collect();
+        let all = |z: Vec<f64>| -> Vec<u64> {
+            let c = MaterialRatioCurve::from_heights(z).unwrap();
+            let (sk, pq, v) = (c.sk_family(), c.probability_family(), c.volumes());
+            [
+                sk.sk, sk.spk, sk.svk, sk.smr1, sk.smr2, sk.window_start, pq.spq, pq.svq, pq.smq, v.vmp, v.vmc,
+                v.vvc, v.vvv, c.sxp(0.025, 0.5), c.material_above(0.3e-6), c.void_below(-1e-6),
+                c.ratio_at(0.1e-6), c.height_at(0.37),
+            ]
+            .iter()
+            .map(|x| x.to_bits())
+            .collect()
+        };
+        let pool = |threads: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool")
+        };
+        let one = pool(1).install(|| all(z.clone()));
+        let four = pool(4).install(|| all(z.clone()));
+        let differ: Vec<usize> = (0..one.len()).filter(|&i| one[i] != four[i]).collect();
+        assert!(differ.is_empty(), "outputs {differ:?} (in the order of the list) differ");
     }
 
     /// Uniform heights on [-1, 1]: the curve is a straight line, so the 40 % window fit is the line itself:

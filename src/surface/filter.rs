@@ -302,6 +302,29 @@ fn final_pass(
     out
 }
 
+/// Values per block of [`ordered_sum`].
+const SUM_BLOCK: usize = 1 << 16;
+
+/// Σ z over fixed blocks of [`SUM_BLOCK`] values (each summed in 4 lanes), the block sums added in block
+/// order: the same bits at any thread count (rayon's `sum` splits where work is stolen).
+fn ordered_sum(z: &[f64]) -> f64 {
+    z.par_chunks(SUM_BLOCK)
+        .map(|c| {
+            let mut s = [0.0f64; 4];
+            let it = c.chunks_exact(4);
+            let rem = it.remainder();
+            for x in it {
+                for (a, v) in s.iter_mut().zip(x) {
+                    *a += v;
+                }
+            }
+            (s[0] + s[1]) + (s[2] + s[3]) + rem.iter().sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum()
+}
+
 /// Transpose block `src[r * stride + offset + j]` (`rows` x `cols`) into `dst[j * rows + r]`.
 fn transpose<T: Copy + Send + Sync + Default>(
     src: &[T],
@@ -429,7 +452,7 @@ fn plane_regression_complete(map: &HeightMap, ax: &Axis, ay: &Axis, highpass: bo
     let zstd = map.heights().as_standard_layout();
     let z = zstd.as_slice().expect("standard layout after as_standard_layout");
     // z - mean in the FFT lines: the rounding is then relative to the roughness, not to an offset.
-    let mean = z.par_iter().sum::<f64>() / z.len() as f64;
+    let mean = ordered_sum(z) / z.len() as f64;
     let profile = |a: &Axis, k: usize| -> Vec<f64> {
         let bl = a.buf_len();
         let mut spec = vec![C::new(0.0, 0.0); bl];
@@ -1111,6 +1134,34 @@ pub fn subtract(map: &HeightMap, reference: &HeightMap) -> HeightMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Thread-count independence (ARCHITECTURE.md): the complete-map FFT high-pass (the ingest L-filter of a
+    /// plain Gaussian) gives the same bits with 1 and with 4 threads on 601 × 703 points.
+    #[test]
+    fn highpass_has_the_same_bits_at_1_and_4_threads() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let (ny, nx) = (601, 703);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(16610);
+        // roughness on a 50 µm offset and a tilt: the filter's mean removal matters
+        let z = Array2::from_shape_fn((ny, nx), |(i, j)| {
+            let u: f64 = StandardNormal.sample(&mut rng);
+            5e-5 + 1e-9 * (i as f64 + 0.5 * j as f64) + 1e-6 * u
+        });
+        let map = HeightMap::new(z, 1e-6, 1e-6).unwrap();
+        let pool = |threads: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool")
+        };
+        let one = pool(1).install(|| gaussian_highpass(&map, 80e-6).unwrap());
+        let four = pool(4).install(|| gaussian_highpass(&map, 80e-6).unwrap());
+        let differ = one
+            .heights()
+            .iter()
+            .zip(four.heights())
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(differ, 0, "{differ} of {} heights differ", ny * nx);
+    }
 
     #[test]
     fn direct_and_fft_paths_agree() {
