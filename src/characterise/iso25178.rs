@@ -1827,7 +1827,16 @@ mod tests {
     }
 
     fn central_bits(c: &CentralSums) -> [u64; 8] {
-        [c.n as u64, c.mean.to_bits(), c.abs.to_bits(), c.m2.to_bits(), c.m3.to_bits(), c.m4.to_bits(), c.lo.to_bits(), c.hi.to_bits()]
+        [
+            c.n as u64,
+            c.mean.to_bits(),
+            c.abs.to_bits(),
+            c.m2.to_bits(),
+            c.m3.to_bits(),
+            c.m4.to_bits(),
+            c.lo.to_bits(),
+            c.hi.to_bits(),
+        ]
     }
 
     /// Thread-count independence (ARCHITECTURE.md): the two-pass sums over 7 chunks of a complete and of a
@@ -1870,7 +1879,11 @@ mod tests {
         let bits = |b: [f64; DIRECTION_BINS]| b.map(f64::to_bits);
         let one = on_threads(1, || angular_spectrum(&spec, ny, nx, 1e-6, 1e-6));
         let four = on_threads(4, || angular_spectrum(&spec, ny, nx, 1e-6, 1e-6));
-        let differ = one.iter().zip(&four).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+        let differ = one
+            .iter()
+            .zip(&four)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
         assert!(bits(one) == bits(four), "{differ} of {DIRECTION_BINS} bins differ");
     }
 

@@ -1282,21 +1282,42 @@ mod tests {
             let c = MaterialRatioCurve::from_heights(z).unwrap();
             let (sk, pq, v) = (c.sk_family(), c.probability_family(), c.volumes());
             [
-                sk.sk, sk.spk, sk.svk, sk.smr1, sk.smr2, sk.window_start, pq.spq, pq.svq, pq.smq, v.vmp, v.vmc,
-                v.vvc, v.vvv, c.sxp(0.025, 0.5), c.material_above(0.3e-6), c.void_below(-1e-6),
-                c.ratio_at(0.1e-6), c.height_at(0.37),
+                sk.sk,
+                sk.spk,
+                sk.svk,
+                sk.smr1,
+                sk.smr2,
+                sk.window_start,
+                pq.spq,
+                pq.svq,
+                pq.smq,
+                v.vmp,
+                v.vmc,
+                v.vvc,
+                v.vvv,
+                c.sxp(0.025, 0.5),
+                c.material_above(0.3e-6),
+                c.void_below(-1e-6),
+                c.ratio_at(0.1e-6),
+                c.height_at(0.37),
             ]
             .iter()
             .map(|x| x.to_bits())
             .collect()
         };
         let pool = |threads: usize| {
-            rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool")
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("rayon pool")
         };
         let one = pool(1).install(|| all(z.clone()));
         let four = pool(4).install(|| all(z.clone()));
         let differ: Vec<usize> = (0..one.len()).filter(|&i| one[i] != four[i]).collect();
-        assert!(differ.is_empty(), "outputs {differ:?} (in the order of the list) differ");
+        assert!(
+            differ.is_empty(),
+            "outputs {differ:?} (in the order of the list) differ"
+        );
     }
 
     /// Uniform heights on [-1, 1]: the curve is a straight line, so the 40 % window fit is the line itself:

@@ -1150,7 +1150,10 @@ mod tests {
         });
         let map = HeightMap::new(z, 1e-6, 1e-6).unwrap();
         let pool = |threads: usize| {
-            rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("rayon pool")
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("rayon pool")
         };
         let one = pool(1).install(|| gaussian_highpass(&map, 80e-6).unwrap());
         let four = pool(4).install(|| gaussian_highpass(&map, 80e-6).unwrap());

@@ -2,8 +2,8 @@
 //!
 //! * The library: the roughness row, form removal and the L-filters of a seeded liner computed in a local
 //!   rayon pool of 1 and of 4 threads have the same bits.
-//! * The binary: ingest + characterise + one simulate case run with `RAYON_NUM_THREADS=1` and `=2` on the
-//!   same scan, in two output folders, write the same Parquet files with the same values bit for bit
+//! * The binary: ingest + characterise + one simulate case run with `RAYON_NUM_THREADS=1`, `=2` and `=4` on
+//!   the same scan, in separate output folders, write the same Parquet files with the same values bit for bit
 //!   (floats compared through `to_bits`), the same schemas and metadata, and the same height maps.
 //!
 //! No result table may hold a run-dependent value (wall time, timestamp, host): [`RUN_DEPENDENT`] lists the
@@ -61,7 +61,11 @@ fn liner(n: usize) -> HeightMap {
     let cfg_path = dir.path().join("synth.toml");
     std::fs::write(&cfg_path, small_synth_config(n)).unwrap();
     let cfg = topo::synth::SynthConfig::from_toml_file(&cfg_path).unwrap();
-    let spec = cfg.surfaces.iter().find(|s| s.name == "liner_03").expect("liner_03 in synth.toml");
+    let spec = cfg
+        .surfaces
+        .iter()
+        .find(|s| s.name == "liner_03")
+        .expect("liner_03 in synth.toml");
     topo::synth::generate(&cfg.grid, &spec.params, spec.seed).unwrap()
 }
 
@@ -99,7 +103,10 @@ fn ingest_kernels_have_the_same_bits_at_1_and_4_threads() {
         .filter(|(a, b)| a.value.to_bits() != b.value.to_bits())
         .map(|(a, b)| format!("{}: {:e} vs {:e}", a.name, a.value, b.value))
         .collect();
-    assert!(differ.is_empty(), "roughness parameters differ between 1 and 4 threads: {differ:?}");
+    assert!(
+        differ.is_empty(),
+        "roughness parameters differ between 1 and 4 threads: {differ:?}"
+    );
 }
 
 /// Every `*.parquet` and `*.npy` under `root`, by path relative to it.
@@ -133,7 +140,13 @@ fn read_table(path: &Path) -> RecordBatch {
 /// number of float values compared.
 fn first_difference(a: &dyn Array, b: &dyn Array, floats: &mut usize) -> Option<String> {
     if a.data_type() != b.data_type() || a.len() != b.len() {
-        return Some(format!("{:?}[{}] vs {:?}[{}]", a.data_type(), a.len(), b.data_type(), b.len()));
+        return Some(format!(
+            "{:?}[{}] vs {:?}[{}]",
+            a.data_type(),
+            a.len(),
+            b.data_type(),
+            b.len()
+        ));
     }
     if a.nulls() != b.nulls() {
         return Some("null masks differ".into());
@@ -247,7 +260,10 @@ fn write_cheap_settings(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
         std::fs::copy(repo().join("pipelines").join(f), model.join(f)).unwrap();
     }
     let mut sim = String::new();
-    for line in std::fs::read_to_string(repo().join("pipelines/simulate.toml")).unwrap().lines() {
+    for line in std::fs::read_to_string(repo().join("pipelines/simulate.toml"))
+        .unwrap()
+        .lines()
+    {
         let key = line.split('=').next().unwrap_or("").trim();
         let value = match key {
             "crank_step" | "settle_crank_step" => Some("\"2.5 deg\""),
@@ -268,43 +284,14 @@ fn write_cheap_settings(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     (ingest, characterise, model)
 }
 
-/// ingest + characterise + simulate (one surface, one load point) with 1 and with 2 rayon threads write the
-/// same tables, bit for bit.
-#[test]
-fn pipeline_outputs_have_the_same_bits_at_1_and_2_threads() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path();
-    let (ingest, characterise, model) = write_cheap_settings(root);
-    // The scan: a 384 × 384 bundled liner (several work items of every parallel kernel), written by topo
-    // synth once; both runs read the same file.
-    let synth_cfg = root.join("synth.toml");
-    std::fs::write(&synth_cfg, small_synth_config(384)).unwrap();
-    let scans = root.join("scans");
-    topo(
-        2,
-        root,
-        &["synth", "--config", synth_cfg.to_str().unwrap(), "--out", scans.to_str().unwrap(), "--only", "liner_03"],
-    );
-    let scan = scans.join("liner_03.x3p");
-    let s = |p: &Path| p.to_str().unwrap().to_string();
-    for threads in [1usize, 2] {
-        let run = root.join(format!("threads{threads}"));
-        std::fs::create_dir(&run).unwrap();
-        let out = s(&run.join("out"));
-        topo(threads, &run, &["ingest", &s(&scan), "--config", &s(&ingest), "--out", &out, "--quiet"]);
-        topo(threads, &run, &["characterise", "--config", &s(&characterise), "--out", &out, "--quiet"]);
-        topo(
-            threads,
-            &run,
-            &["simulate", "--surface", "liner_03", "--load-point", "5", "--config", &s(&model), "--out", &out, "--quiet"],
-        );
-    }
-    let (a_root, b_root) = (root.join("threads1/out"), root.join("threads2/out"));
-    let (a, b) = (outputs(&a_root), outputs(&b_root));
+/// The differences between the outputs under `a_root` (1 thread) and `b_root` (`threads` threads): every
+/// `*.parquet` value bit for bit, schemas and metadata, `*.npy` bytes; and the number of floats compared.
+fn output_differences(a_root: &Path, b_root: &Path, threads: usize) -> (usize, Vec<String>) {
+    let (a, b) = (outputs(a_root), outputs(b_root));
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
         b.keys().collect::<Vec<_>>(),
-        "the same files with 1 and 2 threads"
+        "the same files with 1 and {threads} threads"
     );
     for want in [
         "surfaces.parquet",
@@ -335,7 +322,9 @@ fn pipeline_outputs_have_the_same_bits_at_1_and_2_threads() {
             let name = field.name();
             let lower = name.to_lowercase();
             assert!(
-                !["wall", "elapsed", "timestamp", "cpu_s", "hostname"].iter().any(|w| lower.contains(w)),
+                !["wall", "elapsed", "timestamp", "cpu_s", "hostname"]
+                    .iter()
+                    .any(|w| lower.contains(w)),
                 "{}: column {name} looks run-dependent; results must not store it",
                 rel.display()
             );
@@ -343,7 +332,10 @@ fn pipeline_outputs_have_the_same_bits_at_1_and_2_threads() {
                 continue;
             }
             let Some(other) = tb.schema().fields().get(k).cloned() else {
-                differences.push(format!("{}: column {name} missing in the 2-thread table", rel.display()));
+                differences.push(format!(
+                    "{}: column {name} missing in the {threads}-thread table",
+                    rel.display()
+                ));
                 continue;
             };
             if field.as_ref() != other.as_ref() {
@@ -358,10 +350,81 @@ fn pipeline_outputs_have_the_same_bits_at_1_and_2_threads() {
             differences.push(format!("{}: column counts differ", rel.display()));
         }
     }
+    (floats, differences)
+}
+
+/// ingest + characterise + simulate (one surface, one load point) with 1, 2 and 4 rayon threads write the
+/// same tables, bit for bit.
+#[test]
+fn pipeline_outputs_have_the_same_bits_at_1_2_and_4_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let (ingest, characterise, model) = write_cheap_settings(root);
+    // The scan: a 384 × 384 bundled liner (several work items of every parallel kernel), written by topo
+    // synth once; every run reads the same file.
+    let synth_cfg = root.join("synth.toml");
+    std::fs::write(&synth_cfg, small_synth_config(384)).unwrap();
+    let scans = root.join("scans");
+    topo(
+        2,
+        root,
+        &[
+            "synth",
+            "--config",
+            synth_cfg.to_str().unwrap(),
+            "--out",
+            scans.to_str().unwrap(),
+            "--only",
+            "liner_03",
+        ],
+    );
+    let scan = scans.join("liner_03.x3p");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    for threads in [1usize, 2, 4] {
+        let run = root.join(format!("threads{threads}"));
+        std::fs::create_dir(&run).unwrap();
+        let out = s(&run.join("out"));
+        topo(
+            threads,
+            &run,
+            &["ingest", &s(&scan), "--config", &s(&ingest), "--out", &out, "--quiet"],
+        );
+        topo(
+            threads,
+            &run,
+            &["characterise", "--config", &s(&characterise), "--out", &out, "--quiet"],
+        );
+        topo(
+            threads,
+            &run,
+            &[
+                "simulate",
+                "--surface",
+                "liner_03",
+                "--load-point",
+                "5",
+                "--config",
+                &s(&model),
+                "--out",
+                &out,
+                "--quiet",
+            ],
+        );
+    }
+    let (mut floats, mut differences) = (0, Vec::new());
+    for threads in [2, 4] {
+        let (f, d) = output_differences(
+            &root.join("threads1/out"),
+            &root.join(format!("threads{threads}/out")),
+            threads,
+        );
+        floats += f;
+        differences.extend(d.into_iter().map(|d| format!("{threads} threads: {d}")));
+    }
     assert!(floats > 1000, "only {floats} float values compared");
     assert!(
         differences.is_empty(),
-        "{} differences between 1 and 2 threads ({floats} floats compared):\n{}",
+        "{} differences from the 1-thread run ({floats} floats compared):\n{}",
         differences.len(),
         differences.join("\n")
     );
