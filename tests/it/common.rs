@@ -2,14 +2,15 @@
 #![allow(dead_code)]
 use std::path::PathBuf;
 
-/// `../shared` relative to the crate root.
-pub fn shared() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared")
+/// The vendored instrument files and peer values (`tests/fixtures/scans/`, provenance and licences in its
+/// `SOURCES.md`): the tests need nothing outside the repository.
+pub fn scans() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures").join("scans")
 }
 
-/// A sample file from `../shared/surfaces/`.
+/// A sample file from `tests/fixtures/scans/` (`"synthetic/gauss_iso_256.npy"` for the synthetic ones).
 pub fn sample(name: &str) -> PathBuf {
-    shared().join("surfaces").join(name)
+    scans().join(name)
 }
 
 /// `peer_values.json` parsed.

@@ -1,5 +1,5 @@
 //! X3P, SDF, text matrix / XYZ and `.npy` readers (formats-a), checked against the peer programs'
-//! values in `../shared/surfaces/peer_values.json`, files written by independent programs
+//! values in `tests/fixtures/scans/peer_values.json`, files written by independent programs
 //! (`tests/fixtures/formats_a/`, see its README), and values typed into the tests.
 use crate::common::{self, rel};
 use ndarray::Array2;

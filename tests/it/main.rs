@@ -1,4 +1,4 @@
-//! topo's integration tests: one binary, one module per stage. Fixtures from `../shared/` (CI has it).
+//! topo's integration tests: one binary, one module per stage. Fixtures in `tests/fixtures/` (instrument files: `tests/fixtures/scans/`).
 mod common;
 mod formats;
 mod formats_a;

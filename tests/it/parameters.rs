@@ -1,5 +1,5 @@
 //! Tests of the parameters stage, against analytic values, the synthetic fixtures' sidecar values and the peer
-//! programs' values in ../shared/surfaces/peer_values.json.
+//! programs' values in tests/fixtures/scans/peer_values.json.
 use crate::common::{self, rel};
 use ndarray::Array2;
 use topo::characterise::iso25178::{feature_parameters, height_parameters, hybrid_parameters, spatial_parameters};
@@ -12,7 +12,7 @@ const UM: f64 = 1e-6;
 
 /// A synthetic fixture (µm heights, 1 µm spacing) as a HeightMap in metres.
 fn synthetic(name: &str) -> (Vec<f64>, HeightMap) {
-    let (ny, nx, z) = common::read_npy_f64(&common::shared().join("surfaces/synthetic").join(format!("{name}.npy")));
+    let (ny, nx, z) = common::read_npy_f64(&common::sample(&format!("synthetic/{name}.npy")));
     let m = Array2::from_shape_vec((ny, nx), z.iter().map(|v| v * UM).collect()).unwrap();
     (z, HeightMap::new(m, UM, UM).unwrap())
 }
