@@ -24,6 +24,11 @@ pub struct Args {
     /// Grid spacing for header-less text/npy files, in µm (dx = dy).
     #[arg(long, value_name = "UM")]
     pub spacing: Option<f64>,
+    /// Leave out the annotated regions of scans with an annotation mask (X3P bindata/mask.png): their
+    /// points count as not measured. Default (and `[mask] annotated_regions` in the settings): every
+    /// measured point is evaluated.
+    #[arg(long)]
+    pub exclude_annotated: bool,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -56,6 +61,9 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             "--spacing must be a positive number of µm, got {s}"
         );
         settings.read.spacing = Some((s * 1e-6, s * 1e-6));
+    }
+    if a.exclude_annotated {
+        settings.read.annotated = topo::formats::AnnotatedRegions::Exclude;
     }
     let inputs = if a.inputs.is_empty() {
         vec![PathBuf::from("surfaces")]

@@ -128,6 +128,7 @@ fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
             config: None,
             lc: None,
             spacing: None,
+            exclude_annotated: false,
             out: a.out.clone(),
             quiet: a.quiet,
         })

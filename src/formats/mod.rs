@@ -100,13 +100,28 @@ pub enum FormatError {
     },
 }
 
-/// What every reader can be told beyond the file itself (used by the text formats, which carry no header).
+/// What every reader can be told beyond the file itself (spacing and unit for the text formats, which
+/// carry no header; which points of an annotated scan to evaluate).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReadOptions {
     /// Grid spacing (dx, dy) in metres, for formats that do not store it (plain text matrices).
     pub spacing: Option<(f64, f64)>,
     /// Multiply heights by this to get metres, for formats that do not store the unit (default 1e-6: µm).
     pub z_scale: Option<f64>,
+    /// Points inside the annotated regions of a scan's annotation mask (X3P `bindata/mask.png`).
+    pub annotated: AnnotatedRegions,
+}
+
+/// What to do with the points inside annotated regions of an annotation mask (e.g. the regions an
+/// examiner marked as damaged on an X3P scan). Points that were not measured are never evaluated.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum AnnotatedRegions {
+    /// Evaluate every measured point; the mask is read and reported only (as Gwyddion and MountainsMap
+    /// show all measured points).
+    #[default]
+    Include,
+    /// Treat the points of annotated regions as not measured (NaN), so that no parameter sees them.
+    Exclude,
 }
 
 /// Extensions topo reads, for messages.

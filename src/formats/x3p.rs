@@ -14,9 +14,15 @@
 //!   float points are metres already;
 //! * `valid.bin`: one bit per point, bit `i % 8` (least significant first) of byte `i / 8`, 1 = valid;
 //!   NaN points are non-measured too;
-//! * a wrong MD5 of `main.xml` (or of the data) is a warning (`metadata["warning"]` and stderr), not an error.
+//! * a wrong MD5 of `main.xml` (or of the data) is a warning (`metadata["warning"]` and stderr), not an error;
+//! * the root element is `<ISO5436_2>` (ISO 25178-72, openGPS) or, in files written by older tools such as
+//!   x3ptools (revision "ISO5436 - 2000"), `<ISO5436>`; the records below it are the same;
+//! * zips packed on macOS carry `__MACOSX/` entries (AppleDouble resource forks, `._name`): ignored;
+//! * an annotation mask (`bindata/mask.png` with a `Record3/Mask` record, see [`mask`]) is read with its
+//!   regions; by default every measured point is evaluated, and [`AnnotatedRegions::Exclude`] makes the
+//!   annotated points non-measured. A mask that cannot be read is a warning unless exclusion was asked for.
 use super::bytes::{decode_into, text_of, Num};
-use super::{FormatError, ReadOptions};
+use super::{AnnotatedRegions, FormatError, ReadOptions};
 use crate::surface::{HeightMap, Scan};
 use md5::{Digest, Md5};
 use ndarray::Array2;
@@ -25,7 +31,13 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::{Cursor, Read, Write};
 use std::path::Path;
 
+pub mod mask;
+pub use mask::{AnnotationMask, MaskRegion};
+
 const FORMAT: &str = "x3p";
+
+/// Largest mask image entry read (compressed PNG).
+const MAX_MASK_PNG: u64 = 1 << 30;
 
 /// Largest `main.xml` read (inline DataLists of big scans are large, but not this large).
 const MAX_XML: u64 = 1 << 30;
@@ -37,11 +49,29 @@ const MAX_XML: u64 = 1 << 30;
 /// `main.xml`/data entry or malformed XML, [`FormatError::BadHeader`] for missing or impossible axes and
 /// sizes, [`FormatError::Truncated`] when the data are shorter than the sizes declare,
 /// [`FormatError::NoValidData`] when no point is valid.
-pub fn parse(path: &Path, bytes: &[u8], _options: &ReadOptions) -> Result<Scan, FormatError> {
+pub fn parse(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Scan, FormatError> {
+    parse_with_mask(path, bytes, options).map(|(scan, _)| scan)
+}
+
+/// [`parse`], and the file's annotation mask when it has one (`None` when it has none or when an
+/// unreadable mask was ignored with a warning). With [`AnnotatedRegions::Exclude`] the scan's annotated
+/// points are non-measured (NaN); the mask's counts are of the file's measured points either way.
+/// Metadata: `mask` (regions and counts), `annotated_points` (measured points in annotated regions),
+/// `excluded_annotated_points` (when excluded).
+///
+/// # Errors
+/// As [`parse`]; with [`AnnotatedRegions::Exclude`] also a mask that cannot be read.
+pub fn parse_with_mask(
+    path: &Path,
+    bytes: &[u8],
+    options: &ReadOptions,
+) -> Result<(Scan, Option<AnnotationMask>), FormatError> {
     let mut zip = open_zip(path, bytes)?;
+    // macOS archivers add __MACOSX/ (resource forks, `._main.xml`): not part of the X3P
     let names: Vec<String> = zip
         .file_names()
         .filter_map(Result::ok)
+        .filter(|n| !n.starts_with("__MACOSX/"))
         .map(|n| n.into_owned())
         .collect();
     let main_name = names
@@ -291,6 +321,54 @@ pub fn parse(path: &Path, bytes: &[u8], _options: &ReadOptions) -> Result<Scan, 
         }
     }
 
+    let mask_entry = match doc.mask.link.as_deref() {
+        Some(link) => find_entry(&names, &dir, link),
+        None => find_entry(&names, &dir, "bindata/mask.png"),
+    };
+    let annotation_mask = match mask_entry {
+        Some(entry) => {
+            let built = read_entry(path, &mut zip, &entry, MAX_MASK_PNG)
+                .and_then(|png| mask::build(path, &doc.mask, &entry, &png, (nx, ny), &values));
+            match (built, options.annotated) {
+                (Ok(m), _) => Some(m),
+                (Err(e), AnnotatedRegions::Include) => {
+                    warnings.push(format!("annotation mask ignored: {}", detail_of(&e)));
+                    None
+                }
+                (Err(e), AnnotatedRegions::Exclude) => return Err(e),
+            }
+        }
+        None if doc.mask.present => {
+            let what = doc.mask.link.as_deref().unwrap_or("bindata/mask.png");
+            let msg = format!("main.xml has a Record3/Mask, but its image {what} is not in the zip");
+            match options.annotated {
+                AnnotatedRegions::Include => {
+                    warnings.push(format!("{msg}; mask ignored"));
+                    None
+                }
+                AnnotatedRegions::Exclude => {
+                    return Err(invalid(
+                        path,
+                        format!("{msg}: cannot exclude annotated regions (read with annotated regions included)"),
+                    ))
+                }
+            }
+        }
+        None => None,
+    };
+    if let Some(m) = &annotation_mask {
+        metadata.insert("mask".into(), m.describe());
+        metadata.insert("annotated_points".into(), m.annotated_measured().to_string());
+        if options.annotated == AnnotatedRegions::Exclude {
+            for (z, &label) in values.iter_mut().zip(m.labels().iter()) {
+                if label != 0 {
+                    *z = f64::NAN;
+                }
+            }
+            metadata.insert("excluded_annotated_points".into(), m.annotated_measured().to_string());
+        }
+    }
+
     let heights =
         Array2::from_shape_vec((ny, nx), values).map_err(|e| invalid(path, format!("cannot shape the data: {e}")))?;
     if !heights.iter().any(|z| z.is_finite()) {
@@ -342,14 +420,24 @@ pub fn parse(path: &Path, bytes: &[u8], _options: &ReadOptions) -> Result<Scan, 
         }
         metadata.insert("warning".into(), warnings.join("; "));
     }
-    Ok(Scan {
+    let scan = Scan {
         id: super::scan_id(path),
         source: path.to_path_buf(),
         format: FORMAT,
         instrument,
         metadata,
         map,
-    })
+    };
+    Ok((scan, annotation_mask))
+}
+
+/// An error's message without the leading file name (for a warning that is printed after it).
+fn detail_of(e: &FormatError) -> String {
+    match e {
+        FormatError::BadHeader { field, detail, .. } => format!("{field}: {detail}"),
+        FormatError::Invalid { detail, .. } | FormatError::Truncated { detail, .. } => detail.clone(),
+        other => other.to_string(),
+    }
 }
 
 fn invalid(path: &Path, detail: String) -> FormatError {
@@ -446,10 +534,19 @@ struct MainXml {
     fields: HashMap<String, String>,
     datum: Option<Vec<f64>>,
     bad_datum: Option<(usize, String)>,
+    mask: mask::MaskRecord,
 }
 
 fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
     const DATUM: &str = "Record3/DataList/Datum";
+    const ANNOTATION: &str = "Record3/Mask/Annotations/Annotation";
+    let color_of = |e: &quick_xml::events::BytesStart| -> Option<String> {
+        e.try_get_attribute("color")
+            .ok()
+            .flatten()
+            .map(|a| String::from_utf8_lossy(&a.value).into_owned())
+    };
+    let mut annotation_color: Option<String> = None;
     let mut reader = quick_xml::Reader::from_str(xml);
     let mut stack: Vec<usize> = Vec::new(); // lengths of `cur` before each open element
     let mut cur = String::new(); // path below the root
@@ -459,6 +556,7 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
         fields: HashMap::new(),
         datum: None,
         bad_datum: None,
+        mask: mask::MaskRecord::default(),
     };
     let bad_xml =
         |e: String, pos: u64| invalid(path, format!("main.xml is not well-formed XML: {e} (near byte {pos})"));
@@ -477,14 +575,21 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
                         cur.push('/');
                     }
                     cur.push_str(name);
-                } else if name != "ISO5436_2" {
+                } else if name != "ISO5436_2" && name != "ISO5436" {
                     return Err(invalid(
                         path,
-                        format!("main.xml root element is <{name}>, an X3P main.xml has <ISO5436_2>"),
+                        format!(
+                            "main.xml root element is <{}>, an X3P main.xml has <ISO5436_2> (or <ISO5436> in older files)",
+                            name
+                        ),
                     ));
                 }
                 if cur == "Record3/DataList" {
                     out.datum = Some(Vec::new());
+                } else if cur == "Record3/Mask" {
+                    out.mask.present = true;
+                } else if cur == ANNOTATION {
+                    annotation_color = color_of(&e);
                 }
                 text.clear();
             }
@@ -500,6 +605,10 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
                     }
                 } else if cur == "Record3" && name == "DataList" {
                     out.datum = Some(Vec::new());
+                } else if cur == "Record3" && name == "Mask" {
+                    out.mask.present = true;
+                } else if cur == "Record3/Mask/Annotations" && name == "Annotation" {
+                    out.mask.annotations.push((color_of(&e), String::new()));
                 }
             }
             Event::Text(t) => text.push_str(&t.xml10_content()),
@@ -539,6 +648,8 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
                             }
                         }
                     }
+                } else if cur == ANNOTATION {
+                    out.mask.annotations.push((annotation_color.take(), t.to_string()));
                 } else if !t.is_empty() && depth > 1 {
                     out.fields.entry(cur.clone()).or_insert_with(|| t.to_string());
                 }
@@ -558,6 +669,8 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
             detail: "main.xml ends inside an element".into(),
         });
     }
+    out.mask.background = out.fields.get("Record3/Mask/Background").cloned();
+    out.mask.link = out.fields.get("Record3/Mask/Link").cloned();
     Ok(out)
 }
 

@@ -223,6 +223,7 @@ pub fn load_height_map(out_dir: &Path, s: &SurfaceInputs) -> Result<HeightMap> {
     let opts = crate::formats::ReadOptions {
         spacing: Some((s.dx, s.dy)),
         z_scale: Some(1.0),
+        ..Default::default()
     };
     Ok(crate::formats::npy::parse(&path, &bytes, &opts)?.map)
 }

@@ -5,7 +5,7 @@
 //! read them with [`crate::formats::npy`] in one `read` call, and an analyst opens them with `numpy.load`.
 //! Their spacing is in `surfaces.parquet` (`dx_um`, `dy_um`).
 use crate::characterise::Roughness;
-use crate::formats::{self, ReadOptions};
+use crate::formats::{self, AnnotatedRegions, ReadOptions};
 use crate::surface::{filter, level, HeightMap, Scan};
 use crate::units::{parse_quantity, ConfigError, Dimension};
 use crate::{Error, Result};
@@ -44,7 +44,7 @@ pub struct IngestSettings {
     pub s_filter: Option<f64>,
     /// L-filter.
     pub l_filter: LFilter,
-    /// Reader options for header-less formats.
+    /// Reader options: spacing and unit of header-less formats, annotated regions of masked scans.
     pub read: ReadOptions,
 }
 
@@ -75,7 +75,12 @@ impl IngestSettings {
             LFilter::Gaussian(c) => format!("gaussian {:.4} um", c * 1e6),
             LFilter::RobustGaussian(c) => format!("robust gaussian {:.4} um", c * 1e6),
         };
-        format!("form: {form}; S-filter: {s}; L-filter: {l}")
+        let mut d = format!("form: {form}; S-filter: {s}; L-filter: {l}");
+        // only the non-default choice is named, so settings written before the option existed read the same
+        if self.read.annotated == AnnotatedRegions::Exclude {
+            d.push_str("; annotated mask regions: excluded");
+        }
+        d
     }
 
     /// Read `pipelines/ingest.toml`-style settings.
@@ -134,6 +139,18 @@ impl IngestSettings {
                 read.z_scale = Some(len("text.z_unit", &format!("1 {z}"))?);
             }
         }
+        if let Some(m) = raw.mask {
+            read.annotated = match m.annotated_regions.as_str() {
+                "include" => AnnotatedRegions::Include,
+                "exclude" => AnnotatedRegions::Exclude,
+                other => {
+                    return Err(ConfigError::OutOfRange {
+                        key: "mask.annotated_regions".into(),
+                        detail: format!("{other:?}; use \"include\" (evaluate every measured point) or \"exclude\""),
+                    })
+                }
+            };
+        }
         Ok(Self {
             form,
             s_filter,
@@ -182,6 +199,13 @@ struct RawIngest {
     s_filter: RawS,
     l_filter: RawL,
     text: Option<RawText>,
+    mask: Option<RawMask>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMask {
+    annotated_regions: String,
 }
 
 #[derive(Deserialize)]
@@ -234,7 +258,7 @@ pub struct IngestedSurface {
     pub dx: f64,
     /// Row spacing, m.
     pub dy: f64,
-    /// Fraction of non-measured points in the file.
+    /// Fraction of non-measured points in the file (points excluded as annotated do not count).
     pub mask_fraction: f64,
     /// Parameters of the conditioned surface.
     pub roughness: Roughness,
@@ -256,6 +280,12 @@ pub fn ingest_file(path: &Path, settings: &IngestSettings) -> Result<(IngestedSu
     let conditioned = settings.condition(&scan.map).map_err(with_path)?;
     let roughness = Roughness::compute(&conditioned).map_err(|e| with_path(e.into()))?;
     let n = scan.map.nx() * scan.map.ny();
+    // annotated points the reader made non-measured on request were measured in the file
+    let excluded: usize = scan
+        .metadata
+        .get("excluded_annotated_points")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
     let row = IngestedSurface {
         id: scan.id.clone(),
         source: scan.source.clone(),
@@ -265,7 +295,7 @@ pub fn ingest_file(path: &Path, settings: &IngestSettings) -> Result<(IngestedSu
         ny: scan.map.ny(),
         dx: scan.map.dx(),
         dy: scan.map.dy(),
-        mask_fraction: (n - scan.map.n_valid()) as f64 / n as f64,
+        mask_fraction: (n - scan.map.n_valid() - excluded) as f64 / n as f64,
         roughness,
     };
     Ok((row, conditioned))

@@ -61,9 +61,24 @@ fn remove_ls_plane(z: &mut [f64], ny: usize, nx: usize, dx: f64, dy: f64) {
     }
 }
 
+/// Which of several nearest valid points (equal pixel distance) fills a hole. surfalize's fill (scipy
+/// griddata 'nearest', a KD-tree) picks one by its tree traversal, which cannot be reproduced here; the
+/// four rules bracket it.
+#[derive(Clone, Copy, Debug)]
+enum Tie {
+    /// first candidate in row-major order of the search square
+    First,
+    /// last candidate in row-major order
+    Last,
+    /// the lowest candidate height
+    Lowest,
+    /// the highest candidate height
+    Highest,
+}
+
 /// Nearest-neighbour fill of NaN points (pixel-index distance, as surfalize's griddata 'nearest' on index
-/// coordinates); ties go to the first candidate in row-major order of the search square.
-fn fill_nearest(z: &mut [f64], ny: usize, nx: usize) -> usize {
+/// coordinates); ties are broken by `tie`.
+fn fill_nearest(z: &mut [f64], ny: usize, nx: usize, tie: Tie) -> usize {
     let src = z.to_vec();
     let mut filled = 0;
     for i in 0..ny {
@@ -79,7 +94,20 @@ fn fill_nearest(z: &mut [f64], ny: usize, nx: usize) -> usize {
                         let v = src[ii as usize * nx + jj as usize];
                         if v.is_finite() {
                             let d = (ii - i as i64).pow(2) + (jj - j as i64).pow(2);
-                            if best.is_none_or(|(bd, _)| d < bd) {
+                            let better = match best {
+                                None => true,
+                                Some((bd, bv)) => {
+                                    d < bd
+                                        || d == bd
+                                            && match tie {
+                                                Tie::First => false,
+                                                Tie::Last => true,
+                                                Tie::Lowest => v < bv,
+                                                Tie::Highest => v > bv,
+                                            }
+                                }
+                            };
+                            if better {
                                 best = Some((d, v));
                             }
                         }
@@ -305,22 +333,63 @@ fn gauss_iso_summit_density_matches_nayak() {
     assert!(rel(s.density, eta) < 0.15, "eta {} vs Nayak {eta}", s.density);
 }
 
+/// One comparison: what, our value, the reference value, the relative tolerance (absolute when the
+/// reference is 0); `fixed` = the reference comes from peer_values.json (not from the same data).
+struct Check {
+    what: String,
+    ours: f64,
+    peer: f64,
+    tol: f64,
+    fixed: bool,
+}
+
+impl Check {
+    fn error(&self) -> f64 {
+        if self.peer == 0.0 {
+            self.ours.abs()
+        } else {
+            rel(self.ours, self.peer)
+        }
+    }
+}
+
 /// Peer agreement on one least-squares-levelled map (µm heights row-major), values from peer_values.json.
 fn compare_with_peers(name: &str, z_um: &[f64], ny: usize, nx: usize, dx_um: f64, dy_um: f64) -> Vec<String> {
+    let mut bad = Vec::new();
+    for c in peer_checks(name, z_um, ny, nx, dx_um, dy_um) {
+        let e = c.error();
+        eprintln!(
+            "{name:32} {:6} ours {:<22.15e} peer {:<22.15e} rel {e:.2e}",
+            c.what, c.ours, c.peer
+        );
+        if !(e <= c.tol) {
+            bad.push(format!(
+                "{name} {}: ours {} peer {} (rel {e:.2e} > {})",
+                c.what, c.ours, c.peer, c.tol
+            ));
+        }
+    }
+    bad
+}
+
+/// The comparisons of [`compare_with_peers`].
+fn peer_checks(name: &str, z_um: &[f64], ny: usize, nx: usize, dx_um: f64, dy_um: f64) -> Vec<Check> {
     let pv = common::peer_values();
     let entry = &pv[name]["results"]["lsplane"];
     let sf = &entry["surfalize"];
     let m = Array2::from_shape_vec((ny, nx), z_um.iter().map(|v| v * UM).collect()).unwrap();
     let map = HeightMap::new(m, dx_um * UM, dy_um * UM).unwrap();
     let r = Roughness::compute(&map).unwrap();
-    let mut bad = Vec::new();
+    let mut checks = Vec::new();
     let mut check = |what: &str, ours: f64, peer: &serde_json::Value, tol: f64| {
         let Some(p) = peer.as_f64() else { return };
-        let e = if p == 0.0 { ours.abs() } else { rel(ours, p) };
-        eprintln!("{name:32} {what:6} ours {ours:<22.15e} peer {p:<22.15e} rel {e:.2e}");
-        if !(e <= tol) {
-            bad.push(format!("{name} {what}: ours {ours} peer {p} (rel {e:.2e} > {tol})"));
-        }
+        checks.push(Check {
+            what: what.to_string(),
+            ours,
+            peer: p,
+            tol,
+            fixed: !what.ends_with('*'),
+        });
     };
     // Height parameters: identical definitions on identical data; 1e-9 covers summation order.
     for (k, v) in [
@@ -391,7 +460,7 @@ fn compare_with_peers(name: &str, z_um: &[f64], ny: usize, nx: usize, dx_um: f64
         // threshold anywhere on it; al3d 0.46 vs 0.27. Str is checked on gauss_iso_256 only.)
         check("Sal", r.sal / UM, &sf["Sal"], 0.01);
     }
-    bad
+    checks
 }
 
 /// Peer agreement on the synthetic fixtures (levelled here with the test-local plane, as the peers did).
@@ -407,20 +476,28 @@ fn synthetic_fixtures_agree_with_peers() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-/// Peer agreement on the instrument files. NEEDS THE READERS (topo::formats::read, written in parallel): until
-/// they are merged this fails with "not implemented". Set TOPO_PEER_DUMPS=<dir> to run it instead on the peers'
-/// own loaded arrays dumped as <dir>/<stem>_filled.npy (µm, NaN-filled by surfalize; `<stem>` = file name with '.'
-/// replaced by '_'), which is how the numbers in the report were produced.
+/// Peer agreement on the instrument files: every file peer_values.json has values for, read by topo's
+/// readers (Set TOPO_PEER_DUMPS=<dir> to run it instead on the peers' own loaded arrays dumped as
+/// <dir>/<stem>_filled.npy (µm, NaN-filled by surfalize; `<stem>` = file name with '.' replaced by '_'),
+/// which is how the numbers in the shared report were produced.)
+///
+/// Files with non-measured points (KautschukInfiniteFocus.x3p 5296, sur-2.sur 117) were filled by the
+/// peers with scipy's KD-tree nearest neighbour, whose choice among equidistant neighbours cannot be
+/// reproduced. They are compared on the envelope of four tie rules: each peer value must lie within the
+/// range our values take over the rules, widened by the usual tolerance. On sur-2 (Sku 790: the holes sit
+/// in pits up to 1.2 µm deep on a 17 nm Sq surface) the rules move Sq by ~1 %, which is why a single
+/// tie rule disagrees with the peer there; on Kautschuk they move it by ~1e-7.
 #[test]
 fn instrument_files_agree_with_peers() {
     let pv = common::peer_values();
     let dumps = std::env::var_os("TOPO_PEER_DUMPS").map(std::path::PathBuf::from);
     let mut bad = Vec::new();
+    let mut compared = Vec::new();
     for (name, v) in pv.as_object().unwrap() {
         if name.starts_with('_') || v["canonical_loader"].as_str() == Some("numpy .npy") {
             continue;
         }
-        let (ny, nx, mut z, dx, dy) = if let Some(d) = &dumps {
+        let (ny, nx, z, dx, dy) = if let Some(d) = &dumps {
             let (ny, nx, z) = common::read_npy_f64(&d.join(format!("{}_filled.npy", name.replace('.', "_"))));
             (ny, nx, z, v["dx_um"].as_f64().unwrap(), v["dy_um"].as_f64().unwrap())
         } else {
@@ -430,28 +507,64 @@ fn instrument_files_agree_with_peers() {
             (
                 m.ny(),
                 m.nx(),
-                m.heights().iter().map(|h| h / UM).collect(),
+                m.heights().iter().map(|h| h / UM).collect::<Vec<f64>>(),
                 m.dx() / UM,
                 m.dy() / UM,
             )
         };
-        let filled = fill_nearest(&mut z, ny, nx);
+        let holes = z.iter().filter(|v| !v.is_finite()).count();
         if dumps.is_none() {
             assert_eq!(
-                filled as u64,
+                holes as u64,
                 v["nan_filled"].as_u64().unwrap_or(0),
                 "{name}: non-measured points"
             );
         }
-        if filled > 0 {
-            // Our fill breaks distance ties differently from scipy's KD-tree; next to deep pits that moves Sq of
-            // sur-2 by 1.6 % (Kautschuk 3e-7), so files with filled points are compared on the peers' filled
-            // arrays only (TOPO_PEER_DUMPS) and skipped here.
-            eprintln!("{name}: {filled} filled points, skipped (see comment)");
+        compared.push(name.clone());
+        if holes == 0 {
+            let mut z = z;
+            remove_ls_plane(&mut z, ny, nx, dx, dy);
+            bad.extend(compare_with_peers(name, &z, ny, nx, dx, dy));
             continue;
         }
-        remove_ls_plane(&mut z, ny, nx, dx, dy);
-        bad.extend(compare_with_peers(name, &z, ny, nx, dx, dy));
+        let runs: Vec<Vec<Check>> = [Tie::First, Tie::Last, Tie::Lowest, Tie::Highest]
+            .iter()
+            .map(|&tie| {
+                let mut zf = z.clone();
+                assert_eq!(fill_nearest(&mut zf, ny, nx, tie), holes);
+                remove_ls_plane(&mut zf, ny, nx, dx, dy);
+                peer_checks(name, &zf, ny, nx, dx, dy)
+            })
+            .collect();
+        for (k, c) in runs[0].iter().enumerate() {
+            let ours: Vec<f64> = runs.iter().map(|r| r[k].ours).collect();
+            let lo = ours.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ours.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let slack = c.tol * if c.peer == 0.0 { 1.0 } else { c.peer.abs() };
+            eprintln!(
+                "{name:32} {:6} ours {lo:<22.15e} .. {hi:<22.15e} (tie spread {:.2e}) peer {:<22.15e}",
+                c.what,
+                if c.peer == 0.0 { hi - lo } else { (hi - lo) / c.peer.abs() },
+                c.peer
+            );
+            if c.fixed {
+                if !(c.peer >= lo - slack && c.peer <= hi + slack) {
+                    bad.push(format!(
+                        "{name} {}: peer {} outside our tie-rule range {lo} .. {hi} (+- {slack})",
+                        c.what, c.peer
+                    ));
+                }
+            } else {
+                // a reference computed from the same filled data: must hold for every tie rule
+                for r in &runs {
+                    if !(r[k].error() <= r[k].tol) {
+                        bad.push(format!("{name} {}: ours {} vs {} on the same data", c.what, r[k].ours, r[k].peer));
+                    }
+                }
+            }
+        }
     }
+    eprintln!("compared with peers: {compared:?}");
+    assert_eq!(compared.len(), 8, "every instrument file with peer values: {compared:?}");
     assert!(bad.is_empty(), "{bad:#?}");
 }

@@ -206,3 +206,75 @@ fn characterise_writes_both_tables_and_reports_a_flat_surface() {
         .to_string();
     assert!(e.contains("hardness"), "{e}");
 }
+
+/// An X3P with an annotation mask (x3ptools layout, built in `formats.rs`): every measured point by
+/// default, the background's measured points with `[mask] annotated_regions = "exclude"` or
+/// `topo ingest --exclude-annotated`; checked against statistics of the typed heights.
+#[test]
+fn ingest_evaluates_all_measured_points_or_excludes_annotated_regions() {
+    use crate::formats::{build, height, region, HOLES, NX, NY, X3PTOOLS};
+    use topo::formats::AnnotatedRegions;
+    use topo::pipeline::ingest::ingest_file;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("land.x3p");
+    std::fs::write(&file, build(&X3PTOOLS)).unwrap();
+    // test-local mean, Sq, Sp, Sv (m) of the measured points that `keep`
+    let expect = |keep: &dyn Fn(usize, usize) -> bool| {
+        let v: Vec<f64> = (0..NY)
+            .flat_map(|i| (0..NX).map(move |j| (i, j)))
+            .filter(|&(i, j)| !HOLES.contains(&(i, j)) && keep(i, j))
+            .map(|(i, j)| height(i, j))
+            .collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let sq = (v.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+        (sq, max - mean, mean - min, v.len())
+    };
+    let toml = |choice: &str| {
+        format!("[form]\ntype='none'\n[s_filter]\ntype='none'\n[l_filter]\ntype='none'\n[mask]\nannotated_regions = '{choice}'\n")
+    };
+    let include = IngestSettings::from_toml_str(&toml("include")).unwrap();
+    let exclude = IngestSettings::from_toml_str(&toml("exclude")).unwrap();
+    assert_eq!((include.read.annotated, exclude.read.annotated), (AnnotatedRegions::Include, AnnotatedRegions::Exclude));
+    assert!(exclude.describe().contains("annotated mask regions: excluded") && !include.describe().contains("mask"));
+    let e = IngestSettings::from_toml_str(&toml("sometimes")).unwrap_err().to_string();
+    assert!(e.contains("mask.annotated_regions") && e.contains("sometimes"), "{e}");
+    let shipped = IngestSettings::from_toml_file(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/ingest.toml")).unwrap();
+    assert_eq!(shipped.read.annotated, AnnotatedRegions::Include, "the default evaluates every measured point");
+
+    for (settings, keep) in [
+        (&include, &(|_, _| true) as &dyn Fn(usize, usize) -> bool),
+        (&exclude, &|i, j| region(i, j) == 0),
+    ] {
+        let (row, map) = ingest_file(&file, settings).unwrap();
+        let (sq, sp, sv, n) = expect(keep);
+        let r = &row.roughness;
+        assert_eq!(map.n_valid(), n);
+        for (what, ours, want) in [("Sq", r.sq, sq), ("Sp", r.sp, sp), ("Sv", r.sv, sv)] {
+            assert!(common::rel(ours, want) < 1e-12, "{}: {what} {ours} vs {want}", settings.describe());
+        }
+        // the file's non-measured points only: excluded points were measured
+        assert!(common::rel(row.mask_fraction, HOLES.len() as f64 / (NX * NY) as f64) < 1e-15, "{}", row.mask_fraction);
+    }
+
+    // the CLI flag
+    let out = dir.path().join("out");
+    let cfg = dir.path().join("ingest.toml");
+    std::fs::write(&cfg, toml("include")).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_topo"))
+        .args(["ingest", "--quiet", "--exclude-annotated", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let batch = tables::read_parquet(&out.join("surfaces.parquet")).unwrap();
+    let settings = batch.schema().metadata()["topo:settings"].clone();
+    assert!(settings.contains("annotated mask regions: excluded"), "{settings}");
+    let sq = tables::column_f64(&batch, "Sq_um", &out).unwrap();
+    let (want, ..) = expect(&|i, j| region(i, j) == 0);
+    assert!(common::rel(sq[0] * 1e-6, want) < 1e-12, "{} um vs {want} m", sq[0]);
+}

@@ -436,12 +436,22 @@ fn cli_writes_the_configured_surface() {
     );
     // Only the selected surface is generated.
     assert!(!dir.path().join("liner_04.npy").exists());
-    if out.status.success() {
-        // With the X3P writer in place: the file exists and the summary line names the surface and its Sa.
-        assert!(dir.path().join("liner_03.x3p").metadata().unwrap().len() > 0);
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(stdout.contains("liner_03: Sa = "), "{stdout}");
-    }
+    assert!(
+        out.status.success(),
+        "topo synth failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The X3P holds the same heights and spacing, bit for bit (read back by the X3P reader), and the
+    // summary line names the surface and its Sa.
+    let x3p = topo::formats::read(&dir.path().join("liner_03.x3p"), &Default::default()).expect("liner_03.x3p");
+    assert_eq!((x3p.map.dx(), x3p.map.dy()), (map.dx(), map.dy()));
+    assert_eq!(x3p.map.heights().dim(), map.heights().dim());
+    assert!(
+        x3p.map.heights().iter().zip(map.heights()).all(|(a, b)| a.to_bits() == b.to_bits()),
+        "X3P heights differ"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("liner_03: Sa = "), "{stdout}");
     let bad = std::process::Command::new(exe)
         .args(["synth", "--config"])
         .arg(config_path())
