@@ -544,7 +544,7 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
         e.try_get_attribute("color")
             .ok()
             .flatten()
-            .map(|a| String::from_utf8_lossy(&a.value).into_owned())
+            .map(|a| a.value.to_string())
     };
     let mut annotation_color: Option<String> = None;
     let mut reader = quick_xml::Reader::from_str(xml);

@@ -476,17 +476,36 @@ fn synthetic_fixtures_agree_with_peers() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// The fill the peer applied, where it was recorded (`tests/it/data/<stem>_nearest_fill.txt`: one line
+/// `row col source_row source_col` per non-measured point, see the file's header).
+fn recorded_fill(name: &str) -> Option<Vec<(usize, usize, usize, usize)>> {
+    let stem = name.rsplit_once('.').map_or(name, |(s, _)| s);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/it/data/{stem}_nearest_fill.txt"));
+    let text = std::fs::read_to_string(path).ok()?;
+    Some(
+        text.lines()
+            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+            .map(|l| {
+                let v: Vec<usize> = l.split_whitespace().map(|s| s.parse().unwrap()).collect();
+                (v[0], v[1], v[2], v[3])
+            })
+            .collect(),
+    )
+}
+
 /// Peer agreement on the instrument files: every file peer_values.json has values for, read by topo's
 /// readers (Set TOPO_PEER_DUMPS=<dir> to run it instead on the peers' own loaded arrays dumped as
 /// <dir>/<stem>_filled.npy (µm, NaN-filled by surfalize; `<stem>` = file name with '.' replaced by '_'),
 /// which is how the numbers in the shared report were produced.)
 ///
 /// Files with non-measured points (KautschukInfiniteFocus.x3p 5296, sur-2.sur 117) were filled by the
-/// peers with scipy's KD-tree nearest neighbour, whose choice among equidistant neighbours cannot be
-/// reproduced. They are compared on the envelope of four tie rules: each peer value must lie within the
-/// range our values take over the rules, widened by the usual tolerance. On sur-2 (Sku 790: the holes sit
-/// in pits up to 1.2 µm deep on a 17 nm Sq surface) the rules move Sq by ~1 %, which is why a single
-/// tie rule disagrees with the peer there; on Kautschuk they move it by ~1e-7.
+/// peers with scipy's KD-tree nearest neighbour, whose choice among equidistant neighbours is its tree
+/// traversal's. For sur-2 that choice is recorded (`tests/it/data/sur-2_nearest_fill.txt`) and the file
+/// is compared exactly like the others: it matters there (Sku 790, the holes sit in pits up to 1.2 µm deep
+/// on a 17 nm Sq surface; our four tie rules span Sku 799..907 and put the peer's 789 outside, so a
+/// re-derived fill disagrees with the peer although the reader is right). For Kautschuk it is not
+/// recorded: it is compared on the envelope of four tie rules, each peer value within the range our values
+/// take over the rules widened by the usual tolerance (the rules move its parameters by < 1e-6).
 #[test]
 fn instrument_files_agree_with_peers() {
     let pv = common::peer_values();
@@ -521,8 +540,16 @@ fn instrument_files_agree_with_peers() {
             );
         }
         compared.push(name.clone());
-        if holes == 0 {
+        let recorded = recorded_fill(name);
+        if holes == 0 || recorded.is_some() {
             let mut z = z;
+            if let Some(fill) = recorded {
+                assert_eq!(fill.len(), holes, "{name}: recorded fill");
+                for (i, j, a, b) in fill {
+                    assert!(!z[i * nx + j].is_finite() && z[a * nx + b].is_finite(), "{name}: fill ({i},{j}) <- ({a},{b})");
+                    z[i * nx + j] = z[a * nx + b];
+                }
+            }
             remove_ls_plane(&mut z, ny, nx, dx, dy);
             bad.extend(compare_with_peers(name, &z, ny, nx, dx, dy));
             continue;
