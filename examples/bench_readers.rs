@@ -56,7 +56,11 @@ fn main() {
         text.push('\n');
     }
     std::fs::write(&csv, text).unwrap();
-    std::fs::copy(scans.join("synthetic/gauss_iso_256.json"), dir.join("gauss_iso_256.json")).unwrap();
+    std::fs::copy(
+        scans.join("synthetic/gauss_iso_256.json"),
+        dir.join("gauss_iso_256.json"),
+    )
+    .unwrap();
     let (ms, (ny, nx)) = median_ms(&csv, 5);
     println!("{:32} {ny:>5} x {nx:<5} {ms:9.2} ms", "gauss_iso_256.csv (text matrix)");
     std::fs::remove_dir_all(&dir).ok();

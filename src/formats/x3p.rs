@@ -541,10 +541,7 @@ fn parse_main(path: &Path, xml: &str) -> Result<MainXml, FormatError> {
     const DATUM: &str = "Record3/DataList/Datum";
     const ANNOTATION: &str = "Record3/Mask/Annotations/Annotation";
     let color_of = |e: &quick_xml::events::BytesStart| -> Option<String> {
-        e.try_get_attribute("color")
-            .ok()
-            .flatten()
-            .map(|a| a.value.to_string())
+        e.try_get_attribute("color").ok().flatten().map(|a| a.value.to_string())
     };
     let mut annotation_color: Option<String> = None;
     let mut reader = quick_xml::Reader::from_str(xml);

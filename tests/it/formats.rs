@@ -56,13 +56,20 @@ fn x3ptools_sample_land_heights_mask_and_annotations() {
     let (scan, mask) = with_mask(&path, &bytes, &ReadOptions::default()).unwrap();
     let m = &scan.map;
     let shape = &want["shape_rows_cols"];
-    assert_eq!((m.ny() as u64, m.nx() as u64), (shape[0].as_u64().unwrap(), shape[1].as_u64().unwrap()));
+    assert_eq!(
+        (m.ny() as u64, m.nx() as u64),
+        (shape[0].as_u64().unwrap(), shape[1].as_u64().unwrap())
+    );
     assert!(rel(m.dx() * 1e6, want["dx_um"].as_f64().unwrap()) < 1e-12);
     assert!(rel(m.dy() * 1e6, want["dy_um"].as_f64().unwrap()) < 1e-12);
     let non_measured = want["non_measured"].as_u64().unwrap() as usize;
     assert_eq!(m.nx() * m.ny() - m.n_valid(), non_measured, "NaN points");
     assert_eq!(scan.metadata["md5_main_xml"], "verified");
-    assert!(!scan.metadata.contains_key("warning"), "{:?}", scan.metadata.get("warning"));
+    assert!(
+        !scan.metadata.contains_key("warning"),
+        "{:?}",
+        scan.metadata.get("warning")
+    );
     // all measured points evaluated by default: the same statistics as the independent reading
     let check = |s: (f64, f64, f64, f64, usize), w: &serde_json::Value| {
         assert_eq!(s.4 as u64, w["n"].as_u64().unwrap());
@@ -84,16 +91,35 @@ fn x3ptools_sample_land_heights_mask_and_annotations() {
         let c = hex(r.color);
         assert!(r.named);
         assert_eq!(r.name, named[&c].as_str().unwrap());
-        assert_eq!(r.pixels as u64, pixels.get(&c).and_then(|v| v.as_u64()).unwrap_or(0), "{}", r.name);
-        assert_eq!(r.measured as u64, measured.get(&c).and_then(|v| v.as_u64()).unwrap_or(0), "{}", r.name);
+        assert_eq!(
+            r.pixels as u64,
+            pixels.get(&c).and_then(|v| v.as_u64()).unwrap_or(0),
+            "{}",
+            r.name
+        );
+        assert_eq!(
+            r.measured as u64,
+            measured.get(&c).and_then(|v| v.as_u64()).unwrap_or(0),
+            "{}",
+            r.name
+        );
     }
     let bg = want["background"].as_str().unwrap();
-    let annotated: u64 = measured.iter().filter(|(c, _)| c.as_str() != bg).map(|(_, v)| v.as_u64().unwrap()).sum();
+    let annotated: u64 = measured
+        .iter()
+        .filter(|(c, _)| c.as_str() != bg)
+        .map(|(_, v)| v.as_u64().unwrap())
+        .sum();
     assert_eq!(scan.metadata["annotated_points"], annotated.to_string());
     // left groove on the left edge, right groove on the right (orientation: pixel (i, j) is point (i, j))
     let mean_col = |name: &str| {
         let k = 1 + mask.regions.iter().position(|r| r.name == name).unwrap() as u16;
-        let cols: Vec<usize> = mask.labels().indexed_iter().filter(|(_, &l)| l == k).map(|((_, j), _)| j).collect();
+        let cols: Vec<usize> = mask
+            .labels()
+            .indexed_iter()
+            .filter(|(_, &l)| l == k)
+            .map(|((_, j), _)| j)
+            .collect();
         cols.iter().sum::<usize>() as f64 / cols.len() as f64
     };
     assert!(mean_col("left groove") < 100.0 && mean_col("right groove") > 800.0);
@@ -279,7 +305,10 @@ fn entries(l: &Layout, mask_record: &str, png: Option<Vec<u8>>) -> Vec<(String, 
     }
     if l.macosx {
         // AppleDouble forks as macOS archivers add them, one of them named like the X3P's own entries
-        e.push((format!("__MACOSX/._{}", d.trim_end_matches('/')), vec![0, 5, 22, 7, 0, 2]));
+        e.push((
+            format!("__MACOSX/._{}", d.trim_end_matches('/')),
+            vec![0, 5, 22, 7, 0, 2],
+        ));
         e.push((format!("__MACOSX/{d}._main.xml"), vec![0, 5, 22, 7, 0, 2, 0, 0]));
         e.push((format!("__MACOSX/{d}bindata/._mask.png"), vec![0, 5, 22, 7]));
     }
@@ -372,7 +401,11 @@ fn x3p_layouts_tools_write_read_heights_holes_and_mask() {
                 }
             }
         }
-        assert!(!scan.metadata.contains_key("warning"), "{what}: {:?}", scan.metadata.get("warning"));
+        assert!(
+            !scan.metadata.contains_key("warning"),
+            "{what}: {:?}",
+            scan.metadata.get("warning")
+        );
         assert_eq!(scan.instrument.as_deref(), Some("Sensofar S neox, serial 1"));
 
         let mask = mask.unwrap_or_else(|| panic!("{what}: no mask"));
@@ -380,7 +413,12 @@ fn x3p_layouts_tools_write_read_heights_holes_and_mask() {
         let names: Vec<(&str, bool)> = mask.regions.iter().map(|r| (r.name.as_str(), r.named)).collect();
         assert_eq!(
             names,
-            [("scratch", true), ("pit", true), ("stain", true), ("unnamed #00ff00", false)],
+            [
+                ("scratch", true),
+                ("pit", true),
+                ("stain", true),
+                ("unnamed #00ff00", false)
+            ],
             "{what}"
         );
         let mut pixels = [0usize; 5];
@@ -397,7 +435,12 @@ fn x3p_layouts_tools_write_read_heights_holes_and_mask() {
         // 10 x 22 scratch, the 113-point disk of radius 6, one green point; one scratch point is a hole
         assert_eq!((pixels[1], pixels[2], pixels[3], pixels[4]), (220, 113, 0, 1));
         for (k, r) in mask.regions.iter().enumerate() {
-            assert_eq!((r.pixels, r.measured), (pixels[k + 1], measured[k + 1]), "{what}: {}", r.name);
+            assert_eq!(
+                (r.pixels, r.measured),
+                (pixels[k + 1], measured[k + 1]),
+                "{what}: {}",
+                r.name
+            );
         }
         assert_eq!(mask.annotated_measured(), 219 + 113 + 1);
         assert_eq!(scan.metadata["annotated_points"], "333");
@@ -417,7 +460,10 @@ fn x3p_layouts_tools_write_read_heights_holes_and_mask() {
         let dir = tempfile::tempdir().unwrap();
         let f = dir.path().join("built.x3p");
         std::fs::write(&f, &bytes).unwrap();
-        assert_eq!(topo::formats::read(&f, &EXCLUDE).unwrap().map.n_valid(), ex.map.n_valid());
+        assert_eq!(
+            topo::formats::read(&f, &EXCLUDE).unwrap().map.n_valid(),
+            ex.map.n_valid()
+        );
     }
 }
 
@@ -430,7 +476,12 @@ fn x3p_without_mask_or_with_only_an_image() {
     assert_eq!(scan.map.n_valid(), NX * NY - HOLES.len());
     // an image without a record: x3ptools' default background, every other colour unnamed
     let png = png_bytes(Png::Rgb, (NX, NY), |i, j| colour(region(i, j)));
-    let (_, mask) = with_mask(&path, &zip_of(&entries(&X3PTOOLS, "", Some(png))), &ReadOptions::default()).unwrap();
+    let (_, mask) = with_mask(
+        &path,
+        &zip_of(&entries(&X3PTOOLS, "", Some(png))),
+        &ReadOptions::default(),
+    )
+    .unwrap();
     let mask = mask.unwrap();
     let names: Vec<&str> = mask.regions.iter().map(|r| r.name.as_str()).collect();
     assert_eq!(names, ["unnamed #ff0000", "unnamed #0000ff", "unnamed #00ff00"]);
@@ -443,27 +494,54 @@ fn x3p_without_mask_or_with_only_an_image() {
 fn broken_x3p_files_give_errors_that_name_the_file() {
     let path = PathBuf::from("damaged-land.x3p");
     let good = build(&X3PTOOLS);
-    let err = |bytes: &[u8]| with_mask(&path, bytes, &ReadOptions::default()).map(|_| ()).unwrap_err();
+    let err = |bytes: &[u8]| {
+        with_mask(&path, bytes, &ReadOptions::default())
+            .map(|_| ())
+            .unwrap_err()
+    };
     // cut short (the zip directory is at the end)
     let e = err(&good[..good.len() / 2]);
     assert!(matches!(e, FormatError::Truncated { .. }), "{e}");
     names_file(&e, &path);
-    let mut es = entries(&X3PTOOLS, MASK_RECORD, Some(png_bytes(Png::Rgb, (NX, NY), |i, j| colour(region(i, j)))));
+    let mut es = entries(
+        &X3PTOOLS,
+        MASK_RECORD,
+        Some(png_bytes(Png::Rgb, (NX, NY), |i, j| colour(region(i, j)))),
+    );
     let edit = |es: &mut Vec<(String, Vec<u8>)>, suffix: &str, f: &dyn Fn(Vec<u8>) -> Vec<u8>| {
-        let k = es.iter().position(|(n, _)| n.ends_with(suffix) && !n.starts_with("__MACOSX")).unwrap();
+        let k = es
+            .iter()
+            .position(|(n, _)| n.ends_with(suffix) && !n.starts_with("__MACOSX"))
+            .unwrap();
         es[k].1 = f(std::mem::take(&mut es[k].1));
     };
     // garbled main.xml: a tag broken in the middle of Record1
     let mut garbled = es.clone();
-    edit(&mut garbled, "main.xml", &|b| String::from_utf8(b).unwrap().replacen("</Revision>", "</Rev<ision>", 1).into_bytes());
+    edit(&mut garbled, "main.xml", &|b| {
+        String::from_utf8(b)
+            .unwrap()
+            .replacen("</Revision>", "</Rev<ision>", 1)
+            .into_bytes()
+    });
     let e = err(&zip_of(&garbled));
-    assert!(matches!(e, FormatError::Invalid { .. }) && e.to_string().contains("main.xml"), "{e}");
+    assert!(
+        matches!(e, FormatError::Invalid { .. }) && e.to_string().contains("main.xml"),
+        "{e}"
+    );
     names_file(&e, &path);
     // another root element
     let mut other = es.clone();
-    edit(&mut other, "main.xml", &|b| String::from_utf8(b).unwrap().replace("ISO5436>", "Surface>").into_bytes());
+    edit(&mut other, "main.xml", &|b| {
+        String::from_utf8(b)
+            .unwrap()
+            .replace("ISO5436>", "Surface>")
+            .into_bytes()
+    });
     let e = err(&zip_of(&other));
-    assert!(e.to_string().contains("<Surface>") && e.to_string().contains("ISO5436"), "{e}");
+    assert!(
+        e.to_string().contains("<Surface>") && e.to_string().contains("ISO5436"),
+        "{e}"
+    );
     names_file(&e, &path);
     // data.bin short by one point
     let mut short = es.clone();
@@ -473,7 +551,13 @@ fn broken_x3p_files_give_errors_that_name_the_file() {
     names_file(&e, &path);
 
     // A broken mask leaves the heights readable (a warning) unless exclusion needs it (an error).
-    let png_entry = |es: &Vec<(String, Vec<u8>)>| es.iter().find(|(n, _)| n.ends_with("mask.png") && !n.starts_with("__")).unwrap().1.clone();
+    let png_entry = |es: &Vec<(String, Vec<u8>)>| {
+        es.iter()
+            .find(|(n, _)| n.ends_with("mask.png") && !n.starts_with("__"))
+            .unwrap()
+            .1
+            .clone()
+    };
     let good_png = png_entry(&es);
     let mut cases: Vec<(&str, Vec<(String, Vec<u8>)>, &str)> = Vec::new();
     let mut garbled_png = es.clone();
@@ -487,10 +571,14 @@ fn broken_x3p_files_give_errors_that_name_the_file() {
     edit(&mut cut_png, "mask.png", &|b| b[..b.len() / 3].to_vec());
     cases.push(("truncated image", cut_png, "mask.png"));
     let mut small = es.clone();
-    edit(&mut small, "mask.png", &|_| png_bytes(Png::Rgb, (NX - 1, NY), |_, _| BACKGROUND));
+    edit(&mut small, "mask.png", &|_| {
+        png_bytes(Png::Rgb, (NX - 1, NY), |_, _| BACKGROUND)
+    });
     cases.push(("image of another size", small, "one pixel per point"));
     let mut bad_colour = es.clone();
-    edit(&mut bad_colour, "main.xml", &|b| String::from_utf8(b).unwrap().replace("#CD7F32", "copper").into_bytes());
+    edit(&mut bad_colour, "main.xml", &|b| {
+        String::from_utf8(b).unwrap().replace("#CD7F32", "copper").into_bytes()
+    });
     cases.push(("background not a colour", bad_colour, "Record3/Mask/Background"));
     es.retain(|(n, _)| !n.ends_with("mask.png"));
     cases.push(("record without its image", es.clone(), "not in the zip"));

@@ -546,7 +546,10 @@ fn instrument_files_agree_with_peers() {
             if let Some(fill) = recorded {
                 assert_eq!(fill.len(), holes, "{name}: recorded fill");
                 for (i, j, a, b) in fill {
-                    assert!(!z[i * nx + j].is_finite() && z[a * nx + b].is_finite(), "{name}: fill ({i},{j}) <- ({a},{b})");
+                    assert!(
+                        !z[i * nx + j].is_finite() && z[a * nx + b].is_finite(),
+                        "{name}: fill ({i},{j}) <- ({a},{b})"
+                    );
                     z[i * nx + j] = z[a * nx + b];
                 }
             }
@@ -571,7 +574,11 @@ fn instrument_files_agree_with_peers() {
             eprintln!(
                 "{name:32} {:6} ours {lo:<22.15e} .. {hi:<22.15e} (tie spread {:.2e}) peer {:<22.15e}",
                 c.what,
-                if c.peer == 0.0 { hi - lo } else { (hi - lo) / c.peer.abs() },
+                if c.peer == 0.0 {
+                    hi - lo
+                } else {
+                    (hi - lo) / c.peer.abs()
+                },
                 c.peer
             );
             if c.fixed {
@@ -585,13 +592,20 @@ fn instrument_files_agree_with_peers() {
                 // a reference computed from the same filled data: must hold for every tie rule
                 for r in &runs {
                     if !(r[k].error() <= r[k].tol) {
-                        bad.push(format!("{name} {}: ours {} vs {} on the same data", c.what, r[k].ours, r[k].peer));
+                        bad.push(format!(
+                            "{name} {}: ours {} vs {} on the same data",
+                            c.what, r[k].ours, r[k].peer
+                        ));
                     }
                 }
             }
         }
     }
     eprintln!("compared with peers: {compared:?}");
-    assert_eq!(compared.len(), 8, "every instrument file with peer values: {compared:?}");
+    assert_eq!(
+        compared.len(),
+        8,
+        "every instrument file with peer values: {compared:?}"
+    );
     assert!(bad.is_empty(), "{bad:#?}");
 }

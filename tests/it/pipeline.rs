@@ -236,12 +236,23 @@ fn ingest_evaluates_all_measured_points_or_excludes_annotated_regions() {
     };
     let include = IngestSettings::from_toml_str(&toml("include")).unwrap();
     let exclude = IngestSettings::from_toml_str(&toml("exclude")).unwrap();
-    assert_eq!((include.read.annotated, exclude.read.annotated), (AnnotatedRegions::Include, AnnotatedRegions::Exclude));
+    assert_eq!(
+        (include.read.annotated, exclude.read.annotated),
+        (AnnotatedRegions::Include, AnnotatedRegions::Exclude)
+    );
     assert!(exclude.describe().contains("annotated mask regions: excluded") && !include.describe().contains("mask"));
-    let e = IngestSettings::from_toml_str(&toml("sometimes")).unwrap_err().to_string();
+    let e = IngestSettings::from_toml_str(&toml("sometimes"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("mask.annotated_regions") && e.contains("sometimes"), "{e}");
-    let shipped = IngestSettings::from_toml_file(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/ingest.toml")).unwrap();
-    assert_eq!(shipped.read.annotated, AnnotatedRegions::Include, "the default evaluates every measured point");
+    let shipped =
+        IngestSettings::from_toml_file(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines/ingest.toml"))
+            .unwrap();
+    assert_eq!(
+        shipped.read.annotated,
+        AnnotatedRegions::Include,
+        "the default evaluates every measured point"
+    );
 
     for (settings, keep) in [
         (&include, &(|_, _| true) as &dyn Fn(usize, usize) -> bool),
@@ -252,10 +263,18 @@ fn ingest_evaluates_all_measured_points_or_excludes_annotated_regions() {
         let r = &row.roughness;
         assert_eq!(map.n_valid(), n);
         for (what, ours, want) in [("Sq", r.sq, sq), ("Sp", r.sp, sp), ("Sv", r.sv, sv)] {
-            assert!(common::rel(ours, want) < 1e-12, "{}: {what} {ours} vs {want}", settings.describe());
+            assert!(
+                common::rel(ours, want) < 1e-12,
+                "{}: {what} {ours} vs {want}",
+                settings.describe()
+            );
         }
         // the file's non-measured points only: excluded points were measured
-        assert!(common::rel(row.mask_fraction, HOLES.len() as f64 / (NX * NY) as f64) < 1e-15, "{}", row.mask_fraction);
+        assert!(
+            common::rel(row.mask_fraction, HOLES.len() as f64 / (NX * NY) as f64) < 1e-15,
+            "{}",
+            row.mask_fraction
+        );
     }
 
     // the CLI flag

@@ -447,7 +447,11 @@ fn cli_writes_the_configured_surface() {
     assert_eq!((x3p.map.dx(), x3p.map.dy()), (map.dx(), map.dy()));
     assert_eq!(x3p.map.heights().dim(), map.heights().dim());
     assert!(
-        x3p.map.heights().iter().zip(map.heights()).all(|(a, b)| a.to_bits() == b.to_bits()),
+        x3p.map
+            .heights()
+            .iter()
+            .zip(map.heights())
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
         "X3P heights differ"
     );
     let stdout = String::from_utf8_lossy(&out.stdout);

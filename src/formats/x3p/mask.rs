@@ -229,12 +229,8 @@ fn decode_png(path: &Path, entry: &str, bytes: &[u8]) -> Result<(Vec<u8>, usize,
         format: super::FORMAT,
         detail: format!("{entry} is not a readable PNG image ({e}); repair it or remove it from the zip"),
     };
-    let mut decoder = png::Decoder::new_with_limits(
-        std::io::Cursor::new(bytes),
-        png::Limits {
-            bytes: MAX_PIXEL_BYTES,
-        },
-    );
+    let mut decoder =
+        png::Decoder::new_with_limits(std::io::Cursor::new(bytes), png::Limits { bytes: MAX_PIXEL_BYTES });
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
     let mut reader = decoder.read_info().map_err(|e| broken(e.to_string()))?;
     let mut buf = vec![0u8; reader.output_buffer_size()];
