@@ -359,7 +359,7 @@ fn bad_config_names_the_key() {
 /// Calibration table of the bundled surfaces (run with `--ignored --nocapture`): Sa, Sq, Ssk, Sku and the
 /// Sk family from the test-local formulas, and the correlations of Spk, Svk, Sk with Sa.
 #[test]
-#[ignore]
+#[ignore = "prints the calibration table, asserts nothing: cargo test --release --test it synth::calibration_table -- --ignored --nocapture"]
 fn calibration_table() {
     let cfg = bundled();
     let t0 = std::time::Instant::now();
