@@ -809,3 +809,206 @@ fn liner_extrapolation_does_not_overshoot_at_the_rated_point() {
         );
     }
 }
+
+/// FNV-1a (64 bit) over a sequence of words: one fixture line stands for a whole trace column, compared
+/// exactly (every bit of every value enters the hash).
+fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        for b in w.to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+fn fnv1a_str(s: &str) -> u64 {
+    fnv1a(s.bytes().map(u64::from))
+}
+
+/// Every figure of a ring-pack run as fixture lines `case kind name value` (values as the hex of their
+/// f64 bits, sequences as the FNV-1a hash of the bits with their length, sum and largest magnitude): the
+/// raw result (every summary figure, every trace field of every ring, the wear profile and the end state's
+/// liner film) and the two tables `topo simulate` writes of it (every column's values, name, unit and
+/// description; the table metadata).
+fn fixture_lines(case: &str, r: &RingPackResult, cfg: &ModelConfig, lp: usize) -> Vec<String> {
+    use arrow_array::Array;
+    use topo::pipeline::simulate::{summary_batch, traces_batch, SummaryRow, SurfaceInputs};
+    let mut out = Vec::new();
+    let mut scalar = |name: &str, x: f64| out.push(format!("{case} scalar {name} {:016x}", x.to_bits()));
+    scalar("fmep", r.fmep);
+    scalar("mean_power", r.mean_power);
+    scalar("blow_by", r.blow_by);
+    scalar("blow_by_l_min", r.blow_by_l_min);
+    scalar("blow_back", r.blow_back);
+    scalar("p2_peak", r.p2_peak);
+    scalar("p2_rms", r.p2_rms);
+    scalar("p_cyl_peak", r.p_cyl_peak);
+    scalar("oil_evaporation", r.oil_evaporation);
+    scalar("oil_throw_off", r.oil_throw_off);
+    scalar("oil_blow_up", r.oil_blow_up);
+    scalar("liner_wear_rate", r.liner_wear_rate);
+    scalar("liner_wear_volume_rate", r.liner_wear_volume_rate);
+    scalar("period", r.period);
+    scalar("oil_balance", r.oil_balance);
+    scalar("oil_in", r.oil_in);
+    scalar("oil_returned", r.oil_returned);
+    scalar("mean_iterations", r.mean_iterations);
+    scalar("mean_twist_evaluations", r.mean_twist_evaluations);
+    scalar("periodic_change", r.periodic_change);
+    scalar("cycles", r.cycles as f64);
+    scalar("periodic", f64::from(u8::from(r.periodic)));
+    scalar("twist_unbalanced_steps", r.twist_unbalanced_steps as f64);
+    scalar("cycles_run", r.end_state.cycles_run() as f64);
+    for ring in &r.rings {
+        let n = &ring.name;
+        for (k, x) in [
+            ("h_min", ring.h_min),
+            ("friction_work", ring.friction_work),
+            ("mean_power", ring.mean_power),
+            ("fmep", ring.fmep),
+            ("asperity_share", ring.asperity_share),
+            ("wear_rate", ring.wear_rate),
+            ("wear_volume_rate", ring.wear_volume_rate),
+            ("max_lift", ring.max_lift),
+        ] {
+            scalar(&format!("{k}_{n}"), x);
+        }
+    }
+    let mut seq = |name: &str, v: &[f64]| {
+        let sum: f64 = v.iter().sum();
+        let max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        out.push(format!(
+            "{case} seq {name} {} {:016x} sum={sum:e} max={max:e}",
+            v.len(),
+            fnv1a(v.iter().map(|x| x.to_bits()))
+        ));
+    };
+    let t = &r.trace;
+    let col = |f: &dyn Fn(&topo::physics::ring_pack::PackTrace) -> f64| t.iter().map(f).collect::<Vec<_>>();
+    seq("crank_angle_deg", &col(&|s| s.crank_angle_deg));
+    seq("piston_speed", &col(&|s| s.piston_speed));
+    seq("p_cylinder", &col(&|s| s.p_cylinder));
+    for k in 0..3 {
+        seq(&format!("p_lands{k}"), &col(&|s| s.p_lands[k]));
+    }
+    seq("blow_by", &col(&|s| s.blow_by));
+    seq("blow_back", &col(&|s| s.blow_back));
+    for (i, ring) in r.rings.iter().enumerate() {
+        let n = &ring.name;
+        let fields: [(&str, &dyn Fn(&topo::physics::ring_pack::RingTrace) -> f64); 11] = [
+            ("h_min", &|x| x.h_min),
+            ("friction", &|x| x.friction),
+            ("power", &|x| x.power),
+            ("load_hydro", &|x| x.load_hydro),
+            ("load_asperity", &|x| x.load_asperity),
+            ("lift", &|x| x.lift),
+            ("twist", &|x| x.twist),
+            ("p_above", &|x| x.p_above),
+            ("p_below", &|x| x.p_below),
+            ("p_behind", &|x| x.p_behind),
+            ("iterations", &|x| x.iterations as f64),
+        ];
+        for (k, f) in fields {
+            seq(&format!("{k}_{n}"), &col(&|s| f(&s.rings[i])));
+        }
+    }
+    seq("liner_wear_profile", &r.liner_wear_profile.depth);
+    seq("end_state_liner_film", r.end_state.liner_film());
+    // the tables: every column (values, name, unit, description) and the table metadata
+    let lp = &cfg.load_map[lp - 1];
+    let surface = SurfaceInputs {
+        id: "fixture".into(),
+        sigma: 0.4e-6,
+        flow: Box::new(Smooth),
+        contact: Box::new(contact()),
+        roughness: vec![("Sq_um".into(), "um".into(), 0.4)],
+    };
+    let summary = summary_batch(&[SummaryRow::new(r, &surface, lp)], cfg).unwrap();
+    let traces = traces_batch(r, "fixture", lp, cfg).unwrap();
+    for (table, b) in [("summary", &summary), ("traces", &traces)] {
+        let schema = b.schema();
+        let mut meta: Vec<_> = schema.metadata().iter().collect();
+        meta.sort();
+        out.push(format!("{case} {table}-meta {:016x}", fnv1a_str(&format!("{meta:?}"))));
+        for (f, c) in schema.fields().iter().zip(b.columns()) {
+            let mut fm: Vec<_> = f.metadata().iter().collect();
+            fm.sort();
+            let words: Vec<u64> = if let Some(a) = c.as_any().downcast_ref::<arrow_array::Float64Array>() {
+                a.values().iter().map(|x| x.to_bits()).collect()
+            } else if let Some(a) = c.as_any().downcast_ref::<arrow_array::Int64Array>() {
+                a.values().iter().map(|&x| x as u64).collect()
+            } else if let Some(a) = c.as_any().downcast_ref::<arrow_array::StringArray>() {
+                a.iter().map(|s| fnv1a_str(s.unwrap_or("<null>"))).collect()
+            } else {
+                panic!("{table}.{}: unexpected type {}", f.name(), c.data_type())
+            };
+            out.push(format!(
+                "{case} {table} {} {} {:016x} {:016x}",
+                f.name(),
+                c.len(),
+                fnv1a(words),
+                fnv1a_str(&format!("{:?} {fm:?}", f.data_type()))
+            ));
+        }
+    }
+    out
+}
+
+/// The reference of issue 17 §1 (the ring-structure seam must leave the 2D pack bit-identical): two cases
+/// at the coarse settling numerics (1 deg, 40 face cells, 1000 liner cells), ring lift on. LP5 (rated)
+/// from the default start over 3 cycles; LP1 (25 % load) with twist on, from the end state of a 1-cycle
+/// run, on the liner worn by LP5's wear over 20 h (the continuation, twist search and worn-liner paths),
+/// over 2 cycles. Every figure is compared bit for bit with `tests/fixtures/ring_pack_2d_reference.txt`,
+/// recorded from the code before the refactor (see tests/fixtures/README.md; rewrite it with
+/// `TOPO_WRITE_FIXTURE=1` only for an intended change of the results).
+#[test]
+fn two_load_points_reproduce_the_recorded_2d_reference_bit_for_bit() {
+    let cfg = config();
+    let coarse = |lp: usize| {
+        let mut m = model(&cfg, lp, 1.0, 40);
+        m.liner_cells = 1000;
+        assert!(matches!(m.rings[0].axial, topo::physics::ring_pack::AxialModel::Groove(_)));
+        m
+    };
+    let mut a = coarse(5);
+    a.max_cycles = 3;
+    let ra = run(&cfg, &a, 5);
+    let mut b = coarse(1);
+    for r in &mut b.rings {
+        r.twist = topo::physics::ring_pack::TwistModel::Static;
+    }
+    b.max_cycles = 1;
+    let start = run(&cfg, &b, 1).end_state;
+    b.max_cycles = 2;
+    b.start = Some(start);
+    let mut worn = ra.liner_wear_profile.clone();
+    worn.depth.iter_mut().for_each(|d| *d *= 20.0 * 3600.0);
+    b.worn_liner = Some(worn);
+    let rb = run(&cfg, &b, 1);
+    let mut lines = fixture_lines("lp5", &ra, &cfg, 5);
+    lines.extend(fixture_lines("lp1_twist_worn", &rb, &cfg, 1));
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ring_pack_2d_reference.txt");
+    if std::env::var_os("TOPO_WRITE_FIXTURE").is_some() {
+        std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    }
+    let reference = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (record it with TOPO_WRITE_FIXTURE=1 on the reference code)", path.display()));
+    let reference: Vec<&str> = reference.lines().collect();
+    let differ: Vec<String> = lines
+        .iter()
+        .zip(&reference)
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| format!("  now {a}\n  was {b}"))
+        .collect();
+    println!(
+        "{} fixture lines, {} differ; LP5 {:.6} W, LP1 {:.6} W",
+        lines.len(),
+        differ.len(),
+        ra.mean_power,
+        rb.mean_power
+    );
+    assert_eq!(lines.len(), reference.len(), "fixture lines");
+    assert!(differ.is_empty(), "{} of {} lines differ:\n{}", differ.len(), lines.len(), differ.join("\n"));
+}
