@@ -2,16 +2,17 @@
 //! `surfaces.parquet`), output columns with their units, and the row groups the regressions run on
 //! (polars `group_by_stable`).
 use super::AnalyseError;
+use crate::tables::simulate::{self as columns, summary};
 use polars::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
 
 /// Key column: surface id (Utf8).
-pub const SURFACE_ID: &str = "surface_id";
+pub const SURFACE_ID: &str = columns::SURFACE_ID.name;
 /// Key column: load point number (Int64).
-pub const LOAD_POINT: &str = "load_point";
+pub const LOAD_POINT: &str = columns::LOAD_POINT.name;
 /// Key column: ring-dynamics model (Utf8, `"2d"` or `"3d"`).
-pub const DYNAMICS: &str = "dynamics";
+pub const DYNAMICS: &str = columns::DYNAMICS.name;
 
 /// The four roughness parameters the thesis' chapter 4 trends use (columns of `surfaces.parquet`, µm):
 /// Sa (ISO 25178-2 4.1.7), Sk, Spk, Svk (ISO 13565-2 / ISO 25178-2 Sk family).
@@ -62,11 +63,11 @@ pub const ROUGHNESS_COLUMNS: [&str; 38] = [
 
 /// Summary columns that describe the load point rather than respond to the surface (engine speed, load, the
 /// prescribed cylinder pressure): kept as [`Summary::conditions`] for labelling, not fitted.
-pub const CONDITION_COLUMNS: [&str; 3] = ["speed_rpm", "load_pct", "p_cyl_peak_bar"];
+pub const CONDITION_COLUMNS: [&str; 3] = [summary::SPEED.name, summary::LOAD.name, summary::P_CYL_PEAK.name];
 
 /// Solver diagnostics in the summary (Newton iterations, the oil-mass balance check): neither outputs nor
 /// conditions.
-pub const DIAGNOSTIC_COLUMNS: [&str; 2] = ["mean_newton_iterations", "oil_balance"];
+pub const DIAGNOSTIC_COLUMNS: [&str; 2] = [summary::MEAN_NEWTON_ITERATIONS.name, summary::OIL_BALANCE.name];
 
 /// A Float64 column with its unit (from the `topo:unit` field metadata, else the name's unit suffix).
 #[derive(Debug, Clone, PartialEq)]
@@ -135,10 +136,10 @@ impl Summary {
         }
         let get = |n: &str| self.conditions.iter().find(|c| c.name == n).map(|c| c.values[r]);
         let mut parts = Vec::new();
-        if let Some(v) = get("speed_rpm").filter(|v| v.is_finite()) {
+        if let Some(v) = get(summary::SPEED.name).filter(|v| v.is_finite()) {
             parts.push(format!("{v:.0} rpm"));
         }
-        if let Some(v) = get("load_pct").filter(|v| v.is_finite()) {
+        if let Some(v) = get(summary::LOAD.name).filter(|v| v.is_finite()) {
             parts.push(format!("{v:.0} % load"));
         }
         parts.join(", ")

@@ -7,22 +7,29 @@ use super::data::{Group, NamedColumn, Summary};
 use super::plots::fmt_p;
 use super::trends::{TrendRow, Trends, MULTIPLE};
 use super::{label, AnalyseError, PlotFile};
+use crate::tables::simulate::summary;
 use crate::tables::write_bytes_atomic;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The rings of the bundled pack (`pipelines/ringpack.toml`), top first: the per-ring columns the report
+/// leads with.
+pub const REPORT_RINGS: [&str; 3] = ["top", "second", "oil"];
+
 /// Outputs the report leads with, when the summary has them (thesis chapter 4: friction 4.3, wear 4.4,
 /// oil consumption 4.5, plus film and gas quantities); other outputs are in `trends.parquet` and the figures.
-pub const MAIN_OUTPUTS: [&str; 8] = [
-    "friction_power_W_total",
-    "fmep_bar_total",
-    "h_min_um_top",
-    "wear_rate_um_h_liner",
-    "oil_consumption_g_h_total",
-    "blowby_l_min",
-    "p2_peak_bar",
-    "p2_rms_bar",
-];
+pub fn main_output_names() -> [String; 8] {
+    [
+        summary::FRICTION_POWER_TOTAL.name.to_string(),
+        summary::FMEP_TOTAL.name.to_string(),
+        summary::H_MIN.name(REPORT_RINGS[0]),
+        summary::WEAR_RATE_LINER.name.to_string(),
+        summary::OIL_TOTAL.name.to_string(),
+        summary::BLOWBY.name.to_string(),
+        summary::P2_PEAK.name.to_string(),
+        summary::P2_RMS.name.to_string(),
+    ]
+}
 
 /// Format with 4 significant digits (scientific outside 1e-3..1e5), `—` for NaN.
 pub fn sig(x: f64) -> String {
@@ -45,7 +52,7 @@ pub fn sig(x: f64) -> String {
 }
 
 fn main_outputs(summary: &Summary) -> Vec<&NamedColumn> {
-    let mut v: Vec<&NamedColumn> = MAIN_OUTPUTS.iter().filter_map(|n| summary.output(n)).collect();
+    let mut v: Vec<&NamedColumn> = main_output_names().iter().filter_map(|n| summary.output(n)).collect();
     if v.is_empty() {
         v = summary.outputs.iter().take(6).collect();
     }
@@ -295,7 +302,7 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
         let _ = writeln!(s);
 
         // 1b. Wear per ring and oil consumption per component (thesis Figures 4.15, 4.17).
-        let comps: Vec<&NamedColumn> = COMPONENT_OUTPUTS.iter().filter_map(|n| summary.output(n)).collect();
+        let comps: Vec<&NamedColumn> = component_output_names().iter().filter_map(|n| summary.output(n)).collect();
         if !comps.is_empty() {
             let _ = writeln!(
                 s,
@@ -515,15 +522,19 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
 }
 
 /// Per-ring wear and per-component oil consumption (thesis Figures 4.15 and 4.17), when the summary has them.
-pub const COMPONENT_OUTPUTS: [&str; 7] = [
-    "wear_rate_um_h_top",
-    "wear_rate_um_h_second",
-    "wear_rate_um_h_oil",
-    "wear_rate_um_h_liner",
-    "oil_consumption_g_h_evaporation",
-    "oil_consumption_g_h_throw_off",
-    "oil_consumption_g_h_blow_up",
-];
+pub fn component_output_names() -> Vec<String> {
+    let mut v: Vec<String> = REPORT_RINGS.iter().map(|ring| summary::WEAR_RATE.name(ring)).collect();
+    v.extend(
+        [
+            summary::WEAR_RATE_LINER,
+            summary::OIL_EVAPORATION,
+            summary::OIL_THROW_OFF,
+            summary::OIL_BLOW_UP,
+        ]
+        .map(|c| c.name.to_string()),
+    );
+    v
+}
 
 /// A path relative to the output directory as a Markdown link target (forward slashes).
 fn rel_link(p: &Path) -> String {

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 pub mod characterise;
 pub mod builder;
 pub mod readers;
+pub mod simulate;
 pub mod surfaces;
 
 /// Writing or reading a table failed.

@@ -357,14 +357,14 @@ pub fn assemble_summary(dirs: &[PathBuf], out: &Path) -> Result<usize> {
     }
     // one row per (surface, load point, dynamics): the first directory that has a case wins
     let key = |b: &RecordBatch, p: &Path| -> Result<(String, i64)> {
-        let s = tables::column_str(b, "surface_id", p)?;
+        let s = tables::column_str(b, tables::simulate::SURFACE_ID.name, p)?;
         let lp = b
-            .column_by_name("load_point")
+            .column_by_name(tables::simulate::LOAD_POINT.name)
             .and_then(|c| c.as_any().downcast_ref::<arrow_array::Int64Array>())
             .map(|a| a.value(0))
             .ok_or_else(|| TableError::Column {
                 path: p.to_path_buf(),
-                column: "load_point".into(),
+                column: tables::simulate::LOAD_POINT.name.into(),
                 detail: "missing or not Int64".into(),
             })?;
         Ok((s.first().cloned().unwrap_or_default(), lp))

@@ -16,18 +16,20 @@ use crate::physics::oil_consumption::Evaporation;
 use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme, Transport};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
-    run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, TwistModel,
+    run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, RingStructure, RingTrace,
+    TwistModel,
 };
 use crate::physics::wear::ArchardLaw;
 use crate::physics::{ContactCurve, FlowFactors};
 use crate::tables::builder::TableBuilder;
+use crate::tables::simulate::{summary, traces, Column, RingColumn, DYNAMICS, LOAD_POINT, SURFACE_ID};
 use crate::{Error, Result};
 use arrow_array::RecordBatch;
 use config::{Combustion, Face, LoadPoint, ModelConfig, RingSpec};
 use std::path::Path;
 
 /// Name of the 2D ring-dynamics model in the tables' `dynamics` column.
-pub const DYNAMICS_2D: &str = "2d";
+pub use crate::tables::simulate::DYNAMICS_2D;
 
 fn case_err(case: &str, detail: impl std::fmt::Display) -> Error {
     Error::Case {
@@ -195,6 +197,16 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         let mean = 0.5 * (top + bottom);
         (top, bottom) = (mean, mean);
     }
+    if cfg.rings.len() != 3 {
+        return Err(case_err(
+            "ringpack.toml",
+            format!(
+                "{} [[ring]] tables: the gas network (physics::gas::ring_pack: top, 2nd and 3rd land, a groove per \
+                 ring) and [lands] take exactly three rings, top first; give three",
+                cfg.rings.len()
+            ),
+        ));
+    }
     let land_clearance = [cfg.lands.top, cfg.lands.second, cfg.lands.third];
     let mut rings = Vec::new();
     for (i, r) in cfg.rings.iter().enumerate() {
@@ -209,7 +221,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
                 load_share: share,
             })
             .collect();
-        let geometry = ring_geometry(cfg, r, land_clearance[i.min(2)]);
+        let geometry = ring_geometry(cfg, r, land_clearance[i]);
         let state =
             AxialState::on_lower_flank(geometry.clone()).map_err(|err| case_err(&format!("ring {:?}", r.name), err))?;
         rings.push(RingModel {
@@ -239,13 +251,9 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
             },
             groove_temperature: e.groove[i] - drop,
             wear: ArchardLaw::new(s.wear.ring_coefficient, s.wear.ring_hardness).map_err(|err| case_err(&case, err))?,
+            // the 2D ring: one station for the whole circumference
+            structure: RingStructure::section_2d(e.bore),
         });
-    }
-    if rings.len() != 3 {
-        return Err(case_err(
-            "ringpack.toml",
-            format!("{} rings: the gas network needs three", rings.len()),
-        ));
     }
     let per_ring = |f: fn(&RingSpec) -> f64| -> [f64; 3] { std::array::from_fn(|i| f(&cfg.rings[i])) };
     let pos = per_ring(|r| r.position);
@@ -473,127 +481,44 @@ pub fn traces_batch(r: &RingPackResult, surface: &str, lp: &LoadPoint, cfg: &Mod
     let bar = 1e-5;
     let gas = GasProperties::default();
     let lmin = |m: f64| crate::physics::gas::normal_litres_per_minute(m, &gas);
+    let float = |b: TableBuilder, c: &Column, values: Vec<f64>| b.float(c.name, c.unit, c.description, values);
     let mut b = TableBuilder::new()
-        .text("surface_id", "surface id", std::iter::repeat_n(surface.to_string(), n))
-        .int(
-            "load_point",
-            "load point (1-based, pipelines/loadmap.toml)",
-            std::iter::repeat_n(lp.index as i64, n),
-        )
-        .text(
-            "dynamics",
-            "ring dynamics model",
-            std::iter::repeat_n(DYNAMICS_2D.to_string(), n),
-        )
-        .float(
-            "crank_deg",
-            "deg",
-            "crank angle, 0 = firing TDC",
-            t.iter().map(|s| s.crank_angle_deg),
-        )
-        .float(
-            "piston_speed_m_s",
-            "m/s",
-            "piston speed, positive toward the crank",
-            t.iter().map(|s| s.piston_speed),
-        )
-        .float(
-            "p_cyl_bar",
-            "bar",
-            "cylinder pressure (absolute)",
-            t.iter().map(|s| s.p_cylinder * bar),
-        )
-        .float(
-            "p_top_land_bar",
-            "bar",
-            "top-land pressure (absolute)",
-            t.iter().map(|s| s.p_lands[0] * bar),
-        )
-        .float(
-            "p_2nd_land_bar",
-            "bar",
-            "2nd-land (inter-ring) pressure (absolute)",
-            t.iter().map(|s| s.p_lands[1] * bar),
-        )
-        .float(
-            "p_3rd_land_bar",
-            "bar",
-            "3rd-land pressure (absolute)",
-            t.iter().map(|s| s.p_lands[2] * bar),
-        )
-        .float(
-            "blowby_l_min",
-            "l/min",
-            "blow-by into the crankcase at 1.013 bar, 20 degC",
-            t.iter().map(|s| lmin(s.blow_by)),
-        )
-        .float(
-            "blowback_l_min",
-            "l/min",
-            "blow-back into the combustion chamber at 1.013 bar, 20 degC",
-            t.iter().map(|s| lmin(s.blow_back)),
-        );
+        .text(SURFACE_ID.name, SURFACE_ID.description, std::iter::repeat_n(surface.to_string(), n))
+        .int(LOAD_POINT.name, LOAD_POINT.description, std::iter::repeat_n(lp.index as i64, n))
+        .text(DYNAMICS.name, DYNAMICS.description, std::iter::repeat_n(DYNAMICS_2D.to_string(), n));
+    b = float(b, &traces::CRANK, t.iter().map(|s| s.crank_angle_deg).collect());
+    b = float(b, &traces::PISTON_SPEED, t.iter().map(|s| s.piston_speed).collect());
+    b = float(b, &traces::P_CYL, t.iter().map(|s| s.p_cylinder * bar).collect());
+    for (k, c) in traces::P_LANDS.iter().enumerate() {
+        b = float(b, c, t.iter().map(|s| s.p_lands[k] * bar).collect());
+    }
+    b = float(b, &traces::BLOWBY, t.iter().map(|s| lmin(s.blow_by)).collect());
+    b = float(b, &traces::BLOWBACK, t.iter().map(|s| lmin(s.blow_back)).collect());
     for (i, ring) in cfg.rings.iter().enumerate() {
-        let nm = &ring.name;
-        let col = |s: &str| format!("{s}_{nm}");
-        b = b
-            .float(
-                &col("h_min_um"),
-                "um",
-                "minimum film of the ring",
-                t.iter().map(|s| s.rings[i].h_min * 1e6),
-            )
-            .float(
-                &col("friction_N"),
-                "N",
-                "friction force on the ring, positive toward the crank (thesis 2.26-2.28)",
-                t.iter().map(|s| s.rings[i].friction),
-            )
-            .float(
-                &col("friction_power_W"),
-                "W",
-                "friction power of the ring",
-                t.iter().map(|s| s.rings[i].power),
-            )
-            .float(
-                &col("load_hydro_N"),
-                "N",
-                "hydrodynamic load of the ring's film",
-                t.iter().map(|s| s.rings[i].load_hydro),
-            )
-            .float(
-                &col("load_asperity_N"),
-                "N",
-                "asperity contact load (thesis 2.16-2.17)",
-                t.iter().map(|s| s.rings[i].load_asperity),
-            )
-            .float(
-                &col("lift"),
-                "1",
-                "axial position in the groove: 0 lower flank, 1 upper flank",
-                t.iter().map(|s| s.rings[i].lift),
-            )
-            .float(
-                &col("twist_deg"),
-                "deg",
-                "static twist, positive = bottom edge toward the liner (thesis 2.30)",
-                t.iter().map(|s| s.rings[i].twist.to_degrees()),
-            )
-            .float(
-                &col("p_behind_bar"),
-                "bar",
-                "groove pressure behind the ring (absolute)",
-                t.iter().map(|s| s.rings[i].p_behind * bar),
-            )
-            .float(
-                &col("newton_iterations"),
-                "1",
-                "Newton iterations of the film step",
-                t.iter().map(|s| s.rings[i].iterations as f64),
+        for (c, value) in &TRACE_RING_COLUMNS {
+            b = b.float(
+                &c.name(&ring.name),
+                c.unit,
+                c.description,
+                t.iter().map(|s| value(&s.rings[i])),
             );
+        }
     }
     Ok(b.finish("traces", &provenance(cfg, r))?)
 }
+
+/// The per-ring trace columns, in table order, with their values from a ring's step in the column's unit.
+const TRACE_RING_COLUMNS: [(RingColumn, fn(&RingTrace) -> f64); 9] = [
+    (traces::H_MIN, |r| r.h_min * 1e6),
+    (traces::FRICTION, |r| r.friction),
+    (traces::FRICTION_POWER, |r| r.power),
+    (traces::LOAD_HYDRO, |r| r.load_hydro),
+    (traces::LOAD_ASPERITY, |r| r.load_asperity),
+    (traces::LIFT, |r| r.lift),
+    (traces::TWIST, |r| r.twist.to_degrees()),
+    (traces::P_BEHIND, |r| r.p_behind * 1e-5),
+    (traces::NEWTON_ITERATIONS, |r| r.iterations as f64),
+];
 
 fn provenance(cfg: &ModelConfig, r: &RingPackResult) -> Vec<(&'static str, String)> {
     vec![
@@ -628,151 +553,49 @@ pub struct SummaryRow {
 impl SummaryRow {
     /// The summary of a case, with the surface's roughness parameters joined in.
     pub fn new(r: &RingPackResult, surface: &SurfaceInputs, lp: &LoadPoint) -> Self {
-        let mut v: Vec<(String, String, String, f64)> = Vec::new();
-        let mut put =
-            |name: String, unit: &str, desc: &str, x: f64| v.push((name, unit.to_string(), desc.to_string(), x));
+        let col = |c: &Column, x: f64| (c.name.to_string(), c.unit.to_string(), c.description.to_string(), x);
         let gh = 3.6e6; // kg/s -> g/h
         let per_h = 3600.0 * 1e6; // m/s -> um/h
-        put("speed_rpm".into(), "rpm", "engine speed", lp.rpm());
-        put("load_pct".into(), "%", "engine load", lp.load * 100.0);
-        put(
-            "friction_power_W_total".into(),
-            "W",
-            "ring-pack mean friction power",
-            r.mean_power,
-        );
-        put(
-            "fmep_bar_total".into(),
-            "bar",
-            "ring-pack friction mean effective pressure",
-            r.fmep * 1e-5,
-        );
+        let mut v = vec![
+            col(&summary::SPEED, lp.rpm()),
+            col(&summary::LOAD, lp.load * 100.0),
+            col(&summary::FRICTION_POWER_TOTAL, r.mean_power),
+            col(&summary::FMEP_TOTAL, r.fmep * 1e-5),
+        ];
         for ring in &r.rings {
-            let n = &ring.name;
-            put(
-                format!("friction_power_W_{n}"),
-                "W",
-                "mean friction power of the ring",
-                ring.mean_power,
-            );
-            put(
-                format!("fmep_bar_{n}"),
-                "bar",
-                "friction mean effective pressure of the ring",
-                ring.fmep * 1e-5,
-            );
-            put(
-                format!("h_min_um_{n}"),
-                "um",
-                "smallest minimum film over the cycle",
-                ring.h_min * 1e6,
-            );
-            put(
-                format!("asperity_share_{n}"),
-                "1",
-                "asperity share of the ring's friction work",
-                ring.asperity_share,
-            );
-            put(
-                format!("wear_rate_um_h_{n}"),
-                "um/h",
-                "largest face wear rate (Archard, thesis 2.19)",
-                ring.wear_rate * per_h,
-            );
-            put(
-                format!("max_lift_{n}"),
-                "1",
-                "largest lift fraction in the groove",
-                ring.max_lift,
-            );
+            for (c, x) in [
+                (summary::FRICTION_POWER, ring.mean_power),
+                (summary::FMEP, ring.fmep * 1e-5),
+                (summary::H_MIN, ring.h_min * 1e6),
+                (summary::ASPERITY_SHARE, ring.asperity_share),
+                (summary::WEAR_RATE, ring.wear_rate * per_h),
+                (summary::MAX_LIFT, ring.max_lift),
+            ] {
+                v.push((c.name(&ring.name), c.unit.to_string(), c.description.to_string(), x));
+            }
         }
-        put(
-            "wear_rate_um_h_liner".into(),
-            "um/h",
-            "largest liner wear rate along the stroke (Archard)",
-            r.liner_wear_rate * per_h,
-        );
-        put(
-            "wear_volume_mm3_h_liner".into(),
-            "mm3/h",
-            "liner worn volume rate",
-            r.liner_wear_volume_rate * 3600.0 * 1e9,
-        );
-        put(
-            "oil_consumption_g_h_evaporation".into(),
-            "g/h",
-            "oil evaporated from the liner (thesis 2.22)",
-            r.oil_evaporation * gh,
-        );
-        put(
-            "oil_consumption_g_h_throw_off".into(),
-            "g/h",
-            "oil thrown off the top land (thesis 2.23)",
-            r.oil_throw_off * gh,
-        );
-        put(
-            "oil_consumption_g_h_blow_up".into(),
-            "g/h",
-            "oil blown up through the top-ring gap (thesis 2.24)",
-            r.oil_blow_up * gh,
-        );
-        put(
-            "oil_consumption_g_h_total".into(),
-            "g/h",
-            "total lube-oil consumption",
-            (r.oil_evaporation + r.oil_throw_off + r.oil_blow_up) * gh,
-        );
-        put(
-            "blowby_l_min".into(),
-            "l/min",
-            "mean blow-by at 1.013 bar, 20 degC",
-            r.blow_by_l_min,
-        );
-        put(
-            "p2_peak_bar".into(),
-            "bar",
-            "peak 2nd-land pressure (absolute)",
-            r.p2_peak * 1e-5,
-        );
-        put(
-            "p2_rms_bar".into(),
-            "bar",
-            "RMS 2nd-land pressure (absolute)",
-            r.p2_rms * 1e-5,
-        );
-        put(
-            "p_cyl_peak_bar".into(),
-            "bar",
-            "peak cylinder pressure",
-            r.p_cyl_peak * 1e-5,
-        );
-        put("cycles".into(), "1", "cycles run", r.cycles as f64);
-        put(
-            "cycles_before".into(),
-            "1",
-            "cycles run before these (the settling cycles; 0 when the case ran from the default start)",
-            (r.end_state.cycles_run() - r.cycles) as f64,
-        );
-        put(
-            "periodic".into(),
-            "1",
-            "1 if the periodicity tolerance was met",
-            if r.periodic { 1.0 } else { 0.0 },
-        );
-        put(
-            "oil_balance".into(),
-            "1",
-            "oil mass balance of the last cycle (relative)",
-            r.oil_balance,
-        );
-        put(
-            "mean_newton_iterations".into(),
-            "1",
-            "Newton iterations per ring step",
-            r.mean_iterations,
-        );
+        v.extend([
+            col(&summary::WEAR_RATE_LINER, r.liner_wear_rate * per_h),
+            col(&summary::WEAR_VOLUME_LINER, r.liner_wear_volume_rate * 3600.0 * 1e9),
+            col(&summary::OIL_EVAPORATION, r.oil_evaporation * gh),
+            col(&summary::OIL_THROW_OFF, r.oil_throw_off * gh),
+            col(&summary::OIL_BLOW_UP, r.oil_blow_up * gh),
+            col(
+                &summary::OIL_TOTAL,
+                (r.oil_evaporation + r.oil_throw_off + r.oil_blow_up) * gh,
+            ),
+            col(&summary::BLOWBY, r.blow_by_l_min),
+            col(&summary::P2_PEAK, r.p2_peak * 1e-5),
+            col(&summary::P2_RMS, r.p2_rms * 1e-5),
+            col(&summary::P_CYL_PEAK, r.p_cyl_peak * 1e-5),
+            col(&summary::CYCLES, r.cycles as f64),
+            col(&summary::CYCLES_BEFORE, (r.end_state.cycles_run() - r.cycles) as f64),
+            col(&summary::PERIODIC, if r.periodic { 1.0 } else { 0.0 }),
+            col(&summary::OIL_BALANCE, r.oil_balance),
+            col(&summary::MEAN_NEWTON_ITERATIONS, r.mean_iterations),
+        ]);
         for (name, unit, x) in &surface.roughness {
-            put(name.clone(), unit, "surface parameter from surfaces.parquet", *x);
+            v.push((name.clone(), unit.clone(), summary::ROUGHNESS_DESCRIPTION.to_string(), *x));
         }
         SummaryRow {
             surface_id: surface.id.clone(),
@@ -792,17 +615,9 @@ pub fn summary_batch(rows: &[SummaryRow], cfg: &ModelConfig) -> Result<RecordBat
         return Err(case_err("summary", "no rows"));
     };
     let mut b = TableBuilder::new()
-        .text("surface_id", "surface id", rows.iter().map(|r| r.surface_id.clone()))
-        .int(
-            "load_point",
-            "load point (1-based, pipelines/loadmap.toml)",
-            rows.iter().map(|r| r.load_point),
-        )
-        .text(
-            "dynamics",
-            "ring dynamics model",
-            rows.iter().map(|r| r.dynamics.clone()),
-        );
+        .text(SURFACE_ID.name, SURFACE_ID.description, rows.iter().map(|r| r.surface_id.clone()))
+        .int(LOAD_POINT.name, LOAD_POINT.description, rows.iter().map(|r| r.load_point))
+        .text(DYNAMICS.name, DYNAMICS.description, rows.iter().map(|r| r.dynamics.clone()));
     for (k, (name, unit, desc, _)) in first.values.iter().enumerate() {
         if rows.iter().any(|r| r.values.get(k).map(|v| &v.0) != Some(name)) {
             return Err(case_err(
