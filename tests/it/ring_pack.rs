@@ -1012,3 +1012,23 @@ fn two_load_points_reproduce_the_recorded_2d_reference_bit_for_bit() {
     assert_eq!(lines.len(), reference.len(), "fixture lines");
     assert!(differ.is_empty(), "{} of {} lines differ:\n{}", differ.len(), lines.len(), differ.join("\n"));
 }
+
+/// The number of rings comes from ringpack.toml, and a pack the three-ring gas network cannot take yet is
+/// refused with a message naming the file and the fix, by the model builder and by the run itself.
+#[test]
+fn a_ring_count_the_gas_network_cannot_take_is_refused_clearly() {
+    let cfg = config();
+    assert_eq!(model(&cfg, 5, 1.0, 40).rings.len(), cfg.rings.len());
+    let mut four = cfg.clone();
+    four.rings.push(four.rings[2].clone());
+    let e = build_model(&four, &four.load_map[4], 0.4e-6).unwrap_err().to_string();
+    assert!(e.contains("ringpack.toml") && e.contains("4 [[ring]]") && e.contains("three"), "{e}");
+    let mut two = model(&cfg, 5, 1.0, 40);
+    two.rings.pop();
+    let cyl = cylinder_model(&cfg, &cfg.load_map[4]).unwrap();
+    let gt = contact();
+    let e = run_ring_pack(&two, cyl.as_ref(), &Smooth, &CachedContact::new(&gt, 0.4e-6))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 rings") && e.contains("ringpack.toml"), "{e}");
+}

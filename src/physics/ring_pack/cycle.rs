@@ -55,11 +55,7 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     }
     // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
     let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
-    let evaporation = LinerEvaporation::new(
-        &liner,
-        |s| model.evaporation.flux(ctx.liner_temperature(s)),
-        rho_ref,
-    );
+    let evaporation = LinerEvaporation::new(&liner, |s| model.evaporation.flux(ctx.liner_temperature(s)), rho_ref);
     let mut gas = ctx.start_gas(PHI0)?;
     let mut rings = (0..n_rings)
         .map(|i| RingState::new(&ctx, i))

@@ -127,4 +127,3 @@ pub(super) fn new_liner_wear(model: &RingPackModel, length: f64) -> Result<Liner
     let bins = 400;
     LinerWear::new(model.liner_wear, 0.0, length / bins as f64, bins).map_err(|e| RingPackError::Model(e.to_string()))
 }
-

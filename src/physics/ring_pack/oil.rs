@@ -97,7 +97,6 @@ impl OilBooks {
     }
 }
 
-
 /// Evaporation from the liner above the crown (thesis 2.22), booked as exposure time per liner cell and
 /// taken off when the crown covers the cell again (or at the end of the cycle): nothing else touches the
 /// liner above the crown, so this removes what a removal every step would, at the cost of the cells

@@ -71,7 +71,13 @@ impl Section2DRing {
         let films: Vec<RingFilm> = ring
             .lands
             .iter()
-            .map(|l| RingFilm::new(l.profile.clone(), l.load_share * ring.elastic, 4.0 * model.sigma.max(0.5e-6)))
+            .map(|l| {
+                RingFilm::new(
+                    l.profile.clone(),
+                    l.load_share * ring.elastic,
+                    4.0 * model.sigma.max(0.5e-6),
+                )
+            })
             .collect();
         let n = films.len();
         Section2DRing {
@@ -166,7 +172,13 @@ impl Section2DRing {
         self.wear = ring
             .lands
             .iter()
-            .map(|l| RingWear::new(ring.wear, l.profile.cells(), l.profile.length() / l.profile.cells() as f64))
+            .map(|l| {
+                RingWear::new(
+                    ring.wear,
+                    l.profile.cells(),
+                    l.profile.length() / l.profile.cells() as f64,
+                )
+            })
             .collect::<Result<_, _>>()
             .map_err(|e| RingPackError::Model(e.to_string()))?;
         Ok(())

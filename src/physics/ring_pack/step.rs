@@ -68,7 +68,11 @@ impl RunContext<'_> {
     /// The gas network at the run's first crank angle `phi0`, all rings on their lower flanks.
     pub fn start_gas(&self, phi0: f64) -> Result<RingPackGas, RingPackError> {
         let model = self.model;
-        let inputs = self.gas_inputs(phi0, [0.0; GAS_NETWORK_RINGS], self.end_gaps(model.crank.position(phi0)));
+        let inputs = self.gas_inputs(
+            phi0,
+            [0.0; GAS_NETWORK_RINGS],
+            self.end_gaps(model.crank.position(phi0)),
+        );
         RingPackGas::new(model.gas_geometry.clone(), model.gas, &inputs).map_err(|e| gas_error(phi0, e))
     }
 }
@@ -322,9 +326,12 @@ impl PackRun<'_> {
             self.books.evaporated += self.evaporation.evaporate(&mut self.liner, z, self.z_old) * circ;
         }
         // Throw-off of the oil the top ring pushed onto the top land (2.23).
-        let thrown = self
-            .throw_off
-            .step(self.books.top_land * rho_top - self.throw_off.accumulated(), accel, rho_top, dt);
+        let thrown = self.throw_off.step(
+            self.books.top_land * rho_top - self.throw_off.accumulated(),
+            accel,
+            rho_top,
+            dt,
+        );
         self.books.top_land = self.throw_off.accumulated() / rho_top;
         self.books.thrown += thrown / rho_top;
         // Blow-up through the top-ring gap while the 2nd land is above the cylinder (2.24), of the oil

@@ -31,7 +31,9 @@ pub enum RingStructure {
 impl RingStructure {
     /// The 2D ring in a bore of diameter `bore` (m).
     pub fn section_2d(bore: f64) -> Self {
-        RingStructure::Section2D { circumference: PI * bore }
+        RingStructure::Section2D {
+            circumference: PI * bore,
+        }
     }
 
     /// The ring's stations, from the gap round.
