@@ -200,7 +200,7 @@ impl Section2DRing {
         tally: &mut StepTally,
     ) -> Result<RingTrace, RingPackError> {
         let model = ctx.model;
-        let (i, circ, dt, down, v) = (self.index, self.arc, ctx.dt, s.down, s.v);
+        let (i, arc, dt, down, v) = (self.index, self.arc, ctx.dt, s.down, s.v);
         let ring = &model.rings[i];
         let n = self.lands(ctx);
         let mut rt = RingTrace {
@@ -224,14 +224,14 @@ impl Section2DRing {
             // goes where the edge scraped it to.
             let (e_in, e_out) = if down { (1, 0) } else { (0, 1) };
             let left = self.beads[l][e_out].take();
-            books.scrape(scrape_sink(i, !down, l == 0, l + 1 == n), left * circ);
+            books.scrape(scrape_sink(i, !down, l == 0, l + 1 == n), left * arc);
             let bead = &mut self.beads[l][e_in];
             let (supply_top, supply_bottom) = if down {
                 let supply = if self.lowest && l + 1 == n {
                     // Below the oil ring the liner is wetted by the crankcase splash: what the ring laid
                     // there on the upstroke runs back to the sump ahead of it (without this it stayed on
                     // the liner, a film growing every cycle that no ring reads).
-                    books.drained += liner.take(bot_from, bot_to) * circ;
+                    books.drained += liner.take(bot_from, bot_to) * arc;
                     model.oil_ring_supply
                 } else {
                     take_supply(liner, bot_from, bot_to, u_dt, bead)
@@ -324,7 +324,7 @@ impl Section2DRing {
                 };
                 tally.iterations += it;
                 rt.iterations += it;
-                friction += o.friction * circ;
+                friction += o.friction * arc;
                 // face load and its moment about the ring's top edge over the ring's lands: film and
                 // asperity loads each at their own centre
                 let off = ring.lands[l].offset;
@@ -361,7 +361,7 @@ impl Section2DRing {
                 p_above: pa - pb,
                 p_below: 0.0,
                 p_behind: pbh - pb,
-                face_load: w * circ,
+                face_load: w * arc,
                 face_load_centre: if w != 0.0 { m / w } else { 0.5 * ring.height },
                 friction: -friction,
                 flank_reaction: reaction,
@@ -393,16 +393,16 @@ impl Section2DRing {
             liner.add(a, b, out.max(0.0) * dt);
             // Gas pressure can push oil into the gap at the trailing edge: it comes from the oil standing
             // on the piston land behind the ring.
-            books.drawn += (-out).max(0.0) * circ * dt;
+            books.drawn += (-out).max(0.0) * arc * dt;
             // Oil bookkeeping (m³ per whole bore): what an edge land scrapes goes to the land of the piston
             // on that side; what an inner edge scrapes goes to the relief and drains.
-            let scraped = o.scraped * circ * dt;
+            let scraped = o.scraped * arc * dt;
             let outer_inflow = if down { l + 1 == n } else { l == 0 };
             if self.lowest && l + 1 == n && down {
                 // from the crankcase splash; a negative flux is oil pushed back down to the sump. The
                 // splash the gap does not take never entered the pack: it is not scraped oil (booking it
                 // as drained had the pack lose ~3e-4 of its inflow per cycle in the books).
-                let q = -o.flux_right * circ * dt;
+                let q = -o.flux_right * arc * dt;
                 books.inflow += q.max(0.0);
                 books.drained += (-q).max(0.0);
             } else if outer_inflow {
@@ -427,12 +427,12 @@ impl Section2DRing {
             self.wear[l].deposit(v.abs() * dt, &self.contact_p, model.boundary_friction, dt);
             liner_wear.deposit(top_from, top_to, dx, &self.contact_p, model.boundary_friction);
             rt.h_min = rt.h_min.min(o.h_min);
-            rt.friction += o.friction * circ;
-            rt.power += o.power * circ;
-            rt.load_hydro += o.load_hydro * circ;
-            rt.load_asperity += o.load_asperity * circ;
-            self.work[0] += o.power * circ * dt;
-            self.work[1] += o.friction_asperity * (-v) * circ * dt;
+            rt.friction += o.friction * arc;
+            rt.power += o.power * arc;
+            rt.load_hydro += o.load_hydro * arc;
+            rt.load_asperity += o.load_asperity * arc;
+            self.work[0] += o.power * arc * dt;
+            self.work[1] += o.friction_asperity * (-v) * arc * dt;
         }
         rt.lift = self.lift;
         rt.twist = self.tilt;
