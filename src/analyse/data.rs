@@ -2,16 +2,17 @@
 //! `surfaces.parquet`), output columns with their units, and the row groups the regressions run on
 //! (polars `group_by_stable`).
 use super::AnalyseError;
+use crate::tables::simulate::{self as columns, summary};
 use polars::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
 
 /// Key column: surface id (Utf8).
-pub const SURFACE_ID: &str = "surface_id";
+pub const SURFACE_ID: &str = columns::SURFACE_ID.name;
 /// Key column: load point number (Int64).
-pub const LOAD_POINT: &str = "load_point";
+pub const LOAD_POINT: &str = columns::LOAD_POINT.name;
 /// Key column: ring-dynamics model (Utf8, `"2d"` or `"3d"`).
-pub const DYNAMICS: &str = "dynamics";
+pub const DYNAMICS: &str = columns::DYNAMICS.name;
 
 /// The four roughness parameters the thesis' chapter 4 trends use (columns of `surfaces.parquet`, µm):
 /// Sa (ISO 25178-2 4.1.7), Sk, Spk, Svk (ISO 13565-2 / ISO 25178-2 Sk family).
@@ -62,47 +63,47 @@ pub const ROUGHNESS_COLUMNS: [&str; 38] = [
 
 /// Summary columns that describe the load point rather than respond to the surface (engine speed, load, the
 /// prescribed cylinder pressure): kept as [`Summary::conditions`] for labelling, not fitted.
-pub const CONDITION_COLUMNS: [&str; 3] = ["speed_rpm", "load_pct", "p_cyl_peak_bar"];
+pub const CONDITION_COLUMNS: [&str; 3] = [summary::SPEED.name, summary::LOAD.name, summary::P_CYL_PEAK.name];
 
 /// Bookkeeping columns of the summary (how the case ran: cycles, settling cycles, the periodicity flag, the
 /// oil-mass balance check, Newton iterations): never fitted. `periodic` selects the rows the fits use.
 pub const BOOKKEEPING_COLUMNS: [&str; 5] = [
-    "cycles",
-    "cycles_before",
-    "periodic",
-    "oil_balance",
-    "mean_newton_iterations",
+    summary::CYCLES.name,
+    summary::CYCLES_BEFORE.name,
+    summary::PERIODIC.name,
+    summary::OIL_BALANCE.name,
+    summary::MEAN_NEWTON_ITERATIONS.name,
 ];
 
 /// The summary column that says whether a case reached its periodic state (1) or stopped at `max_cycles` (0).
-pub const PERIODIC: &str = "periodic";
+pub const PERIODIC: &str = summary::PERIODIC.name;
 
 /// The physical outputs of the whole pack the trends regress (thesis chapter 4: friction 4.3, wear 4.4, oil
 /// consumption 4.5; plus blow-by and the 2nd-land pressure). Together with [`RING_OUTPUT_FAMILIES`] this is
 /// the explicit set of outputs: any other Float64 column (bookkeeping, diagnostics, columns added later) is
 /// listed in the report as not analysed, never fitted.
 pub const PACK_OUTPUTS: [&str; 11] = [
-    "friction_power_W_total",
-    "fmep_bar_total",
-    "wear_rate_um_h_liner",
-    "wear_volume_mm3_h_liner",
-    "oil_consumption_g_h_evaporation",
-    "oil_consumption_g_h_throw_off",
-    "oil_consumption_g_h_blow_up",
-    "oil_consumption_g_h_total",
-    "blowby_l_min",
-    "p2_peak_bar",
-    "p2_rms_bar",
+    summary::FRICTION_POWER_TOTAL.name,
+    summary::FMEP_TOTAL.name,
+    summary::WEAR_RATE_LINER.name,
+    summary::WEAR_VOLUME_LINER.name,
+    summary::OIL_EVAPORATION.name,
+    summary::OIL_THROW_OFF.name,
+    summary::OIL_BLOW_UP.name,
+    summary::OIL_TOTAL.name,
+    summary::BLOWBY.name,
+    summary::P2_PEAK.name,
+    summary::P2_RMS.name,
 ];
 
 /// Physical outputs per ring: a column `<family>_<ring>` (ring name one token: `top`, `second`, `oil`).
 pub const RING_OUTPUT_FAMILIES: [&str; 6] = [
-    "friction_power_W",
-    "fmep_bar",
-    "h_min_um",
-    "asperity_share",
-    "wear_rate_um_h",
-    "max_lift",
+    summary::FRICTION_POWER.stem,
+    summary::FMEP.stem,
+    summary::H_MIN.stem,
+    summary::ASPERITY_SHARE.stem,
+    summary::WEAR_RATE.stem,
+    summary::MAX_LIFT.stem,
 ];
 
 /// Whether a summary column is one of the physical outputs the trends regress ([`PACK_OUTPUTS`], or a
@@ -219,10 +220,10 @@ impl Summary {
         }
         let get = |n: &str| self.conditions.iter().find(|c| c.name == n).map(|c| c.values[r]);
         let mut parts = Vec::new();
-        if let Some(v) = get("speed_rpm").filter(|v| v.is_finite()) {
+        if let Some(v) = get(summary::SPEED.name).filter(|v| v.is_finite()) {
             parts.push(format!("{v:.0} rpm"));
         }
-        if let Some(v) = get("load_pct").filter(|v| v.is_finite()) {
+        if let Some(v) = get(summary::LOAD.name).filter(|v| v.is_finite()) {
             parts.push(format!("{v:.0} % load"));
         }
         parts.join(", ")
