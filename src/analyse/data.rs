@@ -67,16 +67,25 @@ pub const CONDITION_COLUMNS: [&str; 3] = [summary::SPEED.name, summary::LOAD.nam
 
 /// Bookkeeping columns of the summary (how the case ran: cycles, settling cycles, the periodicity flag, the
 /// oil-mass balance check, Newton iterations): never fitted. `periodic` selects the rows the fits use.
-pub const BOOKKEEPING_COLUMNS: [&str; 5] = [
+pub const BOOKKEEPING_COLUMNS: [&str; 10] = [
     summary::CYCLES.name,
     summary::CYCLES_BEFORE.name,
     summary::PERIODIC.name,
+    summary::PERIODIC_CHANGE.name,
+    summary::PERIODIC_DISTANCE.name,
+    summary::NEAR_PERIODIC.name,
+    summary::FRICTION_POWER_TOTAL_LIMIT.name,
+    summary::BLOWBY_LIMIT.name,
     summary::OIL_BALANCE.name,
     summary::MEAN_NEWTON_ITERATIONS.name,
 ];
 
 /// The summary column that says whether a case reached its periodic state (1) or stopped at `max_cycles` (0).
 pub const PERIODIC: &str = summary::PERIODIC.name;
+
+/// The summary column that says whether a case that stopped at `max_cycles` is within the periodicity
+/// tolerance of its estimated periodic state (1/0); such rows are fitted like periodic ones.
+pub const NEAR_PERIODIC: &str = summary::NEAR_PERIODIC.name;
 
 /// The physical outputs of the whole pack the trends regress (thesis chapter 4: friction 4.3, wear 4.4, oil
 /// consumption 4.5; plus blow-by and the 2nd-land pressure). Together with [`RING_OUTPUT_FAMILIES`] this is
@@ -440,7 +449,12 @@ pub fn read_summary_with(summary: &Path, surfaces: &Path, options: &AnalyseOptio
             path: summary.to_path_buf(),
         });
     }
-    let periodic = periodic_values(&df, summary)?;
+    // A case counts as periodic when it met the tolerance, or when its estimated distance from the periodic
+    // state is within it (`near_periodic`, written by `topo simulate` next to `periodic`).
+    let periodic = match (periodic_values(&df, summary, PERIODIC)?, periodic_values(&df, summary, NEAR_PERIODIC)?) {
+        (Some(p), Some(near)) => Some(p.iter().zip(&near).map(|(a, b)| *a || *b).collect()),
+        (p, _) => p,
+    };
 
     let mut groups = group_rows(&df, summary, &dynamics, &load_point)?;
     if let Some(per) = &periodic {
@@ -467,13 +481,13 @@ pub fn read_summary_with(summary: &Path, surfaces: &Path, options: &AnalyseOptio
 
 /// The [`PERIODIC`] column as flags (Float64 1/0 as `topo simulate` writes it, or Boolean); null and NaN
 /// are not periodic. `None` when the summary has no such column.
-fn periodic_values(df: &DataFrame, path: &Path) -> Result<Option<Vec<bool>>, AnalyseError> {
-    let Ok(col) = df.column(PERIODIC) else {
+fn periodic_values(df: &DataFrame, path: &Path, name: &str) -> Result<Option<Vec<bool>>, AnalyseError> {
+    let Ok(col) = df.column(name) else {
         return Ok(None);
     };
     let bad = |detail: String| AnalyseError::Column {
         path: path.to_path_buf(),
-        column: PERIODIC.into(),
+        column: name.into(),
         detail,
     };
     match col.dtype() {
@@ -485,7 +499,7 @@ fn periodic_values(df: &DataFrame, path: &Path) -> Result<Option<Vec<bool>>, Ana
                 .collect(),
         )),
         DataType::Float64 => {
-            let v = f64_values(df, PERIODIC, path)?;
+            let v = f64_values(df, name, path)?;
             if let Some(x) = v.iter().find(|x| x.is_finite() && **x != 0.0 && **x != 1.0) {
                 return Err(bad(format!(
                     "value {x}: expected 1 (periodic) or 0 (max_cycles reached); re-run `topo simulate --all`"

@@ -206,6 +206,36 @@ pub mod summary {
         unit: "1",
         description: "1 if the periodicity tolerance was met",
     };
+    /// Largest relative change of the cycle figures between the last two cycles.
+    pub const PERIODIC_CHANGE: Column = Column {
+        name: "periodic_change",
+        unit: "1",
+        description: "largest relative change of a ring's friction work or smallest film, or of the blow-by, between the last two cycles",
+    };
+    /// Estimated distance of the reported cycle from the periodic state.
+    pub const PERIODIC_DISTANCE: Column = Column {
+        name: "periodic_distance",
+        unit: "1",
+        description: "estimated largest relative distance of the reported cycle's figures from their periodic values (Aitken delta-squared over the last three cycles; 0 when periodic, NaN when it cannot be estimated)",
+    };
+    /// Whether the case is periodic or within the tolerance of its estimated periodic state (1/0).
+    pub const NEAR_PERIODIC: Column = Column {
+        name: "near_periodic",
+        unit: "1",
+        description: "1 if periodic, or if the estimated distance from the periodic state is within the periodicity tolerance",
+    };
+    /// Estimated periodic friction power of the pack.
+    pub const FRICTION_POWER_TOTAL_LIMIT: Column = Column {
+        name: "friction_power_W_total_limit",
+        unit: "W",
+        description: "estimated periodic mean friction power of the pack (the reported cycle's where no estimate exists)",
+    };
+    /// Estimated periodic blow-by.
+    pub const BLOWBY_LIMIT: Column = Column {
+        name: "blowby_l_min_limit",
+        unit: "l/min",
+        description: "estimated periodic mean blow-by at normal conditions (the reported cycle's where no estimate exists)",
+    };
     /// Oil mass balance of the last cycle.
     pub const OIL_BALANCE: Column = Column {
         name: "oil_balance",

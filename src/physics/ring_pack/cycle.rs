@@ -92,6 +92,8 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     };
 
     let mut prev_hmin: Vec<f64> = Vec::new();
+    // The cycle figures of the cycles since the last liner-film jump (the periodic-state estimate).
+    let mut clean_history: Vec<Vec<f64>> = Vec::new();
     let mut trace: Vec<PackTrace> = Vec::with_capacity(steps);
     let mut periodic = false;
     let mut periodic_change = f64::INFINITY;
@@ -132,6 +134,7 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
             })
             .chain(std::iter::once(trace.iter().map(|t| t.blow_by).sum::<f64>()))
             .collect();
+        clean_history.push(hm.clone());
         if prev_hmin.len() == hm.len() {
             periodic_change = hm
                 .iter()
@@ -153,6 +156,9 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
                 cycle + 1 < model.max_cycles && jumps < 2 && !(periodic_change <= 4.0 * model.periodic_tolerance),
             );
         jumps += usize::from(jumped);
+        if jumped {
+            clean_history.clear();
+        }
     }
     let period = 4.0 * PI / omega;
     let vd = 0.25 * PI * model.bore * model.bore * stroke;
@@ -184,6 +190,18 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     let p2_peak = trace.iter().map(|t| t.p_lands[1]).fold(0.0, f64::max);
     let p2_rms = (trace.iter().map(|t| t.p_lands[1].powi(2)).sum::<f64>() / n).sqrt();
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
+    // How far the reported cycle is from the periodic state (its figures: per ring work and smallest film,
+    // then the blow-by sum); the last cycle's own figures where no estimate exists.
+    let estimate = if periodic { None } else { super::periodic::estimate(&clean_history) };
+    let (periodic_distance, friction_work_limit, blow_by_ratio) = match (&estimate, clean_history.last()) {
+        _ if periodic => (0.0, work, 1.0),
+        (Some(e), Some(last)) => {
+            let w: f64 = (0..n_rings).map(|i| e.limits[2 * i]).sum();
+            let bb = e.limits[2 * n_rings] / last[2 * n_rings];
+            (e.distance, w, if bb.is_finite() { bb } else { 1.0 })
+        }
+        _ => (f64::NAN, work, 1.0),
+    };
     let inventory_end = pack.inventory();
     let books = pack.books;
     let out_total = books.drained + books.evaporated + books.thrown + books.blown_up;
@@ -196,6 +214,10 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
         cycles,
         periodic,
         periodic_change,
+        periodic_distance,
+        near_periodic: periodic || periodic_distance <= model.periodic_tolerance,
+        friction_work_limit,
+        blow_by_l_min_limit: normal_litres_per_minute(blow_by, &model.gas) * blow_by_ratio,
         fmep: work / vd,
         mean_power: work / period,
         blow_by,

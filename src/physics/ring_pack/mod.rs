@@ -22,6 +22,7 @@
 mod cycle;
 mod liner;
 mod oil;
+pub mod periodic;
 mod section2d;
 mod step;
 mod structure;
@@ -351,6 +352,17 @@ pub struct RingPackResult {
     /// Largest relative change between the last two cycles of a ring's friction work or smallest film, or
     /// of the blow-by.
     pub periodic_change: f64,
+    /// Estimated relative distance of the reported cycle from the periodic state (the largest over the cycle
+    /// figures of [`periodic::estimate`]'s Δ² limits from the last three clean cycles); NaN where it cannot
+    /// be estimated (fewer than three clean cycles, or a figure that does not contract). 0 when periodic.
+    pub periodic_distance: f64,
+    /// Periodic, or `periodic_distance` within the periodicity tolerance.
+    pub near_periodic: bool,
+    /// Estimated periodic friction work of the pack, J (the Δ² limits of the rings' work; the last cycle's
+    /// where no estimate exists).
+    pub friction_work_limit: f64,
+    /// Estimated periodic mean blow-by at normal conditions, l/min (as `friction_work_limit`).
+    pub blow_by_l_min_limit: f64,
     /// Ring-pack FMEP, Pa.
     pub fmep: f64,
     /// Ring-pack mean friction power, W.

@@ -591,6 +591,11 @@ impl SummaryRow {
             col(&summary::CYCLES, r.cycles as f64),
             col(&summary::CYCLES_BEFORE, (r.end_state.cycles_run() - r.cycles) as f64),
             col(&summary::PERIODIC, if r.periodic { 1.0 } else { 0.0 }),
+            col(&summary::PERIODIC_CHANGE, r.periodic_change),
+            col(&summary::PERIODIC_DISTANCE, r.periodic_distance),
+            col(&summary::NEAR_PERIODIC, if r.near_periodic { 1.0 } else { 0.0 }),
+            col(&summary::FRICTION_POWER_TOTAL_LIMIT, r.friction_work_limit / r.period),
+            col(&summary::BLOWBY_LIMIT, r.blow_by_l_min_limit),
             col(&summary::OIL_BALANCE, r.oil_balance),
             col(&summary::MEAN_NEWTON_ITERATIONS, r.mean_iterations),
         ]);
