@@ -105,6 +105,7 @@ fn pad() {
         contact: &contact,
         boundary_friction: 0.0,
         load: None,
+        pressure_viscosity: Default::default(),
     };
     let params = ReynoldsParams::default();
     s.solve(&inp, &params).unwrap();

@@ -131,6 +131,104 @@ impl Lubricant {
     }
 }
 
+/// Pressure dependence of the viscosity in the film, mu(p) = mu_0 f(p - p_ref) with mu_0 the viscosity
+/// at the film temperature and zero gauge pressure; gauge pressures below 0 count as 0 (f = 1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum PressureViscosity {
+    /// mu = mu_0 at every pressure.
+    #[default]
+    Isoviscous,
+    /// Barus: f = exp(alpha (p - p_ref)), alpha in 1/Pa, p_ref in Pa (absolute).
+    Barus {
+        /// Pressure-viscosity coefficient, 1/Pa.
+        alpha: f64,
+        /// Absolute pressure of zero gauge, Pa.
+        p_ref: f64,
+    },
+    /// Roelands (thesis 2.14a): f = exp((ln mu_0 + 9.67)((1 + 5.1e-9 (p - p_ref))^z - 1)), mu_0 in Pa s.
+    Roelands {
+        /// Roelands exponent z at the film temperature (thesis 2.14b).
+        z: f64,
+        /// Absolute pressure of zero gauge, Pa.
+        p_ref: f64,
+    },
+}
+
+impl PressureViscosity {
+    /// The factor f = mu/mu_0 and its slope df/dp (1/Pa) at absolute pressure `p` (Pa) for the
+    /// zero-gauge viscosity `mu0` (Pa s).
+    #[inline]
+    pub fn factor(&self, mu0: f64, p: f64) -> (f64, f64) {
+        match *self {
+            PressureViscosity::Isoviscous => (1.0, 0.0),
+            PressureViscosity::Barus { alpha, p_ref } => {
+                let g = p - p_ref;
+                if g <= 0.0 {
+                    (1.0, 0.0)
+                } else {
+                    let f = (alpha * g).exp();
+                    (f, alpha * f)
+                }
+            }
+            PressureViscosity::Roelands { z, p_ref } => {
+                let g = p - p_ref;
+                if g <= 0.0 {
+                    (1.0, 0.0)
+                } else {
+                    // thesis 2.14a
+                    let a = mu0.ln() + 9.67;
+                    let b = 1.0 + 5.1e-9 * g;
+                    let bz = b.powf(z);
+                    let f = (a * (bz - 1.0)).exp();
+                    (f, f * a * z * 5.1e-9 * bz / b)
+                }
+            }
+        }
+    }
+
+    /// Whether the viscosity depends on pressure.
+    pub fn is_isoviscous(&self) -> bool {
+        matches!(self, PressureViscosity::Isoviscous)
+    }
+}
+
+/// Which temperature the film's viscosity is taken at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FilmTemperature {
+    /// The mean of the ring-face and the liner temperature (the film between them; issue 14 §5).
+    #[default]
+    MeanOfRingAndLiner,
+    /// The liner temperature (the film is thin and the liner the larger heat sink).
+    Liner,
+}
+
+impl FilmTemperature {
+    /// The film temperature, K, from the ring-face and liner temperatures (K).
+    pub fn at(&self, ring_face: f64, liner: f64) -> f64 {
+        match self {
+            FilmTemperature::MeanOfRingAndLiner => 0.5 * (ring_face + liner),
+            FilmTemperature::Liner => liner,
+        }
+    }
+}
+
+impl Lubricant {
+    /// The film's viscosity law at temperature `t` (K): its zero-gauge viscosity mu_0 (Pa s, Vogel) and
+    /// the pressure law (Roelands with z(t) when [`Lubricant::roelands`], else isoviscous) with zero gauge
+    /// at `p_ref` (Pa absolute). mu_0 f(p - p_ref) equals [`Lubricant::mu`] at gauge p - p_ref.
+    pub fn film_viscosity(&self, t: f64, p_ref: f64) -> (f64, PressureViscosity) {
+        let law = if self.roelands {
+            PressureViscosity::Roelands {
+                z: self.roelands_z(t),
+                p_ref,
+            }
+        } else {
+            PressureViscosity::Isoviscous
+        };
+        (self.mu_vogel(t), law)
+    }
+}
+
 /// Liner temperature along the stroke, linear between the top ring's TDC position and its BDC position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinerTemperature {
@@ -172,6 +270,29 @@ mod tests {
         let z = 0.6f64;
         let expect = mu100 * ((mu100.ln() + 9.67) * (1.51f64.powf(z) - 1.0)).exp();
         assert!((l.mu(373.15, 1e8) / expect - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pressure_laws_match_the_lubricant_and_their_slopes() {
+        let l = Lubricant::sae_15w40();
+        let t = 393.15;
+        let (mu0, law) = l.film_viscosity(t, 1e5);
+        for g in [0.0, 1e6, 3e7, 2e8] {
+            let (f, df) = law.factor(mu0, 1e5 + g);
+            assert!((mu0 * f / l.mu(t, g) - 1.0).abs() < 1e-13, "{g}");
+            // slope against a central difference (relative step 1e-6: error ~1e-11)
+            if g > 0.0 {
+                let e = 1e-6 * g;
+                let fd = (law.factor(mu0, 1e5 + g + e).0 - law.factor(mu0, 1e5 + g - e).0) / (2.0 * e);
+                assert!((df / fd - 1.0).abs() < 1e-7, "{g}: {df} vs {fd}");
+            }
+        }
+        let barus = PressureViscosity::Barus { alpha: 2e-8, p_ref: 0.0 };
+        let (f, df) = barus.factor(1.0, 5e7);
+        assert!((f - 1f64.exp()).abs() < 1e-14 && (df - 2e-8 * f).abs() < 1e-22);
+        assert_eq!(barus.factor(1.0, -1e5), (1.0, 0.0));
+        assert_eq!(FilmTemperature::default().at(400.0, 380.0), 390.0);
+        assert_eq!(FilmTemperature::Liner.at(400.0, 380.0), 380.0);
     }
 
     #[test]

@@ -18,7 +18,7 @@
 //! contact curves that are costly to evaluate (the exact Greenwood–Tripp integrals) wrap them in
 //! [`crate::physics::contact::CachedContact`] (6x faster cycles, ~1e-11 relative table error).
 use crate::physics::kinematics::SliderCrank;
-use crate::physics::lubricant::{LinerTemperature, Lubricant};
+use crate::physics::lubricant::{FilmTemperature, LinerTemperature, Lubricant, PressureViscosity};
 use crate::physics::reynolds::{
     FilmInput, FilmOutputs, FilmSolver, GapProfile, ReynoldsError, ReynoldsParams, Supply, TimeScheme,
 };
@@ -120,6 +120,11 @@ pub struct RingCycleConfig {
     pub lubricant: Lubricant,
     /// Liner temperature along the stroke.
     pub liner_temperature: LinerTemperature,
+    /// Ring-face temperature, K (for [`FilmTemperature::MeanOfRingAndLiner`]).
+    pub ring_face_temperature: f64,
+    /// Which temperature the film's viscosity is taken at; the pressure law is the lubricant's
+    /// (Roelands when [`Lubricant::roelands`], zero gauge at 1 atm).
+    pub film_temperature: FilmTemperature,
     /// Composite roughness sigma, m.
     pub sigma: f64,
     /// Boundary friction coefficient (thesis 2.27).
@@ -245,6 +250,8 @@ pub struct RingFilm {
     th_cur: Vec<f64>,
     /// The ring is radially collapsed (off the liner, see [`RingFilm::step`]).
     collapsed: bool,
+    /// Pressure dependence of the film's viscosity ([`RingConditions::mu`] is its zero-gauge value).
+    pressure_viscosity: PressureViscosity,
 }
 
 /// Largest number of implicit-Euler sub-steps a failed ring step is split into (halving 1 -> 2 -> ... -> 16).
@@ -366,6 +373,7 @@ impl RingFilm {
             contact,
             boundary_friction,
             load: Some(w),
+            pressure_viscosity: self.pressure_viscosity,
         }
     }
 
@@ -385,7 +393,15 @@ impl RingFilm {
             p_cur: vec![0.0; n],
             th_cur: vec![1.0; n],
             collapsed: false,
+            pressure_viscosity: PressureViscosity::Isoviscous,
         }
+    }
+
+    /// Set the pressure dependence of the film's viscosity for the next steps (default isoviscous):
+    /// [`RingConditions::mu`] is then the viscosity at zero gauge pressure (see
+    /// [`crate::physics::lubricant::Lubricant::film_viscosity`]).
+    pub fn set_pressure_viscosity(&mut self, law: PressureViscosity) {
+        self.pressure_viscosity = law;
     }
 
     /// The film solver (state, pressures).
@@ -665,6 +681,9 @@ impl RingFilm {
     }
 }
 
+/// Absolute pressure of zero gauge for the pressure-viscosity law, Pa.
+const ATMOSPHERE: f64 = 101_325.0;
+
 /// Use the offset predictor in [`RingFilm::step`].
 const PREDICT: bool = true;
 /// Extrapolate p and theta too.
@@ -721,9 +740,11 @@ pub fn run_ring_cycle(
     let conditions = |phi: f64, record: &[f64], z_old: f64| {
         let v = cfg.crank.velocity(phi);
         let z = cfg.crank.position(phi);
-        let t = cfg.liner_temperature.at(z);
+        let t = cfg
+            .film_temperature
+            .at(cfg.ring_face_temperature, cfg.liner_temperature.at(z));
         let p_above = gas.above(phi);
-        let mu = cfg.lubricant.mu(t, 0.0);
+        let (mu, law) = cfg.lubricant.film_viscosity(t, ATMOSPHERE);
         // upstroke: the top edge sweeps [z, z_old]; read the film laid there on the downstroke
         let (a, b) = (z.min(z_old), z.max(z_old));
         let supply = if b - a > 0.0 {
@@ -741,20 +762,24 @@ pub fn run_ring_cycle(
         } else {
             record[*cells_of(a, a).start()]
         };
-        RingConditions {
-            liner_speed: -v,
-            p_above,
-            p_below: gas.below(phi),
-            p_behind: gas.behind(phi),
-            mu,
-            supply_top: Supply::Film(supply),
-            supply_bottom: cfg.supply_below,
-            tilt: 0.0,
-            extra_load: 0.0,
-        }
+        (
+            RingConditions {
+                liner_speed: -v,
+                p_above,
+                p_below: gas.below(phi),
+                p_behind: gas.behind(phi),
+                mu,
+                supply_top: Supply::Film(supply),
+                supply_bottom: cfg.supply_below,
+                tilt: 0.0,
+                extra_load: 0.0,
+            },
+            law,
+        )
     };
     // start: settle at the first crank angle with growing implicit-Euler steps
-    let c0 = conditions(phi0, &record, cfg.crank.position(phi0));
+    let (c0, law0) = conditions(phi0, &record, cfg.crank.position(phi0));
+    ring.set_pressure_viscosity(law0);
     ring.start(&c0, dt, cfg.sigma, flow, contact, &cfg.params)
         .map_err(|e| RingCycleError::Step {
             crank_angle_deg: phi0.to_degrees(),
@@ -785,7 +810,8 @@ pub fn run_ring_cycle(
         let mut was_down = false;
         for k in 0..steps {
             let phi = phi0 + (k + 1) as f64 * cfg.step;
-            let c = conditions(phi, &record, z_old);
+            let (c, law) = conditions(phi, &record, z_old);
+            ring.set_pressure_viscosity(law);
             let (o, it, subs) = ring
                 .step_counted(
                     &c,
@@ -890,7 +916,9 @@ impl RingCycleConfig {
     /// The default engine's top ring (physics.md §1): bore 130 mm, stroke 160 mm, conrod 255 mm, no pin
     /// offset, 1600 rpm; ring height 3.9 mm with an asymmetric barrel face (8 um drop at the top edge,
     /// apex 0.3 mm below the face centre), tangential tension 30 N; 15W-40, liner 180 °C at the top
-    /// reversal to 110 °C at the bottom; sigma 0.4 um, boundary friction 0.1; the rings below leave 1 um.
+    /// reversal to 110 °C at the bottom, the film at the liner temperature (ring face 200 °C, used with
+    /// [`FilmTemperature::MeanOfRingAndLiner`]) with Roelands' pressure law; sigma 0.4 um, boundary
+    /// friction 0.1; the rings below leave 1 um.
     ///
     /// # Panics
     /// Never for these constants (the crank geometry and profile are valid).
@@ -911,6 +939,8 @@ impl RingCycleConfig {
                 bottom: 383.15,
                 stroke: crank.stroke(),
             },
+            ring_face_temperature: 473.15,
+            film_temperature: FilmTemperature::Liner,
             sigma: 0.4e-6,
             boundary_friction: 0.1,
             supply_below: Supply::Film(1e-6),
@@ -938,5 +968,6 @@ crate::physics::clone_by_fields!(RingFilm {
     th_prev,
     p_cur,
     th_cur,
-    collapsed
+    collapsed,
+    pressure_viscosity
 });

@@ -28,6 +28,7 @@ fn steady_input(mu: f64, u: f64) -> FilmInput<'static> {
         contact: &NoContact,
         boundary_friction: 0.0,
         load: None,
+        pressure_viscosity: Default::default(),
     }
 }
 
@@ -814,7 +815,9 @@ fn ring_step_retries_in_substeps() {
     let mu = cfg.lubricant.mu(420.0, 0.0);
     let a = ring_conditions(-5.0, 5e5, mu);
     let b = ring_conditions(-5.0, 150e5, mu);
-    let dt = 2e-4;
+    // 1 ms: long enough that halving the step helps the Newton iteration (at 0.2 ms the full step and the
+    // halved ones need the same 12 iterations)
+    let dt = 1e-3;
     let mut ring = RingFilm::new(cfg.profile.clone(), elastic, 2e-6);
     ring.start(&a, dt, cfg.sigma, &Smooth, &gt, &cfg.params).unwrap();
     for _ in 0..5 {
@@ -831,21 +834,28 @@ fn ring_step_retries_in_substeps() {
         full.1, full.2
     );
     assert_eq!(full.2, 1);
-    // 10 iterations are too few for the full step (it needs ~22) but enough for halved steps
-    assert!(full.1 > 10, "{}", full.1);
-    let params = ReynoldsParams {
-        max_iter: 10,
-        ..cfg.params
-    };
-    let mut r = ring.clone();
-    let before = r.solver().content();
-    let (o, it, subs) = r
-        .step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &params)
-        .unwrap();
+    // fewer iterations than the full step needs (17) fail it, and some such limit is enough for halved
+    // steps: the step is retried in sub-steps
+    assert!(full.1 > 4, "{}", full.1);
+    let before = ring.solver().content();
+    let (params, mut r, (o, it, subs)) = (4..full.1)
+        .rev()
+        .find_map(|m| {
+            let params = ReynoldsParams {
+                max_iter: m,
+                ..cfg.params
+            };
+            let mut r = ring.clone();
+            r.step_counted(&b, Some(dt), cfg.sigma, 0.1, &Smooth, &gt, &params)
+                .ok()
+                .map(|x| (params, r, x))
+        })
+        .expect("some iteration limit below the full step's is enough for sub-steps");
     let bal = (r.solver().content() - before - dt * (o.flux_left - o.flux_right)).abs()
         / (dt * (o.flux_left.abs() + o.flux_right.abs()));
     println!(
-        "max_iter 10: {subs} substeps, {it} iterations, h_min {:.4} um (full step {:.4}), step mass balance {bal:.2e}",
+        "max_iter {}: {subs} substeps, {it} iterations, h_min {:.4} um (full step {:.4}), step mass balance {bal:.2e}",
+        params.max_iter,
         o.h_min * 1e6,
         full.0.h_min * 1e6
     );
@@ -1255,6 +1265,7 @@ fn flat_face_steady_from_scratch_with_library_gt_matches_the_march() {
         contact: &gt,
         boundary_friction: 0.1,
         load: Some(w),
+        pressure_viscosity: Default::default(),
     };
     let info = s.solve(&inp, &cfg.params).unwrap();
     let target = w - (p_above - 1.5e5) * b / n as f64;
@@ -1599,4 +1610,359 @@ fn muscl_net_transport_of_a_reciprocating_ring_converges_on_a_coarse_grid() {
     let richardson = 2.0 * up[2].1 - up[1].1;
     let rel_r = ((mu[0].1 - richardson) / richardson).abs();
     assert!(rel_r < 0.01, "MUSCL 60 cells vs upwind extrapolated: {rel_r}");
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Thin films under a combustion pulse (issue 14 §1): the Newton tolerance must mean the same relative
+// accuracy at 10 um and at 20 nm films.
+
+/// What the thin-film cycle of [`pulse_ring_cycle`] gives: the smallest film of the cycle and its crank
+/// angle (vertex of the parabola through the smallest step and its neighbours), the largest per-step oil
+/// balance error relative to the step's throughput, Newton iterations per step and sub-stepped steps.
+#[derive(Debug, Clone, Copy)]
+struct PulseCycle {
+    h_min: f64,
+    angle_deg: f64,
+    worst_step_balance: f64,
+    newton_per_step: f64,
+    substepped: usize,
+}
+
+/// A barrel ring (face 2 mm, symmetric crown 8 um deep at the edges) on the default crank (stroke 160 mm,
+/// conrod 255 mm, 1600 rpm), flooded at both edges, isoviscous (10 mPa s), edges at 1 bar, over a full
+/// 720 deg cycle after one cycle that washes out the start. Its radial load is 0.15 MPa x face (elastic)
+/// plus, `rough == false`: a Gaussian combustion pulse 8 MPa exp(-((phi - 5 deg)/15 deg)^2) behind the
+/// ring near firing TDC on smooth surfaces without contact; `rough == true`: a constant 4 MPa gas load with
+/// Patir–Cheng flow factors (gamma 1) and Greenwood–Tripp contact (eta beta sigma 0.05, sigma/beta 0.01,
+/// E* 82.6 GPa) at sigma = 0.3 um. BDF2, upwind transport, `cells` face cells, crank step `step_deg`,
+/// Newton tolerance `tol`.
+fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> PulseCycle {
+    use topo::characterise::contact::GreenwoodTripp;
+    use topo::characterise::flow_factors::PatirChengFit;
+    use topo::physics::contact::CachedContact;
+    use topo::physics::kinematics::SliderCrank;
+    use topo::physics::FlowFactors;
+    let omega = 1600.0 * std::f64::consts::PI / 30.0;
+    let crank = SliderCrank::new(0.08, 0.255, 0.0, omega).unwrap();
+    let b = 2e-3;
+    let profile = GapProfile::from_fn(cells, b, |x| 8e-6 * (2.0 * x / b - 1.0).powi(2)).unwrap();
+    let sigma = if rough { 0.3e-6 } else { 0.0 };
+    let gt = GreenwoodTripp::new(0.05, 0.01, 0.3e-6, 82.6e9).unwrap();
+    let cached = CachedContact::new(&gt, 0.3e-6);
+    let pc = PatirChengFit::new(1.0).unwrap();
+    let (flow, contact): (&dyn FlowFactors, &dyn ContactCurve) = if rough {
+        (&pc, &cached)
+    } else {
+        (&Smooth, &NoContact)
+    };
+    let params = ReynoldsParams {
+        tol,
+        max_iter: 60,
+        scheme: TimeScheme::Bdf2,
+        ..Default::default()
+    };
+    let gas = |phi: f64| {
+        if rough {
+            4e6
+        } else {
+            // firing TDC at phi = 0 (mod 720 deg)
+            let w = (phi + 2.0 * std::f64::consts::PI).rem_euclid(4.0 * std::f64::consts::PI) - 2.0 * std::f64::consts::PI;
+            8e6 * (-((w - 5f64.to_radians()) / 15f64.to_radians()).powi(2)).exp()
+        }
+    };
+    let conditions = |phi: f64| RingConditions {
+        liner_speed: -crank.velocity(phi),
+        p_above: 1e5,
+        p_below: 1e5,
+        p_behind: 1e5 + gas(phi),
+        mu: 0.01,
+        supply_top: Supply::Flooded,
+        supply_bottom: Supply::Flooded,
+        tilt: 0.0,
+        extra_load: 0.0,
+    };
+    let step = step_deg.to_radians();
+    let dt = step / omega;
+    let steps = (720.0 / step_deg).round() as usize;
+    let phi0 = -1.5 * std::f64::consts::PI;
+    let mut ring = RingFilm::new(profile, 0.15e6 * b, 1e-6);
+    ring.start(&conditions(phi0), dt, sigma, flow, contact, &params).unwrap();
+    let mut h = Vec::with_capacity(steps);
+    let (mut worst, mut iters, mut subs) = (0.0f64, 0usize, 0usize);
+    for cycle in 0..2 {
+        h.clear();
+        for k in 0..steps {
+            let phi = phi0 + (k + 1) as f64 * step;
+            let q0 = ring.solver().bdf2_content();
+            let (o, it, m) = ring
+                .step_counted(&conditions(phi), Some(dt), sigma, 0.1, flow, contact, &params)
+                .unwrap_or_else(|e| panic!("{cells} cells, {step_deg} deg, tol {tol:e}: {:.2} deg: {e}", phi.to_degrees()));
+            h.push(o.h_min);
+            if cycle == 1 {
+                // content change against dt x net inflow, relative to the oil through the edges this step
+                let dq = ring.solver().bdf2_content() - q0;
+                let through = dt * (o.flux_left.abs() + o.flux_right.abs());
+                worst = worst.max((dq - dt * (o.flux_left - o.flux_right)).abs() / through);
+                iters += it;
+                subs += usize::from(m > 1);
+            }
+        }
+    }
+    // the smallest film in the crank revolution from -90 to 270 deg (firing TDC at 0: with a constant load
+    // both revolutions of the cycle are the same)
+    let deg = |k: usize| ((phi0 + (k + 1) as f64 * step).to_degrees() + 360.0).rem_euclid(720.0) - 360.0;
+    let window: Vec<usize> = (1..steps - 1).filter(|&k| (-90.0..270.0).contains(&deg(k))).collect();
+    let k = window.iter().copied().fold(window[0], |k, i| if h[i] < h[k] { i } else { k });
+    let (a, c, e) = (h[k - 1], h[k], h[k + 1]);
+    let curv = a - 2.0 * c + e;
+    let shift = 0.5 * (a - e) / curv;
+    let angle = deg(k) + shift * step_deg;
+    PulseCycle {
+        h_min: c - 0.125 * (a - e) * (a - e) / curv,
+        angle_deg: angle,
+        worst_step_balance: worst,
+        newton_per_step: iters as f64 / steps as f64,
+        substepped: subs,
+    }
+}
+
+fn report_pulse(label: &str, r: &PulseCycle) {
+    println!(
+        "{label}: h_min {:.6} nm at {:.5} deg, worst step balance {:.2e} of the throughput, Newton/step {:.2}, sub-stepped {}",
+        r.h_min * 1e9,
+        r.angle_deg,
+        r.worst_step_balance,
+        r.newton_per_step,
+        r.substepped
+    );
+}
+
+/// The thin-film cycle at the default tolerance 1e-10 and at 1e-14 (100 cells, 0.25 deg), and at half the
+/// step with twice the cells twice over (200 cells, 0.125 deg; 400 cells, 0.0625 deg): the observed order
+/// and Richardson limit of the smallest film and its angle, with the assertions the two thin-film tests
+/// share: the tolerance moves the film and its angle by < 1e-6 relative, < 1 % of the discretisation error
+/// Richardson estimates for the base grid; the levels converge monotonically to the limit; every step's oil
+/// balance closes to 1e-10 of the oil through its edges. Returns (base, Richardson limit of h_min).
+fn converged_thin_film(rough: bool) -> (PulseCycle, f64) {
+    let label = if rough { "rough" } else { "smooth" };
+    let base = pulse_ring_cycle(rough, 100, 0.25, 1e-10);
+    let tight = pulse_ring_cycle(rough, 100, 0.25, 1e-14);
+    let fine = pulse_ring_cycle(rough, 200, 0.125, 1e-10);
+    let finer = pulse_ring_cycle(rough, 400, 0.0625, 1e-10);
+    for (l, r) in [("100 cells 0.25 deg", &base), ("tol 1e-14", &tight), ("200 cells 0.125 deg", &fine), ("400 cells 0.0625 deg", &finer)] {
+        report_pulse(&format!("{label} {l}"), r);
+    }
+    let richardson = |c: f64, f: f64, ff: f64| {
+        let order = ((c - f) / (f - ff)).log2();
+        (order, ff + (ff - f) / (2f64.powf(order) - 1.0))
+    };
+    let (p_h, lim_h) = richardson(base.h_min, fine.h_min, finer.h_min);
+    let (p_a, lim_a) = richardson(base.angle_deg, fine.angle_deg, finer.angle_deg);
+    println!(
+        "{label}: h_min observed order {p_h:.3}, limit {:.6} nm (base {:.2e} from it); angle order {p_a:.3}, limit {lim_a:.5} deg (base {:.2e}); tolerance 1e-10 vs 1e-14: {:.2e} / {:.2e}",
+        lim_h * 1e9,
+        rel(base.h_min, lim_h),
+        rel(base.angle_deg, lim_a),
+        rel(base.h_min, tight.h_min),
+        rel(base.angle_deg, tight.angle_deg)
+    );
+    // the Newton tolerance is not what sets the answer
+    assert!(rel(base.h_min, tight.h_min) < 1e-6, "tolerance: {} vs {}", base.h_min, tight.h_min);
+    assert!(rel(base.angle_deg, tight.angle_deg) < 1e-6);
+    assert!(rel(base.h_min, tight.h_min) < 1e-2 * rel(base.h_min, lim_h));
+    // refinement converges monotonically (an order between 1 and 3) toward the Richardson limit
+    assert!((0.8..3.0).contains(&p_h) && (0.8..3.0).contains(&p_a), "orders {p_h} {p_a}");
+    assert!(rel(finer.h_min, lim_h) < rel(fine.h_min, lim_h) && rel(fine.h_min, lim_h) < rel(base.h_min, lim_h));
+    for r in [&base, &tight, &fine, &finer] {
+        assert!(r.worst_step_balance < 1e-10, "{r:?}");
+    }
+    (base, lim_h)
+}
+
+/// Issue 14 §1 (a): the fired barrel ring's smallest film (~67 nm just after firing TDC, 8 MPa pulse on a
+/// smooth face) is converged: see [`converged_thin_film`]. The discretisation error at 100 cells is ~0.6 %
+/// (first order in the cell size: the film's rupture front), not 1e-4; the tolerance's share is ~1e-9.
+#[test]
+fn thin_film_under_a_combustion_pulse_is_converged() {
+    let (base, limit) = converged_thin_film(false);
+    assert!(base.h_min > 20e-9 && base.h_min < 200e-9 && limit > base.h_min, "{base:?}");
+    assert!(base.angle_deg > 0.0 && base.angle_deg < 10.0, "{base:?}");
+}
+
+/// Issue 14 §1 (b): the same on a rough face (Patir–Cheng flow factors, Greenwood–Tripp contact, sigma
+/// 0.3 um) under a constant 4 MPa gas load: mixed lubrication, the smallest film at the bottom reversal.
+#[test]
+fn thin_rough_film_under_a_constant_gas_load_is_converged() {
+    let (base, _) = converged_thin_film(true);
+    assert!(base.h_min > 0.1e-6 && base.h_min < 0.3e-6, "{base:?}");
+    assert!(base.angle_deg > 170.0 && base.angle_deg < 190.0, "{base:?}");
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Shear stress (thesis 2.26) and the pressure-dependent viscosity (issue 14 §5).
+
+/// A fixed-incline slider, steady, full film: h falls linearly from `h1` at x = 0 to `h0` at x = L in the
+/// sliding direction, p = 0 at both edges; `cells` cells, viscosity law `law`. Returns the solver and the
+/// outputs.
+fn incline_slider(
+    cells: usize,
+    (l, h0, h1, u, mu): (f64, f64, f64, f64, f64),
+    law: topo::physics::lubricant::PressureViscosity,
+) -> (FilmSolver, topo::physics::reynolds::FilmOutputs) {
+    let mut s = FilmSolver::new(GapProfile::from_fn(cells, l, |x| (h1 - h0) * (1.0 - x / l)).unwrap(), h0);
+    let inp = FilmInput {
+        pressure_viscosity: law,
+        ..steady_input(mu, u)
+    };
+    let params = ReynoldsParams {
+        tol: 1e-12,
+        max_iter: 100,
+        ..Default::default()
+    };
+    s.solve(&inp, &params).unwrap();
+    let o = s.outputs(&inp);
+    (s, o)
+}
+
+/// Isoviscous pressure of the incline slider (Reynolds 1886): with m = (h1 - h0)/L and h* = 2 h0 h1/(h0 + h1),
+/// p(h) = (6 mu U/m) [(1/h - 1/h1) - (h*/2)(1/h^2 - 1/h1^2)].
+fn incline_pressure(h: f64, (l, h0, h1, u, mu): (f64, f64, f64, f64, f64)) -> f64 {
+    let m = (h1 - h0) / l;
+    let hs = 2.0 * h0 * h1 / (h0 + h1);
+    6.0 * mu * u / m * ((1.0 / h - 1.0 / h1) - 0.5 * hs * (1.0 / (h * h) - 1.0 / (h1 * h1)))
+}
+
+/// Smooth limit of thesis 2.26: on the smooth incline slider the friction on the moving surface is
+/// int (mu U/h + (h/2) dp/dx) dx = mu U [4 int dx/h - 3 h* int dx/h^2] with int dx/h = L ln(h1/h0)/(h1 - h0),
+/// int dx/h^2 = L/(h0 h1) (closed form); the film's second-order discretisation converges to it.
+#[test]
+fn smooth_slider_friction_matches_the_closed_form() {
+    let case: (f64, f64, f64, f64, f64) = (10e-3, 1e-6, 2e-6, 1.0, 0.01);
+    let (l, h0, h1, u, mu) = case;
+    let hs = 2.0 * h0 * h1 / (h0 + h1);
+    let exact = mu * u * (4.0 * l * (h1 / h0).ln() / (h1 - h0) - 3.0 * hs * l / (h0 * h1));
+    let errs: Vec<f64> = [100, 200, 400]
+        .iter()
+        .map(|&n| {
+            let (_, o) = incline_slider(n, case, Default::default());
+            println!("incline slider {n} cells: friction {:.8} N/m (closed form {exact:.8})", o.friction);
+            rel(o.friction, exact)
+        })
+        .collect();
+    println!("relative errors {errs:?}");
+    assert!(errs[2] < 1e-4, "{errs:?}");
+    // second order: each doubling divides the error by ~4
+    assert!(errs[0] / errs[1] > 3.0 && errs[1] / errs[2] > 3.0, "{errs:?}");
+}
+
+/// Flow factors fixed at given values, for checking how the film assembles them.
+struct FixedFactors {
+    phi_f: f64,
+    phi_fs: f64,
+    phi_fp: f64,
+}
+
+impl topo::physics::FlowFactors for FixedFactors {
+    fn phi_x(&self, _: f64) -> f64 {
+        1.0
+    }
+    fn phi_y(&self, _: f64) -> f64 {
+        1.0
+    }
+    fn phi_s(&self, _: f64) -> f64 {
+        0.0
+    }
+    fn phi_f(&self, _: f64) -> f64 {
+        self.phi_f
+    }
+    fn phi_fs(&self, _: f64) -> f64 {
+        self.phi_fs
+    }
+    fn phi_fp(&self, _: f64) -> f64 {
+        self.phi_fp
+    }
+}
+
+/// Thesis 2.26 on a rough parallel gap at H = h/sigma = 1 (where the mean gap h_T = sigma (H Phi(H) +
+/// phi(H)) is 8 % above h): a pure Couette film carries mu U (phi_f + phi_fs)/h over the face (nominal gap,
+/// not h_T), a pure pressure-driven film (p' = -dp/L) (h_T - phi_fp h/2) p' (the roughness term of 2.26:
+/// the shear on the two surfaces then differs by h_T p', the film's momentum balance). Expected values from
+/// the closed forms here, h_T with the library erfc.
+#[test]
+fn rough_parallel_gap_shear_follows_thesis_2_26() {
+    let (l, sigma, h, mu) = (2e-3, 0.5e-6, 0.5e-6, 0.02);
+    let ff = FixedFactors {
+        phi_f: 1.3,
+        phi_fs: 0.2,
+        phi_fp: 0.8,
+    };
+    let hh = h / sigma;
+    let cdf = 0.5 * topo::special::erfc(-hh / 2f64.sqrt());
+    let pdf = (-0.5 * hh * hh).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let h_t = sigma * (hh * cdf + pdf);
+    // Couette: U = 3 m/s, no pressure drop
+    let mut s = FilmSolver::new(GapProfile::from_fn(50, l, |_| 0.0).unwrap(), h);
+    let inp = FilmInput {
+        sigma,
+        flow: &ff,
+        ..steady_input(mu, 3.0)
+    };
+    s.solve(&inp, &ReynoldsParams::default()).unwrap();
+    let couette = s.outputs(&inp).friction;
+    let expect = l * mu * 3.0 * (ff.phi_f + ff.phi_fs) / h;
+    println!("rough Couette friction {couette:.8} N/m, 2.26 {expect:.8} (h_T/h = {:.5})", h_t / h);
+    assert!(rel(couette, expect) < 1e-10, "{couette} vs {expect}");
+    // Poiseuille: 1 MPa drop from left to right, no sliding
+    let mut s = FilmSolver::new(GapProfile::from_fn(50, l, |_| 0.0).unwrap(), h);
+    let inp = FilmInput {
+        sigma,
+        flow: &ff,
+        p_left: 1e6,
+        ..steady_input(mu, 0.0)
+    };
+    s.solve(&inp, &ReynoldsParams::default()).unwrap();
+    let poiseuille = s.outputs(&inp).friction;
+    let expect = (h_t - 0.5 * ff.phi_fp * h) * (0.0 - 1e6);
+    println!("rough Poiseuille friction {poiseuille:.8} N/m, 2.26 {expect:.8}");
+    assert!(rel(poiseuille, expect) < 1e-8, "{poiseuille} vs {expect}");
+}
+
+/// Barus viscosity mu = mu0 exp(alpha p) in a full film: the reduced pressure q = (1 - exp(-alpha p))/alpha
+/// obeys the isoviscous Reynolds equation, so on the incline slider p = -ln(1 - alpha q_iso)/alpha with
+/// q_iso the closed form above (alpha q_max = 0.5: the peak is 39 % above the isoviscous one). The load
+/// (Simpson quadrature of the closed form, 20000 intervals) and the pressure at every cell converge at
+/// second order to it.
+#[test]
+fn barus_film_matches_the_reduced_pressure_closed_form() {
+    use topo::physics::lubricant::PressureViscosity;
+    let case: (f64, f64, f64, f64, f64) = (10e-3, 1e-6, 2e-6, 1.0, 0.01);
+    let (l, h0, h1, _, _) = case;
+    let hs = 2.0 * h0 * h1 / (h0 + h1);
+    let alpha = 0.5 / incline_pressure(hs, case);
+    let law = PressureViscosity::Barus { alpha, p_ref: 0.0 };
+    let gap = |x: f64| h0 + (h1 - h0) * (1.0 - x / l);
+    let p_exact = |x: f64| -(1.0 - alpha * incline_pressure(gap(x), case)).ln() / alpha;
+    let load = simpson(p_exact, 0.0, l, 20000);
+    let iso_load = simpson(|x| incline_pressure(gap(x), case), 0.0, l, 20000);
+    let mut errs = Vec::new();
+    for n in [100usize, 200, 400] {
+        let (s, o) = incline_slider(n, case, law);
+        let dx = l / n as f64;
+        let worst = (0..n)
+            .map(|i| (s.pressure()[i] - p_exact((i as f64 + 0.5) * dx)).abs())
+            .fold(0.0, f64::max)
+            / p_exact(l * (h1 - hs) / (h1 - h0));
+        println!(
+            "Barus slider {n} cells: load {:.6} kN/m (closed form {:.6}, isoviscous {:.6}), worst cell pressure error {worst:.2e} of the peak",
+            o.load_hydro / 1e3,
+            load / 1e3,
+            iso_load / 1e3
+        );
+        errs.push((rel(o.load_hydro, load), worst));
+    }
+    assert!(errs[2].0 < 1e-4 && errs[2].1 < 1e-4, "{errs:?}");
+    assert!(errs[0].0 / errs[1].0 > 3.0 && errs[1].0 / errs[2].0 > 3.0, "{errs:?}");
+    assert!(errs[0].1 / errs[1].1 > 3.0 && errs[1].1 / errs[2].1 > 3.0, "{errs:?}");
+    // the law acts: 10 % more load than isoviscous at least
+    assert!(load > 1.1 * iso_load);
 }

@@ -4,12 +4,17 @@
 //! pressures act on faces 0 and n (half a cell from the first/last centre). Gap discontinuities (steps,
 //! pockets) are allowed at faces: each face keeps its left and right limits and the face flux is the exact
 //! flux through two half cells in series.
+use crate::physics::lubricant::PressureViscosity;
 use crate::physics::{ContactCurve, FlowFactors};
 
 /// Newton iterations a [`Transport::Muscl`] step gets before its limiter is frozen, and the frozen
 /// attempt gets before the step is solved with the upwind transport (a converging transient step takes
 /// 2–6, up to ~15 at a reversal: 10 froze 10x as many steps).
 const MUSCL_MAX_ITER: usize = 20;
+
+/// Smallest H = h/sigma at which the Couette shear factor (phi_f + phi_fs)/H of thesis 2.26 is evaluated
+/// (the Patir–Cheng fits hold for H > ~1/2; below, the factor is held, finite where h/sigma -> 0).
+const SHEAR_H_MIN: f64 = 0.5;
 
 /// Cavitation model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -86,8 +91,12 @@ pub enum Supply {
 /// Iteration controls of the FBNS solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReynoldsParams {
-    /// Convergence tolerance on the scaled residual: mass residuals divided by the largest flux of the
-    /// problem, the FB residuals (dimensionless) and the load residual divided by the load; max-norm.
+    /// Convergence tolerance on the scaled residual, max-norm: each cell's mass residual divided by the
+    /// largest of the fluxes that meet in it (Poiseuille and Couette parts of its two face fluxes, its
+    /// content change; floors: 1e-6 of the step's throughput and the round-off of the content difference),
+    /// the step's oil balance (sum of the mass residuals) divided by its throughput (edge fluxes, content
+    /// change), the FB residuals (dimensionless) and the load residual divided by the load. Swift–Stieber
+    /// divides the mass residuals by the largest flux of the problem instead.
     pub tol: f64,
     /// Maximum Newton iterations per solve.
     pub max_iter: usize,
@@ -356,6 +365,9 @@ pub struct FilmInput<'a> {
     /// If set, the offset is an unknown and the film + asperity load (N/m, force per unit width, relative
     /// to p_cav) must equal this value (ring radial equilibrium).
     pub load: Option<f64>,
+    /// Pressure dependence of the viscosity: `mu` is the viscosity at zero gauge pressure, each face's
+    /// Poiseuille conductance and each cell's shear take mu f(p) at their pressure (absolute, Pa).
+    pub pressure_viscosity: PressureViscosity,
 }
 
 /// Results of a converged solve (per unit width of the face).
@@ -438,6 +450,13 @@ struct Workspace {
     band: Vec<[f64; 5]>, // MUSCL: Newton rows over columns i-2..=i+2
     ub: Vec<[f64; 5]>,   // MUSCL: the band elimination's U rows over columns k..=k+4
     phi: Vec<f64>,       // MUSCL: limiter value phi of each face, (tf - theta_U) = phi (theta_U - theta_UU) / 2
+    fmag: Vec<f64>,      // larger magnitude of the Poiseuille and the Couette part of each face flux, m²/s
+    fround: Vec<f64>,    // the magnitude its round-off scales with (G (|p_a| + |p_b|) + |Couette|), m²/s
+    rsc: Vec<f64>,       // 1 / the flux scale of each cell's mass residual (see `FilmSolver::residual`)
+    vf: Vec<f64>,        // pressure-viscosity: mu_0/mu at each face's mean pressure
+    dvf: Vec<f64>,       // its slope d(mu_0/mu)/dp, 1/Pa
+    gv: Vec<f64>,        // Newton: d(face Poiseuille flux)/d(p downstream - p upstream) factor G_j
+    gd: Vec<f64>,        // Newton: the viscosity part D_j of the face flux slopes (see `newton_direction`)
 }
 
 impl Workspace {
@@ -483,6 +502,13 @@ impl Workspace {
             band: vec![[0.0; 5]; n],
             ub: vec![[0.0; 5]; n],
             phi: v(n + 1),
+            fmag: v(n + 1),
+            fround: v(n + 1),
+            rsc: vec![1.0; n],
+            vf: vec![1.0; n + 1],
+            dvf: v(n + 1),
+            gv: v(n + 1),
+            gd: v(n + 1),
         }
     }
 }
@@ -812,6 +838,8 @@ pub struct FilmSolver {
     p_scale: f64,
     f_scale: f64,
     w_scale: f64,
+    // 4 eps / tol: a cell's residual at the round-off of its content difference counts as converged
+    round_off: f64,
     // (offset, sigma, contact curve address) at which the cell arrays (c, dc, pc, dpc) were filled: they
     // depend on nothing else, so a new step at an unchanged offset skips them
     cell_key: Option<(f64, f64, f64, usize)>,
@@ -852,6 +880,7 @@ impl FilmSolver {
             p_scale: 1.0,
             f_scale: 1.0,
             w_scale: 1.0,
+            round_off: 0.0,
             cell_key: None,
             slope_key: None,
             geom: (f64::NAN, 0.0, 0),
@@ -1254,9 +1283,21 @@ impl FilmSolver {
         let full = mode != Cavitation::Jfo;
         let muscl = self.muscl && !full;
         let frozen = self.frozen;
+        let law = inp.pressure_viscosity;
+        let piezo = !law.is_isoviscous();
         for j in 0..=n {
             let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
             let pb = if j == n { pr } else { abs(&self.p, j) };
+            // the face conductance takes the viscosity at the mean of its two pressures (second order)
+            let vis = if piezo {
+                let (f, df) = law.factor(inp.mu, 0.5 * (pa + pb) + inp.p_cav);
+                let iv = 1.0 / f;
+                ws.vf[j] = iv;
+                ws.dvf[j] = -df * iv * iv;
+                iv
+            } else {
+                1.0
+            };
             let couette = if muscl {
                 // [`Transport::Muscl`]: the limited reconstruction at interior faces with two upstream
                 // cells, first order at the others; the inflow edge carries its face coefficient
@@ -1306,7 +1347,12 @@ impl FilmSolver {
             } else {
                 ws.a[j] * if full { 1.0 } else { self.theta[j] }
             };
-            ws.flux[j] = -ws.g[j] * (pb - pa) + couette;
+            let poiseuille = -ws.g[j] * vis * (pb - pa);
+            ws.flux[j] = poiseuille + couette;
+            ws.fmag[j] = poiseuille.abs().max(couette.abs());
+            // what the face flux's round-off scales with: the pressures themselves (their difference
+            // cancels where the film is at rest), the Couette part
+            ws.fround[j] = ws.g[j] * vis * (pa.abs() + pb.abs()) + couette.abs();
             ws.wt[j] = 1.0;
         }
         // the inflow edge: a supply film limits the net inflow (the limited flux has no slope)
@@ -1317,6 +1363,10 @@ impl FilmSolver {
             inp.u_mean,
         );
         ws.flux[edge] = q;
+        if limited {
+            ws.fmag[edge] = q.abs();
+            ws.fround[edge] = q.abs();
+        }
         ws.wt[edge] = if limited { 0.0 } else { 1.0 };
         ws.inflow_limited = limited;
         // At the face between the two cavitation pressures (crown) the gas pressure difference can drive a
@@ -1328,26 +1378,62 @@ impl FilmSolver {
         ws.split_dr = 0.0;
         if !full && split > 0 && split < n {
             let j = split;
-            let q = -ws.g[j] * (abs(&self.p, j) - abs(&self.p, j - 1));
+            let vis = if piezo { ws.vf[j] } else { 1.0 };
+            let q = -ws.g[j] * vis * (abs(&self.p, j) - abs(&self.p, j - 1));
             let (w, dl, dr) = if q > 0.0 {
                 (self.theta[j - 1], q, 0.0)
             } else {
                 (self.theta[j], 0.0, q)
             };
+            let couette = ws.flux[j] - q;
             ws.flux[j] += (w - 1.0) * q;
+            ws.fmag[j] = (w * q).abs().max(couette.abs());
             ws.wt[j] = w;
             ws.split_dl = dl;
             ws.split_dr = dr;
         }
         let inv_f = 1.0 / self.f_scale;
+        // Each cell's mass residual is measured against the fluxes that meet there: the Poiseuille and
+        // Couette parts of its two face fluxes and its content change, so the tolerance is the same
+        // relative accuracy at a 10 um edge and a 20 nm crown (one scale for the face, the largest flux of
+        // the problem, let the crown's balance err by ~1e5 x tol of its throughput under a firing pulse).
+        // Floors: 1e-6 of the step's throughput (a cell whose fluxes all vanish at the solution, e.g. an
+        // emptied cavity, needs no accuracy relative to nothing) and the residual's own round-off (4 eps x
+        // the contents and the face fluxes' pressures, see `fround`), which must count as converged at any
+        // tol (a film at rest between plates at 1 bar: face fluxes ~1e-10 of G p).
+        // The step's oil balance, sum r_i (the interior fluxes cancel), is held to tol of its throughput
+        // too: per-cell scales let it err by tol x (edge Couette flux / throughput) x n, ~1e-8 at tol 1e-10
+        // on the fired barrel ring. Its round-off (of the contents and the face fluxes) counts as converged.
+        let mut dsum = 0.0;
+        for i in 0..n {
+            let th = if full { 1.0 } else { self.theta[i] };
+            dsum += (th * ws.c[i] - ws.cbar[i]).abs();
+        }
+        let edges = ws.flux[0].abs() + ws.flux[n].abs();
+        let through = if edges > 0.0 { edges } else { dsum * inv_dt };
+        let floor = (1e-6 * through).max(1e-300);
+        let swift = mode == Cavitation::SwiftStieber;
         let mut norm = 0.0f64;
         let mut merit = 0.0;
         let mut load = 0.0;
+        let (mut r_sum, mut round_sum) = (0.0, 0.0);
         for i in 0..n {
             let th = if full { 1.0 } else { self.theta[i] };
+            let (cn, cb) = (th * ws.c[i], ws.cbar[i]);
             // thesis 2.9 integrated over cell i (implicit Euler)
-            let r = (th * ws.c[i] - ws.cbar[i]) * inv_dt + ws.flux[i + 1] - ws.flux[i];
+            let r = (cn - cb) * inv_dt + ws.flux[i + 1] - ws.flux[i];
             ws.res[i] = r;
+            // Swift–Stieber's complementarity takes the residual as an argument: one scale keeps its
+            // Jacobian exact
+            ws.rsc[i] = if swift {
+                inv_f
+            } else {
+                1.0 / ws.fmag[i]
+                    .max(ws.fmag[i + 1])
+                    .max((cn - cb).abs() * inv_dt)
+                    .max(self.round_off * ((cn.abs() + cb.abs()) * inv_dt + ws.fround[i] + ws.fround[i + 1]))
+                    .max(floor)
+            };
             let c = match mode {
                 Cavitation::Jfo => {
                     let a = self.p[i] / self.p_scale;
@@ -1372,11 +1458,9 @@ impl FilmSolver {
                 Cavitation::HalfSommerfeld => 0.0,
             };
             ws.fb[i] = c;
-            let rs = if mode == Cavitation::SwiftStieber {
-                0.0
-            } else {
-                r * inv_f
-            };
+            let rs = if swift { 0.0 } else { r * ws.rsc[i] };
+            r_sum += r;
+            round_sum += (cn.abs() + cb.abs()) * inv_dt + ws.fround[i + 1];
             let x = if rs.abs() < c.abs() { c.abs() } else { rs.abs() };
             if x > norm {
                 norm = x;
@@ -1384,6 +1468,12 @@ impl FilmSolver {
             merit += rs * rs + c * c;
             if inp.load.is_some() {
                 load += (abs(&self.p, i) + ws.pc[i]) * self.dx;
+            }
+        }
+        if !swift {
+            let balance = r_sum.abs() / through.max(self.round_off * round_sum).max(1e-300);
+            if balance > norm {
+                norm = balance;
             }
         }
         if let Some(w) = inp.load {
@@ -1556,8 +1646,9 @@ impl FilmSolver {
             }
         }
         self.coefficients(inp);
-        // Scales: pressure from edges, load and a Couette estimate; flux from the largest Couette, Poiseuille
-        // and squeeze flux of the problem (physics.md: scale the residual by the largest flux).
+        // Scales: pressure from edges, load and a Couette estimate; the mass residuals are scaled per cell
+        // in `residual` (Swift–Stieber's complementarity: by the largest Couette, Poiseuille and squeeze
+        // flux of the problem).
         let (mut amax, mut gmax, mut sq) = (0.0f64, 0.0f64, 0.0f64);
         for j in 0..=n {
             amax = amax.max(self.ws.a[j].abs());
@@ -1579,6 +1670,7 @@ impl FilmSolver {
         // gmax is per dx; the Poiseuille flux scale is g p_scale / L
         self.f_scale = amax.max(gmax * self.dx * self.p_scale / length).max(sq).max(1e-300);
         self.w_scale = inp.load.map_or(1.0, |w| w.abs().max(self.p_scale * length * 1e-3));
+        self.round_off = 4.0 * f64::EPSILON / params.tol;
 
         let (mut norm, mut merit) = self.residual(inp, inv_dt, mode);
         let mut it = 0;
@@ -1754,7 +1846,22 @@ impl FilmSolver {
                 ws.st[i] = 0.0;
             }
         }
-        // Rows of the mass equations in the reduced unknowns s, scaled by 1/f_scale.
+        // Face slopes of the Poiseuille flux q_j = -G_j (p_j - p_{j-1}) with G_j = g_j wt_j mu_0/mu(pbar_j):
+        // dq_j/dp_{j-1} = G_j - D_j, dq_j/dp_j = -G_j - D_j, D_j = g_j wt_j d(mu_0/mu)/dp (p_j - p_{j-1})/2.
+        let piezo = !inp.pressure_viscosity.is_isoviscous();
+        for j in 0..=n {
+            let gw = ws.g[j] * ws.wt[j];
+            if piezo {
+                let pa = if j == 0 { pl } else { abs(&self.p, j - 1) };
+                let pb = if j == n { pr } else { abs(&self.p, j) };
+                ws.gv[j] = gw * ws.vf[j];
+                ws.gd[j] = 0.5 * gw * ws.dvf[j] * (pb - pa);
+            } else {
+                ws.gv[j] = gw;
+                ws.gd[j] = 0.0;
+            }
+        }
+        // Rows of the mass equations in the reduced unknowns s, each scaled by its cell's flux scale.
         let load = inp.load.is_some();
         let muscl = self.muscl && jfo;
         if muscl {
@@ -1777,23 +1884,24 @@ impl FilmSolver {
                         t[2] -= ws.split_dr;
                     }
                 }
-                let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
-                let jp = [0.0, -gl, gl + gu, -gu, 0.0];
+                let (gl, gu, dl, du) = (ws.gv[i], ws.gv[i + 1], ws.gd[i], ws.gd[i + 1]);
+                let jp = [0.0, dl - gl, gl + dl + gu - du, -gu - du, 0.0];
                 let mut row = [0.0f64; 5];
                 let mut rhs = -ws.res[i];
+                let inv_r = ws.rsc[i];
                 for m in 0..5 {
                     let c = i as isize - 2 + m as isize;
                     if c < 0 || c >= n as isize {
                         continue;
                     }
                     let c = c as usize;
-                    row[m] = (jp[m] * ps * ws.sa[c] + t[m] * ws.st[c]) * inv_f;
+                    row[m] = (jp[m] * ps * ws.sa[c] + t[m] * ws.st[c]) * inv_r;
                     rhs -= jp[m] * ps * ws.ca[c] + t[m] * ws.ct[c];
                 }
                 ws.band[i] = row;
-                ws.rhs[i] = rhs * inv_f;
+                ws.rhs[i] = rhs * inv_r;
                 ws.col[i] = if load {
-                    self.theta[i] * ws.dc[i] * inv_dt * inv_f
+                    self.theta[i] * ws.dc[i] * inv_dt * inv_r
                 } else {
                     0.0
                 };
@@ -1802,10 +1910,10 @@ impl FilmSolver {
             for i in 0..n {
                 let th = |k: usize| if full { 1.0 } else { self.theta[k] };
                 // pressure Jacobian
-                let (gl, gu) = (ws.g[i] * ws.wt[i], ws.g[i + 1] * ws.wt[i + 1]);
-                let jl = -gl;
-                let jd = gl + gu;
-                let ju = -gu;
+                let (gl, gu, dl, du) = (ws.gv[i], ws.gv[i + 1], ws.gd[i], ws.gd[i + 1]);
+                let jl = dl - gl;
+                let jd = gl + dl + gu - du;
+                let ju = -gu - du;
                 // theta Jacobian (upwind)
                 let (mut tl, mut td, mut tu) = if full {
                     (0.0, 0.0, 0.0)
@@ -1861,13 +1969,14 @@ impl FilmSolver {
                     ws.col[i] = 0.0;
                     continue;
                 }
-                ws.lo[i] = lo * inv_f;
-                ws.di[i] = di * inv_f;
-                ws.up[i] = up * inv_f;
-                ws.rhs[i] = rhs * inv_f;
+                let inv_r = ws.rsc[i];
+                ws.lo[i] = lo * inv_r;
+                ws.di[i] = di * inv_r;
+                ws.up[i] = up * inv_r;
+                ws.rhs[i] = rhs * inv_r;
                 if load {
                     // d R_i / d offset: squeeze term and the two face-flux slopes (filled below, once per face)
-                    ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_f;
+                    ws.col[i] = th(i) * ws.dc[i] * inv_dt * inv_r;
                 } else {
                     ws.col[i] = 0.0;
                 }
@@ -1895,9 +2004,10 @@ impl FilmSolver {
                 } else {
                     ws.da[j] * th(j)
                 };
-                let dq = (-ws.dg[j] * ws.wt[j] * (pb - pa) + dcou) * inv_f;
+                let vis = if piezo { ws.vf[j] } else { 1.0 };
+                let dq = -ws.dg[j] * ws.wt[j] * vis * (pb - pa) + dcou;
                 if j > 0 {
-                    ws.col[j - 1] += dq - prev;
+                    ws.col[j - 1] += (dq - prev) * ws.rsc[j - 1];
                 }
                 prev = dq;
             }
@@ -1993,13 +2103,19 @@ impl FilmSolver {
             if self.theta[i] < 1.0 {
                 cav += 1;
             }
-            // shear on the moving surface (thesis 2.26), Couette part carried by the film fraction theta
+            // Shear on the moving surface (thesis 2.26), which carries all the roughness (sigma_s = sigma):
+            // mu u_s/h (phi_f + phi_fs) + phi_fp (h/2) dp/dx - [(phi_fp h - h_T) dp/dx - 2 mu u_s/h phi_fs]
+            // with the signs that make the shear on the two surfaces balance the film's pressure gradient
+            // (tau_smooth - tau_moving = -h_T dp/dx), i.e. mu u_s/h (phi_f + phi_fs) + (h_T - phi_fp h/2)
+            // dp/dx; the Couette part is carried by the film fraction theta. h is the nominal gap; below
+            // H = 1/2 (the fits' validity) the Couette factor (phi_f + phi_fs)/H is held at its value there.
             let ht = ws.c[i] * inv_dx;
-            let (phf, phfs, phfp) = if inp.sigma > 0.0 {
-                let hh = h * inv_sigma;
-                (inp.flow.phi_f(hh), inp.flow.phi_fs(hh), inp.flow.phi_fp(hh))
+            let (couette, phfp) = if inp.sigma > 0.0 {
+                let hh = (h * inv_sigma).max(SHEAR_H_MIN);
+                let k = (inp.flow.phi_f(hh) + inp.flow.phi_fs(hh)) / hh;
+                (k * inv_sigma, inp.flow.phi_fp(h * inv_sigma))
             } else {
-                (1.0, 0.0, 1.0)
+                (1.0 / h, 1.0)
             };
             let pa = if i == 0 { pl } else { abs(i - 1) };
             let pb = if i + 1 == n { pr } else { abs(i + 1) };
@@ -2026,7 +2142,8 @@ impl FilmSolver {
             } else {
                 0.5 * (theta_up + self.theta[i])
             };
-            let tau_h = mu_u / ht * (phf + phfs) * theta_c + phfp * 0.5 * ht * dpdx;
+            let vis = inp.pressure_viscosity.factor(inp.mu, pi + inp.p_cav).0;
+            let tau_h = mu_u * vis * couette * theta_c + (ht - 0.5 * phfp * h) * dpdx;
             // thesis 2.27: asperity shear opposes sliding
             let tau_a = inp.boundary_friction * pc * sgn;
             o.friction += (tau_h + tau_a) * dx;
@@ -2132,7 +2249,14 @@ crate::physics::clone_by_fields!(Workspace {
     kf,
     band,
     ub,
-    phi
+    phi,
+    fmag,
+    fround,
+    rsc,
+    vf,
+    dvf,
+    gv,
+    gd
 });
 crate::physics::clone_by_fields!(FilmSolver {
     profile,
@@ -2151,6 +2275,7 @@ crate::physics::clone_by_fields!(FilmSolver {
     p_scale,
     f_scale,
     w_scale,
+    round_off,
     cell_key,
     slope_key,
     geom,
