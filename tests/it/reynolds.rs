@@ -1808,7 +1808,7 @@ fn incline_slider(
     cells: usize,
     (l, h0, h1, u, mu): (f64, f64, f64, f64, f64),
     law: topo::physics::lubricant::PressureViscosity,
-) -> (FilmSolver, topo::physics::reynolds::FilmOutputs) {
+) -> (FilmSolver, topo::physics::reynolds::FilmOutputs, usize) {
     let mut s = FilmSolver::new(GapProfile::from_fn(cells, l, |x| (h1 - h0) * (1.0 - x / l)).unwrap(), h0);
     let inp = FilmInput {
         pressure_viscosity: law,
@@ -1819,9 +1819,9 @@ fn incline_slider(
         max_iter: 100,
         ..Default::default()
     };
-    s.solve(&inp, &params).unwrap();
+    let it = s.solve(&inp, &params).unwrap().iterations;
     let o = s.outputs(&inp);
-    (s, o)
+    (s, o, it)
 }
 
 /// Isoviscous pressure of the incline slider (Reynolds 1886): with m = (h1 - h0)/L and h* = 2 h0 h1/(h0 + h1),
@@ -1844,7 +1844,7 @@ fn smooth_slider_friction_matches_the_closed_form() {
     let errs: Vec<f64> = [100, 200, 400]
         .iter()
         .map(|&n| {
-            let (_, o) = incline_slider(n, case, Default::default());
+            let (_, o, _) = incline_slider(n, case, Default::default());
             println!("incline slider {n} cells: friction {:.8} N/m (closed form {exact:.8})", o.friction);
             rel(o.friction, exact)
         })
@@ -1931,7 +1931,8 @@ fn rough_parallel_gap_shear_follows_thesis_2_26() {
 /// obeys the isoviscous Reynolds equation, so on the incline slider p = -ln(1 - alpha q_iso)/alpha with
 /// q_iso the closed form above (alpha q_max = 0.5: the peak is 39 % above the isoviscous one). The load
 /// (Simpson quadrature of the closed form, 20000 intervals) and the pressure at every cell converge at
-/// second order to it.
+/// second order to it. The Newton iteration converges as fast as the isoviscous one (exact Jacobian: an
+/// approximate one converges linearly).
 #[test]
 fn barus_film_matches_the_reduced_pressure_closed_form() {
     use topo::physics::lubricant::PressureViscosity;
@@ -1946,19 +1947,21 @@ fn barus_film_matches_the_reduced_pressure_closed_form() {
     let iso_load = simpson(|x| incline_pressure(gap(x), case), 0.0, l, 20000);
     let mut errs = Vec::new();
     for n in [100usize, 200, 400] {
-        let (s, o) = incline_slider(n, case, law);
+        let (s, o, it) = incline_slider(n, case, law);
+        let it_iso = incline_slider(n, case, Default::default()).2;
         let dx = l / n as f64;
         let worst = (0..n)
             .map(|i| (s.pressure()[i] - p_exact((i as f64 + 0.5) * dx)).abs())
             .fold(0.0, f64::max)
             / p_exact(l * (h1 - hs) / (h1 - h0));
         println!(
-            "Barus slider {n} cells: load {:.6} kN/m (closed form {:.6}, isoviscous {:.6}), worst cell pressure error {worst:.2e} of the peak",
+            "Barus slider {n} cells: load {:.6} kN/m (closed form {:.6}, isoviscous {:.6}), worst cell pressure error {worst:.2e} of the peak; Newton {it} iterations (isoviscous {it_iso})",
             o.load_hydro / 1e3,
             load / 1e3,
             iso_load / 1e3
         );
         errs.push((rel(o.load_hydro, load), worst));
+        assert!(it <= it_iso + 3, "{it} vs {it_iso}");
     }
     assert!(errs[2].0 < 1e-4 && errs[2].1 < 1e-4, "{errs:?}");
     assert!(errs[0].0 / errs[1].0 > 3.0 && errs[1].0 / errs[2].0 > 3.0, "{errs:?}");
