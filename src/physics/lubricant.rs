@@ -287,7 +287,10 @@ mod tests {
                 assert!((df / fd - 1.0).abs() < 1e-7, "{g}: {df} vs {fd}");
             }
         }
-        let barus = PressureViscosity::Barus { alpha: 2e-8, p_ref: 0.0 };
+        let barus = PressureViscosity::Barus {
+            alpha: 2e-8,
+            p_ref: 0.0,
+        };
         let (f, df) = barus.factor(1.0, 5e7);
         assert!((f - 1f64.exp()).abs() < 1e-14 && (df - 2e-8 * f).abs() < 1e-22);
         assert_eq!(barus.factor(1.0, -1e5), (1.0, 0.0));

@@ -1650,11 +1650,8 @@ fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> Pulse
     let gt = GreenwoodTripp::new(0.05, 0.01, 0.3e-6, 82.6e9).unwrap();
     let cached = CachedContact::new(&gt, 0.3e-6);
     let pc = PatirChengFit::new(1.0).unwrap();
-    let (flow, contact): (&dyn FlowFactors, &dyn ContactCurve) = if rough {
-        (&pc, &cached)
-    } else {
-        (&Smooth, &NoContact)
-    };
+    let (flow, contact): (&dyn FlowFactors, &dyn ContactCurve) =
+        if rough { (&pc, &cached) } else { (&Smooth, &NoContact) };
     let params = ReynoldsParams {
         tol,
         max_iter: 60,
@@ -1666,7 +1663,8 @@ fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> Pulse
             4e6
         } else {
             // firing TDC at phi = 0 (mod 720 deg)
-            let w = (phi + 2.0 * std::f64::consts::PI).rem_euclid(4.0 * std::f64::consts::PI) - 2.0 * std::f64::consts::PI;
+            let w =
+                (phi + 2.0 * std::f64::consts::PI).rem_euclid(4.0 * std::f64::consts::PI) - 2.0 * std::f64::consts::PI;
             8e6 * (-((w - 5f64.to_radians()) / 15f64.to_radians()).powi(2)).exp()
         }
     };
@@ -1686,7 +1684,8 @@ fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> Pulse
     let steps = (720.0 / step_deg).round() as usize;
     let phi0 = -1.5 * std::f64::consts::PI;
     let mut ring = RingFilm::new(profile, 0.15e6 * b, 1e-6);
-    ring.start(&conditions(phi0), dt, sigma, flow, contact, &params).unwrap();
+    ring.start(&conditions(phi0), dt, sigma, flow, contact, &params)
+        .unwrap();
     let mut h = Vec::with_capacity(steps);
     let (mut worst, mut iters, mut subs) = (0.0f64, 0usize, 0usize);
     for cycle in 0..2 {
@@ -1696,7 +1695,12 @@ fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> Pulse
             let q0 = ring.solver().bdf2_content();
             let (o, it, m) = ring
                 .step_counted(&conditions(phi), Some(dt), sigma, 0.1, flow, contact, &params)
-                .unwrap_or_else(|e| panic!("{cells} cells, {step_deg} deg, tol {tol:e}: {:.2} deg: {e}", phi.to_degrees()));
+                .unwrap_or_else(|e| {
+                    panic!(
+                        "{cells} cells, {step_deg} deg, tol {tol:e}: {:.2} deg: {e}",
+                        phi.to_degrees()
+                    )
+                });
             h.push(o.h_min);
             if cycle == 1 {
                 // content change against dt x net inflow, relative to the oil through the edges this step
@@ -1712,7 +1716,10 @@ fn pulse_ring_cycle(rough: bool, cells: usize, step_deg: f64, tol: f64) -> Pulse
     // both revolutions of the cycle are the same)
     let deg = |k: usize| ((phi0 + (k + 1) as f64 * step).to_degrees() + 360.0).rem_euclid(720.0) - 360.0;
     let window: Vec<usize> = (1..steps - 1).filter(|&k| (-90.0..270.0).contains(&deg(k))).collect();
-    let k = window.iter().copied().fold(window[0], |k, i| if h[i] < h[k] { i } else { k });
+    let k = window
+        .iter()
+        .copied()
+        .fold(window[0], |k, i| if h[i] < h[k] { i } else { k });
     let (a, c, e) = (h[k - 1], h[k], h[k + 1]);
     let curv = a - 2.0 * c + e;
     let shift = 0.5 * (a - e) / curv;
@@ -1749,7 +1756,12 @@ fn converged_thin_film(rough: bool) -> (PulseCycle, f64) {
     let tight = pulse_ring_cycle(rough, 100, 0.25, 1e-14);
     let fine = pulse_ring_cycle(rough, 200, 0.125, 1e-10);
     let finer = pulse_ring_cycle(rough, 400, 0.0625, 1e-10);
-    for (l, r) in [("100 cells 0.25 deg", &base), ("tol 1e-14", &tight), ("200 cells 0.125 deg", &fine), ("400 cells 0.0625 deg", &finer)] {
+    for (l, r) in [
+        ("100 cells 0.25 deg", &base),
+        ("tol 1e-14", &tight),
+        ("200 cells 0.125 deg", &fine),
+        ("400 cells 0.0625 deg", &finer),
+    ] {
         report_pulse(&format!("{label} {l}"), r);
     }
     let richardson = |c: f64, f: f64, ff: f64| {
@@ -1767,11 +1779,19 @@ fn converged_thin_film(rough: bool) -> (PulseCycle, f64) {
         rel(base.angle_deg, tight.angle_deg)
     );
     // the Newton tolerance is not what sets the answer
-    assert!(rel(base.h_min, tight.h_min) < 1e-6, "tolerance: {} vs {}", base.h_min, tight.h_min);
+    assert!(
+        rel(base.h_min, tight.h_min) < 1e-6,
+        "tolerance: {} vs {}",
+        base.h_min,
+        tight.h_min
+    );
     assert!(rel(base.angle_deg, tight.angle_deg) < 1e-6);
     assert!(rel(base.h_min, tight.h_min) < 1e-2 * rel(base.h_min, lim_h));
     // refinement converges monotonically (an order between 1 and 3) toward the Richardson limit
-    assert!((0.8..3.0).contains(&p_h) && (0.8..3.0).contains(&p_a), "orders {p_h} {p_a}");
+    assert!(
+        (0.8..3.0).contains(&p_h) && (0.8..3.0).contains(&p_a),
+        "orders {p_h} {p_a}"
+    );
     assert!(rel(finer.h_min, lim_h) < rel(fine.h_min, lim_h) && rel(fine.h_min, lim_h) < rel(base.h_min, lim_h));
     for r in [&base, &tight, &fine, &finer] {
         assert!(r.worst_step_balance < 1e-10, "{r:?}");
@@ -1785,7 +1805,10 @@ fn converged_thin_film(rough: bool) -> (PulseCycle, f64) {
 #[test]
 fn thin_film_under_a_combustion_pulse_is_converged() {
     let (base, limit) = converged_thin_film(false);
-    assert!(base.h_min > 20e-9 && base.h_min < 200e-9 && limit > base.h_min, "{base:?}");
+    assert!(
+        base.h_min > 20e-9 && base.h_min < 200e-9 && limit > base.h_min,
+        "{base:?}"
+    );
     assert!(base.angle_deg > 0.0 && base.angle_deg < 10.0, "{base:?}");
 }
 
@@ -1809,7 +1832,10 @@ fn incline_slider(
     (l, h0, h1, u, mu): (f64, f64, f64, f64, f64),
     law: topo::physics::lubricant::PressureViscosity,
 ) -> (FilmSolver, topo::physics::reynolds::FilmOutputs, usize) {
-    let mut s = FilmSolver::new(GapProfile::from_fn(cells, l, |x| (h1 - h0) * (1.0 - x / l)).unwrap(), h0);
+    let mut s = FilmSolver::new(
+        GapProfile::from_fn(cells, l, |x| (h1 - h0) * (1.0 - x / l)).unwrap(),
+        h0,
+    );
     let inp = FilmInput {
         pressure_viscosity: law,
         ..steady_input(mu, u)
@@ -1845,7 +1871,10 @@ fn smooth_slider_friction_matches_the_closed_form() {
         .iter()
         .map(|&n| {
             let (_, o, _) = incline_slider(n, case, Default::default());
-            println!("incline slider {n} cells: friction {:.8} N/m (closed form {exact:.8})", o.friction);
+            println!(
+                "incline slider {n} cells: friction {:.8} N/m (closed form {exact:.8})",
+                o.friction
+            );
             rel(o.friction, exact)
         })
         .collect();
@@ -1910,7 +1939,10 @@ fn rough_parallel_gap_shear_follows_thesis_2_26() {
     s.solve(&inp, &ReynoldsParams::default()).unwrap();
     let couette = s.outputs(&inp).friction;
     let expect = l * mu * 3.0 * (ff.phi_f + ff.phi_fs) / h;
-    println!("rough Couette friction {couette:.8} N/m, 2.26 {expect:.8} (h_T/h = {:.5})", h_t / h);
+    println!(
+        "rough Couette friction {couette:.8} N/m, 2.26 {expect:.8} (h_T/h = {:.5})",
+        h_t / h
+    );
     assert!(rel(couette, expect) < 1e-10, "{couette} vs {expect}");
     // Poiseuille: 1 MPa drop from left to right, no sliding
     let mut s = FilmSolver::new(GapProfile::from_fn(50, l, |_| 0.0).unwrap(), h);
