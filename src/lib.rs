@@ -16,6 +16,7 @@
 //! * [`physics`]: one module per physical effect (lubricant laws, kinematics, Reynolds film solver, …).
 //! * [`tables`]: Arrow schemas and the atomic Parquet writer.
 //! * [`pipeline`]: the stages as library functions (`ingest`, …) that the CLI calls.
+//! * [`bench_data`]: an engine-bench folder (blow-by, 2nd-land and cylinder pressure, friction) read and validated.
 //!
 //! Units: SI everywhere inside the code (m, Pa, s, kg, K unless a doc comment says otherwise); unit
 //! suffixes appear only in table column names and at the configuration boundary ([`units`]).
@@ -33,6 +34,7 @@ pub mod physics;
 pub mod tables;
 pub mod plot;
 pub mod pipeline;
+pub mod bench_data;
 pub mod analyse;
 
 pub use error::{Error, Result};

@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 mod analyse;
 mod bench;
+mod bench_data;
 mod characterise;
 mod ingest;
 mod progress;
@@ -41,6 +42,8 @@ enum Command {
     Analyse(analyse::Args),
     /// Time topo's kernels (and the Python peers, when a venv is given) on this machine.
     Bench(bench::Args),
+    /// Validate an engine-bench folder (blow-by, 2nd-land and cylinder pressure, friction) and summarise it.
+    BenchData(bench_data::Args),
 }
 
 /// Run the chosen subcommand.
@@ -54,5 +57,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(a) => run::run(a),
         Command::Analyse(a) => analyse::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::BenchData(a) => bench_data::run(a),
     }
 }

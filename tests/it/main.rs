@@ -18,3 +18,4 @@ mod gas;
 pub mod readers;
 mod analyse;
 mod simulate_batch;
+mod bench_data;

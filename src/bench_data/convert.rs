@@ -1,0 +1,56 @@
+//! Bench data as the simulator's inputs: the load map from `blowby.csv`'s speed and load, and a load
+//! point's measured cylinder pressure as a [`MeasuredTrace`].
+use super::{BenchData, BenchError};
+use crate::physics::cylinder::{MeasuredTrace, TraceOptions};
+use crate::pipeline::simulate::config::LoadPoint;
+
+impl BenchData {
+    /// The bench's operating points as the simulator's load map, one [`LoadPoint`] per row of
+    /// `blowby.csv` in load-point order; `index` is the bench's load-point number (so case names and
+    /// summary rows match the bench's numbering). `trace` is `None`: the measured pressure is in memory,
+    /// see [`BenchData::cylinder_trace`].
+    ///
+    /// # Errors
+    /// [`BenchError::Conversion`] when the folder has no blow-by file (it holds the speeds and loads).
+    pub fn load_map(&self) -> Result<Vec<LoadPoint>, BenchError> {
+        let blowby = self.blowby.as_ref().ok_or_else(|| BenchError::Conversion {
+            dir: self.dir.clone(),
+            detail: "no blowby.csv (or .parquet): its rpm and load_pct columns define the load map; add it or \
+                     give a loadmap.toml"
+                .into(),
+        })?;
+        Ok(blowby
+            .points
+            .iter()
+            .map(|p| LoadPoint {
+                index: p.load_point as usize,
+                speed: p.speed,
+                load: p.load,
+                trace: None,
+            })
+            .collect())
+    }
+
+    /// The measured cylinder pressure of `load_point` as the simulator's cylinder model (`combustion.model
+    /// = "trace"`): resampled and given a gas temperature as `options` says ([`MeasuredTrace`]).
+    ///
+    /// # Errors
+    /// [`BenchError::Conversion`] when there is no `pcyl` channel or no trace for `load_point`, or when the
+    /// cylinder model rejects `options`.
+    pub fn cylinder_trace(&self, load_point: u32, options: &TraceOptions) -> Result<MeasuredTrace, BenchError> {
+        let conversion = |detail: String| BenchError::Conversion {
+            dir: self.dir.clone(),
+            detail,
+        };
+        let set = self
+            .cylinder
+            .as_ref()
+            .ok_or_else(|| conversion("no pcyl.csv (or .parquet): the measured cylinder pressure is needed".into()))?;
+        let trace = set.trace(load_point).ok_or_else(|| {
+            conversion(format!("{}: no trace for load point {load_point}", set.source.display()))
+        })?;
+        let bar: Vec<f64> = trace.values.iter().map(|p| p / 1e5).collect();
+        MeasuredTrace::from_samples(&trace.angles_deg(), &bar, options)
+            .map_err(|e| conversion(format!("{}: load point {load_point}: {e}", set.source.display())))
+    }
+}
