@@ -57,7 +57,7 @@ pub enum BenchError {
         detail: String,
     },
     /// One value is malformed or out of its physical range.
-    #[error("{}: row {row}{}, column `{column}`: {detail}", .file.display(), line_text(*.line))]
+    #[error("{}: row {row}{}, column `{column}`: {detail}", .file.display(), line_text(.line))]
     Value {
         /// The bench file.
         file: PathBuf,
@@ -118,7 +118,7 @@ pub enum BenchError {
     },
 }
 
-fn line_text(line: Option<usize>) -> String {
+fn line_text(line: &Option<usize>) -> String {
     line.map(|l| format!(" (line {l})")).unwrap_or_default()
 }
 
@@ -340,14 +340,15 @@ impl BenchData {
             Some(raw) => Some(parse_blowby(&raw)?),
             None => None,
         };
-        let mut sets: Vec<Option<TraceSet>> = Vec::new();
-        for channel in BenchChannel::TRACES {
-            sets.push(match locate(dir, channel)? {
-                Some(raw) => Some(parse_traces(&raw, channel, &config.crank)?),
-                None => None,
-            });
-        }
-        let [second_land, cylinder, friction]: [Option<TraceSet>; 3] = sets.try_into().expect("three channels");
+        let read_traces = |channel| -> Result<Option<TraceSet>, BenchError> {
+            match locate(dir, channel)? {
+                Some(raw) => Ok(Some(parse_traces(&raw, channel, &config.crank)?)),
+                None => Ok(None),
+            }
+        };
+        let second_land = read_traces(BenchChannel::SecondLand)?;
+        let cylinder = read_traces(BenchChannel::Cylinder)?;
+        let friction = read_traces(BenchChannel::Friction)?;
         let data = BenchData {
             dir: dir.to_path_buf(),
             config_file,

@@ -12,8 +12,11 @@ fn topo() -> Command {
     Command::new(env!("CARGO_BIN_EXE_topo"))
 }
 
+/// `../shared/bench/twin-dev/NAME` (CI has it); `TOPO_SHARED` overrides `../shared` for a checkout
+/// elsewhere (a git worktree). Absent data fail the tests, never skip them.
 fn twin_dev(name: &str) -> PathBuf {
-    common::shared().join("bench").join("twin-dev").join(name)
+    let shared = std::env::var_os("TOPO_SHARED").map_or_else(common::shared, PathBuf::from);
+    shared.join("bench").join("twin-dev").join(name)
 }
 
 /// A bench CSV parsed by the test itself (not topo's reader): header and numeric rows.
@@ -180,7 +183,7 @@ fn noise_estimator_recovers_known_sigma_on_synthetic_traces() {
 }
 
 #[test]
-fn noise_estimator_sees_through_the_smooth_signal_but_not_a_second_order_one() {
+fn noise_estimator_ignores_the_smooth_signal_and_scales_with_the_noise() {
     // Noise-free, the signals' own 4th differences give an estimate far below the σ used above ...
     for (kind, sigma) in [(0, 0.07), (1, 0.10), (2, 3.0)] {
         let t: Vec<f64> = (0..1440).map(|i| synthetic_signal(kind, 4, -360.0 + 0.5 * i as f64)).collect();
@@ -298,7 +301,7 @@ fn crank_angles_on_0_720_read_as_the_same_trace() {
             rows.sort_by(|x, y| (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap());
             *lines = std::iter::once(header).chain(rows.iter().map(|(lp, a, v)| format!("{lp},{a:.1},{v}"))).collect();
         }
-        lines_of(&mut files, "bench.toml").extend([format!("crank_range = \"0..720\""), format!("firing_tdc_deg = {tdc}")]);
+        lines_of(&mut files, "bench.toml").extend(["crank_range = \"0..720\"".to_string(), format!("firing_tdc_deg = {tdc}")]);
         // Top-level keys must precede the [noise] table.
         let toml = lines_of(&mut files, "bench.toml");
         let (keys, rest): (Vec<String>, Vec<String>) = toml.iter().cloned().partition(|l| l.starts_with("crank") || l.starts_with("firing"));
