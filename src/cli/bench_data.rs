@@ -98,7 +98,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             );
         }
     }
-    println!("noise sigma      bench.toml    estimated (pooled; per load point min..max)    used");
+    println!("noise sigma          bench.toml    estimated (pooled; per load point min..max)    used");
     for n in data.noise() {
         print_noise(&n);
     }
@@ -127,7 +127,7 @@ fn print_noise(n: &NoiseEstimate) {
         NoiseSource::Default => "default: no bench.toml value",
     };
     println!(
-        "  {:<14} {:<13} {:<46} {} ({source})",
+        "  {:<18} {:<13} {:<46} {} ({source})",
         n.channel.description(),
         given,
         estimated,
