@@ -204,7 +204,13 @@ fn parse_bench_toml(text: &str) -> Result<BenchConfig, String> {
     let noise = match raw.noise {
         None => GivenNoise::default(),
         Some(n) => GivenNoise {
-            blowby_rel: sigma("noise.blowby_rel", n.blowby_rel, 1.0, 0.5, "a fraction, e.g. 0.015 for 1.5 %")?,
+            blowby_rel: sigma(
+                "noise.blowby_rel",
+                n.blowby_rel,
+                1.0,
+                0.5,
+                "a fraction, e.g. 0.015 for 1.5 %",
+            )?,
             second_land: sigma("noise.p2_bar", n.p2_bar, 1e5, 10.0, "bar")?,
             cylinder: sigma("noise.pcyl_bar", n.pcyl_bar, 1e5, 20.0, "bar")?,
             friction: sigma("noise.friction_N", n.friction_n, 1.0, 1000.0, "N")?,
@@ -214,11 +220,18 @@ fn parse_bench_toml(text: &str) -> Result<BenchConfig, String> {
     for (i, t) in raw.temperatures.unwrap_or_default().into_iter().enumerate() {
         let at = |key: &str| format!("temperatures[{i}].{key}");
         if t.load_point < 1 || t.load_point > u32::MAX as i64 {
-            return Err(format!("{}: {} must be a load-point number >= 1", at("load_point"), t.load_point));
+            return Err(format!(
+                "{}: {} must be a load-point number >= 1",
+                at("load_point"),
+                t.load_point
+            ));
         }
         let lp = t.load_point as u32;
         if temperatures.iter().any(|x: &LoadPointTemperatures| x.load_point == lp) {
-            return Err(format!("{}: load point {lp} has two [[temperatures]] entries", at("load_point")));
+            return Err(format!(
+                "{}: load point {lp} has two [[temperatures]] entries",
+                at("load_point")
+            ));
         }
         let temp = |key: &str, v: Option<String>| -> Result<Option<f64>, String> {
             let Some(s) = v else { return Ok(None) };
@@ -320,7 +333,10 @@ mod tests {
             ("friction = [\"middle\"]\n", "friction"),
             ("crank_range = \"0..360\"\n", "crank_range"),
             ("[noise]\npcyl_bar = -1\n", "noise.pcyl_bar"),
-            ("[[temperatures]]\nload_point = 1\nliner_top = \"90 bar\"\n", "temperatures[0].liner_top"),
+            (
+                "[[temperatures]]\nload_point = 1\nliner_top = \"90 bar\"\n",
+                "temperatures[0].liner_top",
+            ),
             ("firing_tdc_deg = 400\n", "firing_tdc_deg"),
         ] {
             let e = parse_bench_toml(text).unwrap_err();

@@ -47,7 +47,10 @@ impl BenchData {
             .as_ref()
             .ok_or_else(|| conversion("no pcyl.csv (or .parquet): the measured cylinder pressure is needed".into()))?;
         let trace = set.trace(load_point).ok_or_else(|| {
-            conversion(format!("{}: no trace for load point {load_point}", set.source.display()))
+            conversion(format!(
+                "{}: no trace for load point {load_point}",
+                set.source.display()
+            ))
         })?;
         let bar: Vec<f64> = trace.values.iter().map(|p| p / 1e5).collect();
         MeasuredTrace::from_samples(&trace.angles_deg(), &bar, options)

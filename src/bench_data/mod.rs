@@ -204,7 +204,11 @@ impl BenchChannel {
                 "an absolute pressure in bar in (0, 400] (gauge pressure? add the ambient; Pa or kPa? convert to bar)",
             ),
             // A ring pack's friction is some 10..1000 N; 20 kN is beyond any ring-liner contact.
-            BenchChannel::Friction => (-20_000.0, 20_000.0, "a force in N within ±20000 (kN or mN? convert to N)"),
+            BenchChannel::Friction => (
+                -20_000.0,
+                20_000.0,
+                "a force in N within ±20000 (kN or mN? convert to N)",
+            ),
             BenchChannel::Blowby => unreachable!("blow-by is not a trace"),
         }
     }
@@ -267,7 +271,10 @@ pub struct TraceSet {
 impl TraceSet {
     /// The trace of `load_point`, if present.
     pub fn trace(&self, load_point: u32) -> Option<&Trace> {
-        self.traces.iter().find(|t| t.load_point == load_point).map(|t| &t.trace)
+        self.traces
+            .iter()
+            .find(|t| t.load_point == load_point)
+            .map(|t| &t.trace)
     }
 }
 
@@ -457,7 +464,9 @@ impl BenchData {
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// The channel's file in `dir` (CSV or Parquet), read; `None` when neither exists.
@@ -502,7 +511,10 @@ fn parse_blowby(raw: &RawTable) -> Result<BlowbyTable, BenchError> {
             return Err(raw.error_at(
                 r,
                 "load_point",
-                format!("load point {load_point} appears again (first in row {}): one row per load point", first + 1),
+                format!(
+                    "load point {load_point} appears again (first in row {}): one row per load point",
+                    first + 1
+                ),
             ));
         }
         // Speed and load bounds as the load map's (10..2000 rad/s, 0..2); blow-by of a running engine:
@@ -661,7 +673,9 @@ fn parse_traces(raw: &RawTable, channel: BenchChannel, crank: &CrankConvention) 
         let step = 720.0 / n as f64;
         // The first sample in firing-TDC-0 angles on [−360, 360); rotate the samples that wrap past 360°.
         let s0 = (a[0] - crank.firing_tdc_deg + 360.0).rem_euclid(720.0) - 360.0;
-        let wrap = (0..n).take_while(|&i| s0 + i as f64 * step < 360.0 - 1e-9 * step).count();
+        let wrap = (0..n)
+            .take_while(|&i| s0 + i as f64 * step < 360.0 - 1e-9 * step)
+            .count();
         let to_si = channel.to_si();
         let v = &values[start..end];
         let rotated: Vec<f64> = v[wrap..].iter().chain(&v[..wrap]).map(|x| x * to_si).collect();

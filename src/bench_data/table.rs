@@ -30,7 +30,11 @@ impl RawTable {
 
     /// Column `name` (one of the expected ones).
     pub fn column(&self, name: &str) -> &[f64] {
-        let c = self.columns.iter().position(|&n| n == name).expect("an expected column");
+        let c = self
+            .columns
+            .iter()
+            .position(|&n| n == name)
+            .expect("an expected column");
         &self.values[c]
     }
 
@@ -57,7 +61,9 @@ fn match_columns(file: &Path, header: &[String], expected: &[&'static str]) -> R
     let mut seen = std::collections::HashSet::new();
     for h in header {
         if !seen.insert(h.as_str()) {
-            return Err(columns_error(format!("column `{h}` appears twice; expected exactly: {want}")));
+            return Err(columns_error(format!(
+                "column `{h}` appears twice; expected exactly: {want}"
+            )));
         }
     }
     let missing: Vec<&str> = expected
@@ -147,7 +153,10 @@ pub(crate) fn read_csv(path: &Path, expected: &[&'static str]) -> Result<RawTabl
     if index.is_none() {
         return Err(BenchError::Columns {
             file: path.to_path_buf(),
-            detail: format!("empty file: expected a header line `{}` and data rows", expected.join(",")),
+            detail: format!(
+                "empty file: expected a header line `{}` and data rows",
+                expected.join(",")
+            ),
         });
     }
     Ok(RawTable {
@@ -200,7 +209,10 @@ pub(crate) fn read_parquet(path: &Path, expected: &[&'static str]) -> Result<Raw
         } else {
             return Err(BenchError::Columns {
                 file: path.to_path_buf(),
-                detail: format!("column `{name}` has type {}: need a number column (Float64 or Int64)", col.data_type()),
+                detail: format!(
+                    "column `{name}` has type {}: need a number column (Float64 or Int64)",
+                    col.data_type()
+                ),
             });
         };
         for (r, &v) in as_f64.iter().enumerate() {

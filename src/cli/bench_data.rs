@@ -46,7 +46,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
             println!("  {:<18} absent", channel.description());
             continue;
         };
-        let name = source.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = source
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let detail = match data.traces(channel) {
             None => format!("{} load points", lps.len()),
             Some(set) => {
@@ -80,9 +83,10 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         "crank angles in the files: {} deg, firing TDC at {} deg; {}",
         c.range_text(),
         c.firing_tdc_deg,
-        data.config_file
-            .as_ref()
-            .map_or_else(|| "no bench.toml (defaults)".to_string(), |p| format!("settings from {}", p.display()))
+        data.config_file.as_ref().map_or_else(
+            || "no bench.toml (defaults)".to_string(),
+            |p| format!("settings from {}", p.display())
+        )
     );
     if !data.config.temperatures.is_empty() {
         println!("measured temperatures (degC): load point, groove top, groove 2nd, liner top, liner bottom");

@@ -48,15 +48,30 @@ const README_NOISE: [(BenchChannel, f64); 3] = [
 #[test]
 fn all_nine_twin_dev_folders_parse_and_their_estimated_noise_matches_the_data_sheet() {
     // The data sheet's operating map: 1200 rpm at 25/50/75/100 %, 1600 at 50/100, 1800 at 75/110.
-    let map = [(1200.0, 25.0), (1200.0, 50.0), (1200.0, 75.0), (1200.0, 100.0), (1600.0, 50.0), (1600.0, 100.0),
-        (1800.0, 75.0), (1800.0, 110.0)];
+    let map = [
+        (1200.0, 25.0),
+        (1200.0, 50.0),
+        (1200.0, 75.0),
+        (1200.0, 100.0),
+        (1600.0, 50.0),
+        (1600.0, 100.0),
+        (1800.0, 75.0),
+        (1800.0, 110.0),
+    ];
     let mut worst: f64 = 0.0;
     for k in 1..=9 {
         let name = format!("D0{k}");
         let data = BenchData::read(&twin_dev(&name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(data.load_points(), (1..=8).collect::<Vec<u32>>(), "{name}");
-        assert!(BenchChannel::ALL.iter().all(|&c| data.has(c)), "{name}: all four channels");
-        assert_eq!(data.config.friction_rings, FrictionRings::Rings(vec![Ring::Top]), "{name}");
+        assert!(
+            BenchChannel::ALL.iter().all(|&c| data.has(c)),
+            "{name}: all four channels"
+        );
+        assert_eq!(
+            data.config.friction_rings,
+            FrictionRings::Rings(vec![Ring::Top]),
+            "{name}"
+        );
         let b = data.blowby.as_ref().unwrap();
         for (p, &(rpm, pct)) in b.points.iter().zip(&map) {
             assert!((p.speed * 30.0 / std::f64::consts::PI - rpm).abs() < 1e-9, "{name}");
@@ -79,21 +94,37 @@ fn all_nine_twin_dev_folders_parse_and_their_estimated_noise_matches_the_data_sh
             let e = n.estimated.unwrap();
             let rel = (e / stated - 1.0).abs();
             worst = worst.max(rel);
-            assert!(rel < 0.10, "{name} {:?}: estimated {e}, data sheet {stated} ({:.1} %)", n.channel, rel * 100.0);
+            assert!(
+                rel < 0.10,
+                "{name} {:?}: estimated {e}, data sheet {stated} ({:.1} %)",
+                n.channel,
+                rel * 100.0
+            );
             // Per load point (1440 samples, scatter ~4 %): within 20 %.
             for &(lp, s) in &n.per_load_point {
-                assert!((s / stated - 1.0).abs() < 0.20, "{name} {:?} lp {lp}: {s} vs {stated}", n.channel);
+                assert!(
+                    (s / stated - 1.0).abs() < 0.20,
+                    "{name} {:?} lp {lp}: {s} vs {stated}",
+                    n.channel
+                );
             }
         }
     }
-    eprintln!("twin-dev: worst pooled noise estimate off the data sheet by {:.2} %", worst * 100.0);
+    eprintln!(
+        "twin-dev: worst pooled noise estimate off the data sheet by {:.2} %",
+        worst * 100.0
+    );
 }
 
 #[test]
 fn twin_dev_values_are_the_files_values_in_si() {
     let dir = twin_dev("D01");
     let data = BenchData::read(&dir).unwrap();
-    for (c, scale) in [(BenchChannel::SecondLand, 1e5), (BenchChannel::Cylinder, 1e5), (BenchChannel::Friction, 1.0)] {
+    for (c, scale) in [
+        (BenchChannel::SecondLand, 1e5),
+        (BenchChannel::Cylinder, 1e5),
+        (BenchChannel::Friction, 1.0),
+    ] {
         let (_, rows) = read_csv_independently(&dir.join(format!("{}.csv", c.file_stem())));
         let set = data.traces(c).unwrap();
         let mut i = 0;
@@ -140,7 +171,11 @@ fn load_map_and_measured_cylinder_trace_from_the_bench() {
     let max = lp4.iter().map(|r| r[2]).fold(0.0, f64::max);
     assert!((trace.peak().0 / 1e5 - max).abs() < 1e-9 * max);
     // Without the channel or the load point: an error, not a panic.
-    assert!(data.cylinder_trace(9, &TraceOptions::default()).unwrap_err().to_string().contains("load point 9"));
+    assert!(data
+        .cylinder_trace(9, &TraceOptions::default())
+        .unwrap_err()
+        .to_string()
+        .contains("load point 9"));
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -161,7 +196,11 @@ fn estimate(kind: usize, sigma: f64, seed: u64) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let noise = Normal::new(0.0, sigma).unwrap();
     let traces: Vec<Vec<f64>> = (1..=8)
-        .map(|lp| (0..1440).map(|i| synthetic_signal(kind, lp, -360.0 + 0.5 * i as f64) + noise.sample(&mut rng)).collect())
+        .map(|lp| {
+            (0..1440)
+                .map(|i| synthetic_signal(kind, lp, -360.0 + 0.5 * i as f64) + noise.sample(&mut rng))
+                .collect()
+        })
         .collect();
     noise::white_noise_sigma(traces.iter().map(|t| t.as_slice())).unwrap()
 }
@@ -170,7 +209,9 @@ fn estimate(kind: usize, sigma: f64, seed: u64) -> f64 {
 fn noise_estimator_recovers_known_sigma_on_synthetic_traces() {
     // 20 seeds per channel-like signal, σ as the twin-dev bench's; 8 load points x 1440 samples as there.
     for (kind, sigma) in [(0, 0.07), (1, 0.10), (2, 3.0)] {
-        let est: Vec<f64> = (0..20).map(|seed| estimate(kind, sigma, 1000 * kind as u64 + seed) / sigma).collect();
+        let est: Vec<f64> = (0..20)
+            .map(|seed| estimate(kind, sigma, 1000 * kind as u64 + seed) / sigma)
+            .collect();
         let mean = est.iter().sum::<f64>() / est.len() as f64;
         let sd = (est.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (est.len() - 1) as f64).sqrt();
         eprintln!("signal {kind}: estimate/σ mean {mean:.4}, sd {sd:.4}");
@@ -186,7 +227,9 @@ fn noise_estimator_recovers_known_sigma_on_synthetic_traces() {
 fn noise_estimator_ignores_the_smooth_signal_and_scales_with_the_noise() {
     // Noise-free, the signals' own 4th differences give an estimate far below the σ used above ...
     for (kind, sigma) in [(0, 0.07), (1, 0.10), (2, 3.0)] {
-        let t: Vec<f64> = (0..1440).map(|i| synthetic_signal(kind, 4, -360.0 + 0.5 * i as f64)).collect();
+        let t: Vec<f64> = (0..1440)
+            .map(|i| synthetic_signal(kind, 4, -360.0 + 0.5 * i as f64))
+            .collect();
         let s = noise::white_noise_sigma([t.as_slice()]).unwrap();
         assert!(s < 0.05 * sigma, "signal {kind}: {s}");
     }
@@ -214,11 +257,21 @@ fn valid_files() -> Vec<(&'static str, Vec<String>)> {
         lines
     };
     vec![
-        ("blowby.csv", vec!["load_point,rpm,load_pct,blowby_l_min".into(), "1,1200,50,15.2".into(), "2,1800,100,26.0".into()]),
+        (
+            "blowby.csv",
+            vec![
+                "load_point,rpm,load_pct,blowby_l_min".into(),
+                "1,1200,50,15.2".into(),
+                "2,1800,100,26.0".into(),
+            ],
+        ),
         ("p2ndland.csv", trace("p_bar", &|lp, a| synthetic_signal(0, lp, a))),
         ("pcyl.csv", trace("p_bar", &|lp, a| synthetic_signal(1, lp, a))),
         ("friction.csv", trace("friction_N", &|lp, a| synthetic_signal(2, lp, a))),
-        ("bench.toml", vec!["friction = \"pack\"".into(), "[noise]".into(), "p2_bar = 0.07".into()]),
+        (
+            "bench.toml",
+            vec!["friction = \"pack\"".into(), "[noise]".into(), "p2_bar = 0.07".into()],
+        ),
     ]
 }
 
@@ -257,8 +310,20 @@ fn the_valid_synthetic_folder_reads_and_the_binary_summarises_it() {
     assert_eq!(data.friction.as_ref().unwrap().traces[1].trace.len(), SAMPLES);
     let out = topo().args(["bench-data", "--bench"]).arg(&dir).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
-    for needle in ["2 load points", "1800", "step 2.0000 deg", "the whole pack", "0.0700 bar (bench.toml)", "(estimated)"] {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "2 load points",
+        "1800",
+        "step 2.0000 deg",
+        "the whole pack",
+        "0.0700 bar (bench.toml)",
+        "(estimated)",
+    ] {
         assert!(text.contains(needle), "{needle:?} in\n{text}");
     }
     // Blow-by without a bench.toml value: the documented default, said so.
@@ -267,10 +332,25 @@ fn the_valid_synthetic_folder_reads_and_the_binary_summarises_it() {
 
 #[test]
 fn twin_dev_summary_through_the_binary() {
-    let out = topo().args(["bench-data", "--bench"]).arg(twin_dev("D01")).output().unwrap();
+    let out = topo()
+        .args(["bench-data", "--bench"])
+        .arg(twin_dev("D01"))
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
-    for needle in ["8 load points", "1440 samples, step 0.5000 deg", "rings: top", "blow-by", "friction force"] {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for needle in [
+        "8 load points",
+        "1440 samples, step 0.5000 deg",
+        "rings: top",
+        "blow-by",
+        "friction force",
+    ] {
         assert!(text.contains(needle), "{needle:?} in\n{text}");
     }
 }
@@ -294,17 +374,29 @@ fn crank_angles_on_0_720_read_as_the_same_trace() {
                 .map(|l| {
                     let f: Vec<&str> = l.split(',').collect();
                     let theta: f64 = f[1].parse().unwrap();
-                    let a = if tdc == 0.0 { theta.rem_euclid(720.0) } else { theta + 360.0 };
+                    let a = if tdc == 0.0 {
+                        theta.rem_euclid(720.0)
+                    } else {
+                        theta + 360.0
+                    };
                     (f[0].parse().unwrap(), a, f[2].to_string())
                 })
                 .collect();
             rows.sort_by(|x, y| (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap());
-            *lines = std::iter::once(header).chain(rows.iter().map(|(lp, a, v)| format!("{lp},{a:.1},{v}"))).collect();
+            *lines = std::iter::once(header)
+                .chain(rows.iter().map(|(lp, a, v)| format!("{lp},{a:.1},{v}")))
+                .collect();
         }
-        lines_of(&mut files, "bench.toml").extend(["crank_range = \"0..720\"".to_string(), format!("firing_tdc_deg = {tdc}")]);
+        lines_of(&mut files, "bench.toml").extend([
+            "crank_range = \"0..720\"".to_string(),
+            format!("firing_tdc_deg = {tdc}"),
+        ]);
         // Top-level keys must precede the [noise] table.
         let toml = lines_of(&mut files, "bench.toml");
-        let (keys, rest): (Vec<String>, Vec<String>) = toml.iter().cloned().partition(|l| l.starts_with("crank") || l.starts_with("firing"));
+        let (keys, rest): (Vec<String>, Vec<String>) = toml
+            .iter()
+            .cloned()
+            .partition(|l| l.starts_with("crank") || l.starts_with("firing"));
         *toml = keys.into_iter().chain(rest).collect();
         let dir = tmp.path().join(format!("tdc{tdc}"));
         write_folder(&dir, &files);
@@ -379,7 +471,11 @@ const BAD_CASES: &[BadCase] = &[
                 *l = l.rsplit_once(',').unwrap().0.to_string();
             }
         },
-        needles: &["pcyl.csv", "missing column(s) `p_bar`", "expected exactly: load_point, crank_deg, p_bar"],
+        needles: &[
+            "pcyl.csv",
+            "missing column(s) `p_bar`",
+            "expected exactly: load_point, crank_deg, p_bar",
+        ],
     },
     BadCase {
         name: "extra column",
@@ -395,7 +491,11 @@ const BAD_CASES: &[BadCase] = &[
     BadCase {
         name: "pressure out of range (gauge)",
         mutate: |f, _| set_field(f, "p2ndland.csv", 5, 2, "-0.5"),
-        needles: &["p2ndland.csv: row 5 (line 6), column `p_bar`", "out of range", "absolute"],
+        needles: &[
+            "p2ndland.csv: row 5 (line 6), column `p_bar`",
+            "out of range",
+            "absolute",
+        ],
     },
     BadCase {
         name: "pressure in Pa",
@@ -466,7 +566,10 @@ const BAD_CASES: &[BadCase] = &[
     BadCase {
         name: "load point absent from one file",
         mutate: |f, _| lines_of(f, "friction.csv").truncate(1 + SAMPLES),
-        needles: &["friction.csv", "load point 2 is in blowby.csv, p2ndland.csv, pcyl.csv but absent from this file"],
+        needles: &[
+            "friction.csv",
+            "load point 2 is in blowby.csv, p2ndland.csv, pcyl.csv but absent from this file",
+        ],
     },
     BadCase {
         name: "trace does not cover the cycle",
@@ -483,7 +586,11 @@ const BAD_CASES: &[BadCase] = &[
                 *l = format!("{lp},{:.1},2.0", STEP_DEG * (i % SAMPLES) as f64);
             }
         },
-        needles: &["p2ndland.csv: row 181 (line 182), column `crank_deg`", "outside the crank range [-360, 360)", "0..720"],
+        needles: &[
+            "p2ndland.csv: row 181 (line 182), column `crank_deg`",
+            "outside the crank range [-360, 360)",
+            "0..720",
+        ],
     },
     BadCase {
         name: "duplicate blow-by load point",
@@ -508,7 +615,11 @@ const BAD_CASES: &[BadCase] = &[
     BadCase {
         name: "bench.toml temperatures of an absent load point",
         mutate: |f, _| {
-            lines_of(f, "bench.toml").extend(["[[temperatures]]".into(), "load_point = 7".into(), "liner_top = \"180 degC\"".into()])
+            lines_of(f, "bench.toml").extend([
+                "[[temperatures]]".into(),
+                "load_point = 7".into(),
+                "liner_top = \"180 degC\"".into(),
+            ])
         },
         needles: &["bench.toml", "load point 7, which no bench file has"],
     },
@@ -539,21 +650,39 @@ fn every_bad_input_exits_2_naming_file_row_and_column_and_writes_nothing() {
         let before = snapshot(&dir);
         let cwd = tmp.path().join(format!("cwd{k}"));
         std::fs::create_dir_all(&cwd).unwrap();
-        let out = topo().current_dir(&cwd).args(["bench-data", "--bench"]).arg(&dir).output().unwrap();
+        let out = topo()
+            .current_dir(&cwd)
+            .args(["bench-data", "--bench"])
+            .arg(&dir)
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{}: stdout {}\nstderr {err}", case.name, String::from_utf8_lossy(&out.stdout));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}: stdout {}\nstderr {err}",
+            case.name,
+            String::from_utf8_lossy(&out.stdout)
+        );
         for needle in case.needles {
             assert!(err.contains(needle), "{}: {needle:?} not in\n{err}", case.name);
         }
         assert!(!err.contains("panicked"), "{}: {err}", case.name);
         assert_eq!(snapshot(&dir), before, "{}: the bench folder changed", case.name);
-        assert!(snapshot(&cwd).is_empty(), "{}: files written in the working directory", case.name);
+        assert!(
+            snapshot(&cwd).is_empty(),
+            "{}: files written in the working directory",
+            case.name
+        );
         // The library gives the same message (the binary adds only "Error: ").
         let lib = BenchData::read(&dir).unwrap_err().to_string();
         assert!(err.contains(&lib), "{}: {lib} vs {err}", case.name);
     }
     // A folder that does not exist, and one without any bench file.
-    let out = topo().args(["bench-data", "--bench", "/no/such/bench"]).output().unwrap();
+    let out = topo()
+        .args(["bench-data", "--bench", "/no/such/bench"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/bench: not a directory"));
     let empty = tmp.path().join("empty");
@@ -583,6 +712,11 @@ fn any_channel_may_be_missing() {
             assert!(e.contains("no pcyl.csv"), "{e}");
         }
         let out = topo().args(["bench-data", "--bench"]).arg(&dir).output().unwrap();
-        assert_eq!(out.status.code(), Some(0), "without {drop}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "without {drop}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
 }
