@@ -1,6 +1,5 @@
 //! Bench data in (issue 15 §1): the twin-dev folders parse and their noise matches the data sheet, Parquet
 //! equals CSV, the crank conventions agree, the conversions, and every bad input through the binary.
-use crate::common;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -12,10 +11,11 @@ fn topo() -> Command {
     Command::new(env!("CARGO_BIN_EXE_topo"))
 }
 
-/// `../shared/bench/twin-dev/NAME` (CI has it); `TOPO_SHARED` overrides `../shared` for a checkout
-/// elsewhere (a git worktree). Absent data fail the tests, never skip them.
+/// `../shared/bench/twin-dev/NAME` next to the crate root (CI has it); `TOPO_SHARED` overrides `../shared`
+/// for a checkout elsewhere (a git worktree). Absent data fail the tests, never skip them.
 fn twin_dev(name: &str) -> PathBuf {
-    let shared = std::env::var_os("TOPO_SHARED").map_or_else(common::shared, PathBuf::from);
+    let shared = std::env::var_os("TOPO_SHARED")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared"), PathBuf::from);
     shared.join("bench").join("twin-dev").join(name)
 }
 
