@@ -14,8 +14,10 @@ fn topo() -> Command {
 /// `../shared/bench/twin-dev/NAME` next to the crate root (CI has it); `TOPO_SHARED` overrides `../shared`
 /// for a checkout elsewhere (a git worktree). Absent data fail the tests, never skip them.
 fn twin_dev(name: &str) -> PathBuf {
-    let shared = std::env::var_os("TOPO_SHARED")
-        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared"), PathBuf::from);
+    let shared = std::env::var_os("TOPO_SHARED").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared"),
+        PathBuf::from,
+    );
     shared.join("bench").join("twin-dev").join(name)
 }
 
