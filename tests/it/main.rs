@@ -11,6 +11,7 @@ mod characterise;
 mod reynolds;
 mod pipeline;
 mod cli;
+mod bench_data;
 mod simulate_config;
 mod ring_dynamics;
 mod ring_pack;
