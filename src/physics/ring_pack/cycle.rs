@@ -149,8 +149,11 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
         prev_hmin = hm;
         // A jump of the liner film makes the next cycle's change a step, not the drift: judge from the one
         // after. At most two jumps, and only while the drift is well above the tolerance: closer in, the drift
-        // is no longer one clean mode and a jump would only restart the approach.
+        // is no longer one clean mode and a jump would only restart the approach. A continuation (a run from
+        // a settled state) does not jump: its start already holds the slow drift, and its few cycles are
+        // the sequence the periodic-state estimate needs unbroken.
         jumped = model.film_extrapolation
+            && model.start.is_none()
             && extrapolation.after_cycle(
                 &mut pack.liner,
                 cycle + 1 < model.max_cycles && jumps < 2 && !(periodic_change <= 4.0 * model.periodic_tolerance),
