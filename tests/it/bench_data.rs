@@ -11,14 +11,11 @@ fn topo() -> Command {
     Command::new(env!("CARGO_BIN_EXE_topo"))
 }
 
-/// `../shared/bench/twin-dev/NAME` next to the crate root (CI has it); `TOPO_SHARED` overrides `../shared`
-/// for a checkout elsewhere (a git worktree). Absent data fail the tests, never skip them.
+/// The twin-dev bench folder NAME as vendored in `tests/fixtures/bench/twin-dev/` (byte-identical copies of
+/// `../shared/bench/twin-dev/`'s bench files, without the truth keys; see tests/fixtures/README.md), so the
+/// tests run on a plain clone.
 fn twin_dev(name: &str) -> PathBuf {
-    let shared = std::env::var_os("TOPO_SHARED").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared"),
-        PathBuf::from,
-    );
-    shared.join("bench").join("twin-dev").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bench/twin-dev").join(name)
 }
 
 /// A bench CSV parsed by the test itself (not topo's reader): header and numeric rows.

@@ -16,6 +16,6 @@
 mod solver;
 
 pub use solver::{
-    Cavitation, FilmInput, FilmOutputs, FilmSolver, GapProfile, ReynoldsError, ReynoldsInfo, ReynoldsParams, Supply,
-    TimeScheme, Transport,
+    Cavitation, FilmInput, FilmOutputs, FilmSolver, GapProfile, ResidualScale, ReynoldsError, ReynoldsInfo,
+    ReynoldsParams, Supply, TimeScheme, Transport,
 };

@@ -106,6 +106,22 @@ pub struct ReynoldsParams {
     pub scheme: TimeScheme,
     /// Couette transport of the partly filled film ([`Transport`]).
     pub transport: Transport,
+    /// What the mass residuals are measured against ([`ResidualScale`]).
+    pub residual_scale: ResidualScale,
+}
+
+/// What a cell's mass residual is divided by in the convergence test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ResidualScale {
+    /// The fluxes that meet in the cell, and the step's balance against its throughput: the same relative
+    /// accuracy at a 10 um edge and a 20 nm crown (see [`ReynoldsParams::tol`]).
+    #[default]
+    PerCell,
+    /// The largest flux of the problem, one scale for the face: loose where the film is thin (a crown under
+    /// a firing pulse errs by ~1e5 x tol of its throughput), but it accepts a step whose Newton stalls in a
+    /// few cells of negligible flux. For coarse stages whose own accuracy is far below that (the settling
+    /// cycles of a case), never for reported results.
+    Global,
 }
 
 impl Default for ReynoldsParams {
@@ -116,6 +132,7 @@ impl Default for ReynoldsParams {
             cavitation: Cavitation::Jfo,
             scheme: TimeScheme::ImplicitEuler,
             transport: Transport::Upwind,
+            residual_scale: ResidualScale::PerCell,
         }
     }
 }
@@ -873,6 +890,8 @@ pub struct FilmSolver {
     pc_cut: f64,
     // the last solve used the MUSCL transport ([`Transport::Muscl`] with JFO)
     muscl: bool,
+    // the solve's [`ResidualScale::Global`]
+    global_scale: bool,
     // MUSCL with the limiter values frozen at those of an earlier iterate (`frozen_face`)
     frozen: bool,
     ws: Workspace,
@@ -906,6 +925,7 @@ impl FilmSolver {
             geom: (f64::NAN, 0.0, 0),
             pc_cut: f64::INFINITY,
             muscl: false,
+            global_scale: false,
             frozen: false,
             ws: Workspace::new(n),
         };
@@ -1444,6 +1464,7 @@ impl FilmSolver {
         let through = if edges > 0.0 { edges } else { dsum * inv_dt };
         let floor = (1e-6 * through).max(1e-300);
         let swift = mode == Cavitation::SwiftStieber;
+        let global = swift || self.global_scale;
         let mut norm = 0.0f64;
         let mut merit = 0.0;
         let mut load = 0.0;
@@ -1456,7 +1477,7 @@ impl FilmSolver {
             ws.res[i] = r;
             // Swift–Stieber's complementarity takes the residual as an argument: one scale keeps its
             // Jacobian exact
-            ws.rsc[i] = if swift {
+            ws.rsc[i] = if global {
                 inv_f
             } else {
                 1.0 / ws.fmag[i]
@@ -1501,7 +1522,7 @@ impl FilmSolver {
                 load += (abs(&self.p, i) + ws.pc[i]) * self.dx;
             }
         }
-        if !swift {
+        if !global {
             let balance = r_sum.abs() / through.max(self.round_off * round_sum).max(1e-300);
             if balance > norm {
                 norm = balance;
@@ -1542,6 +1563,7 @@ impl FilmSolver {
         self.min_mode = false;
         // MUSCL in transient steps only (see [`Transport::Muscl`])
         self.muscl = params.transport == Transport::Muscl && params.cavitation == Cavitation::Jfo && inp.dt.is_some();
+        self.global_scale = params.residual_scale == ResidualScale::Global;
         // the negligible-contact gap holds for this solve only if this curve is below this threshold there
         // (then, the curve being non-increasing, at every larger gap too): one evaluation per solve
         if let Some(w) = inp.load {
@@ -2312,6 +2334,7 @@ crate::physics::clone_by_fields!(FilmSolver {
     geom,
     pc_cut,
     muscl,
+    global_scale,
     frozen,
     ws
 });

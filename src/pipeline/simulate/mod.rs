@@ -13,7 +13,7 @@ use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTe
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
-use crate::physics::reynolds::{GapProfile, ReynoldsParams, Supply, TimeScheme, Transport};
+use crate::physics::reynolds::{GapProfile, ReynoldsParams, ResidualScale, Supply, TimeScheme, Transport};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
     run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, RingStructure, RingTrace,
@@ -467,6 +467,10 @@ pub fn settling_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<O
     let mut m = build_model(&coarse, lp, sigma)?;
     m.max_cycles = s.settle_cycles;
     m.periodic_tolerance = 0.0;
+    // the coarse stage's steps are judged against the largest flux of the problem: its job is the slow oil
+    // state, not the thin crown film, and the per-cell test stalls there in a few steps near the dead
+    // centres (6 of the 120 bundled cases fell back to a cold start)
+    m.params.residual_scale = ResidualScale::Global;
     m.film_extrapolation = false;
     Ok(Some(m))
 }
