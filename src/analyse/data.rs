@@ -451,7 +451,10 @@ pub fn read_summary_with(summary: &Path, surfaces: &Path, options: &AnalyseOptio
     }
     // A case counts as periodic when it met the tolerance, or when its estimated distance from the periodic
     // state is within it (`near_periodic`, written by `topo simulate` next to `periodic`).
-    let periodic = match (periodic_values(&df, summary, PERIODIC)?, periodic_values(&df, summary, NEAR_PERIODIC)?) {
+    let periodic = match (
+        periodic_values(&df, summary, PERIODIC)?,
+        periodic_values(&df, summary, NEAR_PERIODIC)?,
+    ) {
         (Some(p), Some(near)) => Some(p.iter().zip(&near).map(|(a, b)| *a || *b).collect()),
         (p, _) => p,
     };

@@ -331,7 +331,10 @@ pub fn render_report(summary: &Summary, trends: &Trends, plots: &[PlotFile], out
         let _ = writeln!(s);
 
         // 1b. Wear per ring and oil consumption per component (thesis Figures 4.15, 4.17).
-        let comps: Vec<&NamedColumn> = component_output_names().iter().filter_map(|n| summary.output(n)).collect();
+        let comps: Vec<&NamedColumn> = component_output_names()
+            .iter()
+            .filter_map(|n| summary.output(n))
+            .collect();
         if !comps.is_empty() {
             let _ = writeln!(
                 s,

@@ -222,19 +222,22 @@ pub mod summary {
     pub const NEAR_PERIODIC: Column = Column {
         name: "near_periodic",
         unit: "1",
-        description: "1 if periodic, or if the estimated distance from the periodic state is within the periodicity tolerance",
+        description:
+            "1 if periodic, or if the estimated distance from the periodic state is within the periodicity tolerance",
     };
     /// Estimated periodic friction power of the pack.
     pub const FRICTION_POWER_TOTAL_LIMIT: Column = Column {
         name: "friction_power_W_total_limit",
         unit: "W",
-        description: "estimated periodic mean friction power of the pack (the reported cycle's where no estimate exists)",
+        description:
+            "estimated periodic mean friction power of the pack (the reported cycle's where no estimate exists)",
     };
     /// Estimated periodic blow-by.
     pub const BLOWBY_LIMIT: Column = Column {
         name: "blowby_l_min_limit",
         unit: "l/min",
-        description: "estimated periodic mean blow-by at normal conditions (the reported cycle's where no estimate exists)",
+        description:
+            "estimated periodic mean blow-by at normal conditions (the reported cycle's where no estimate exists)",
     };
     /// Oil mass balance of the last cycle.
     pub const OIL_BALANCE: Column = Column {

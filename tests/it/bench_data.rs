@@ -15,7 +15,9 @@ fn topo() -> Command {
 /// `../shared/bench/twin-dev/`'s bench files, without the truth keys; see tests/fixtures/README.md), so the
 /// tests run on a plain clone.
 fn twin_dev(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bench/twin-dev").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/bench/twin-dev")
+        .join(name)
 }
 
 /// A bench CSV parsed by the test itself (not topo's reader): header and numeric rows.

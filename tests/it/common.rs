@@ -5,7 +5,10 @@ use std::path::PathBuf;
 /// The vendored instrument files and peer values (`tests/fixtures/scans/`, provenance and licences in its
 /// `SOURCES.md`): the tests need nothing outside the repository.
 pub fn scans() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests").join("fixtures").join("scans")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("fixtures")
+        .join("scans")
 }
 
 /// A sample file from `tests/fixtures/scans/` (`"synthetic/gauss_iso_256.npy"` for the synthetic ones).

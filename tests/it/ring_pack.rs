@@ -1116,7 +1116,10 @@ fn two_load_points_reproduce_the_recorded_2d_reference_bit_for_bit() {
     let coarse = |lp: usize| {
         let mut m = model(&cfg, lp, 1.0, 40);
         m.liner_cells = 1000;
-        assert!(matches!(m.rings[0].axial, topo::physics::ring_pack::AxialModel::Groove(_)));
+        assert!(matches!(
+            m.rings[0].axial,
+            topo::physics::ring_pack::AxialModel::Groove(_)
+        ));
         m
     };
     let mut a = coarse(5);
@@ -1140,8 +1143,12 @@ fn two_load_points_reproduce_the_recorded_2d_reference_bit_for_bit() {
     if std::env::var_os("TOPO_WRITE_FIXTURE").is_some() {
         std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     }
-    let reference = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (record it with TOPO_WRITE_FIXTURE=1 on the reference code)", path.display()));
+    let reference = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (record it with TOPO_WRITE_FIXTURE=1 on the reference code)",
+            path.display()
+        )
+    });
     let reference: Vec<&str> = reference.lines().collect();
     let differ: Vec<String> = lines
         .iter()
@@ -1157,7 +1164,13 @@ fn two_load_points_reproduce_the_recorded_2d_reference_bit_for_bit() {
         rb.mean_power
     );
     assert_eq!(lines.len(), reference.len(), "fixture lines");
-    assert!(differ.is_empty(), "{} of {} lines differ:\n{}", differ.len(), lines.len(), differ.join("\n"));
+    assert!(
+        differ.is_empty(),
+        "{} of {} lines differ:\n{}",
+        differ.len(),
+        lines.len(),
+        differ.join("\n")
+    );
 }
 
 /// The number of rings comes from ringpack.toml, and a pack the three-ring gas network cannot take yet is
@@ -1169,7 +1182,10 @@ fn a_ring_count_the_gas_network_cannot_take_is_refused_clearly() {
     let mut four = cfg.clone();
     four.rings.push(four.rings[2].clone());
     let e = build_model(&four, &four.load_map[4], 0.4e-6).unwrap_err().to_string();
-    assert!(e.contains("ringpack.toml") && e.contains("4 [[ring]]") && e.contains("three"), "{e}");
+    assert!(
+        e.contains("ringpack.toml") && e.contains("4 [[ring]]") && e.contains("three"),
+        "{e}"
+    );
     let mut two = model(&cfg, 5, 1.0, 40);
     two.rings.pop();
     let cyl = cylinder_model(&cfg, &cfg.load_map[4]).unwrap();

@@ -2482,7 +2482,10 @@ mod tests {
             assert!(open(half, 0.0, al, gr, ar).1.is_nan());
             assert_eq!(g, 0.0);
             assert!(g_near < 1e-35 * gr / half, "g {g_near}");
-            assert!((a - al).abs() < 1e-12 * al && (a_near - al).abs() < 1e-12 * al, "a {a} {a_near}");
+            assert!(
+                (a - al).abs() < 1e-12 * al && (a_near - al).abs() < 1e-12 * al,
+                "a {a} {a_near}"
+            );
             // with both open, the closed form equals the open formulas (same function, other arithmetic)
             let (g2, _, a2, _) = closed_series(half, (0.4 * gr, al, 0.0, 0.0), (gr, ar, 0.0, 0.0));
             let (g2o, a2o) = open(half, 0.4 * gr, al, gr, ar);
@@ -2492,7 +2495,16 @@ mod tests {
         let path = |h: f64| {
             let gl = 2e-13 * h * h;
             let gr = 1e-12 * (1.0 + h);
-            (gl, 1e-7 * (1.0 + h), 4e-13 * h, 1e-7, gr, 5e-7 * (1.0 + 2.0 * h), 1e-12, 1e-6)
+            (
+                gl,
+                1e-7 * (1.0 + h),
+                4e-13 * h,
+                1e-7,
+                gr,
+                5e-7 * (1.0 + 2.0 * h),
+                1e-12,
+                1e-6,
+            )
         };
         let h = 0.3;
         let eval = |h: f64| {
@@ -2506,7 +2518,10 @@ mod tests {
         assert!(((gp - gm) / (2.0 * e) - dg).abs() < 1e-6 * dg.abs(), "dg");
         assert!(((ap - am) / (2.0 * e) - da).abs() < 1e-6 * da.abs(), "da");
         // both closed: no Poiseuille flux, the mean Couette flux
-        assert_eq!(closed_series(half, (0.0, al, 0.0, 1.0), (0.0, ar, 0.0, 3.0)), (0.0, 0.0, 0.5 * (al + ar), 2.0));
+        assert_eq!(
+            closed_series(half, (0.0, al, 0.0, 1.0), (0.0, ar, 0.0, 3.0)),
+            (0.0, 0.0, 0.5 * (al + ar), 2.0)
+        );
     }
 
     #[test]

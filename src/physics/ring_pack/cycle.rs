@@ -195,7 +195,11 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
     // How far the reported cycle is from the periodic state (its figures: per ring work and smallest film,
     // then the blow-by sum); the last cycle's own figures where no estimate exists.
-    let estimate = if periodic { None } else { super::periodic::estimate(&clean_history) };
+    let estimate = if periodic {
+        None
+    } else {
+        super::periodic::estimate(&clean_history)
+    };
     let (periodic_distance, friction_work_limit, blow_by_ratio) = match (&estimate, clean_history.last()) {
         _ if periodic => (0.0, work, 1.0),
         (Some(e), Some(last)) => {

@@ -32,6 +32,8 @@ pub use structure::{RingStructure, Station};
 use crate::physics::cylinder::CylinderPressure;
 use crate::physics::gas::{EndGapThermal, GasError, GasProperties, RingPackGas, RingPackGeometry};
 use crate::physics::kinematics::SliderCrank;
+#[cfg(test)]
+use crate::physics::liner_film::LinerFilm;
 use crate::physics::lubricant::{LinerTemperature, Lubricant};
 use crate::physics::oil_consumption::Evaporation;
 use crate::physics::reynolds::{GapProfile, ReynoldsError, ReynoldsParams, Supply};
@@ -42,9 +44,6 @@ use crate::physics::{ContactCurve, FlowFactors};
 use liner::{step_reach, worn_slope, LinerExtrapolation};
 #[cfg(test)]
 use std::f64::consts::PI;
-#[cfg(test)]
-use crate::physics::liner_film::LinerFilm;
-
 
 /// Axial position of a ring in its groove.
 #[derive(Debug, Clone)]

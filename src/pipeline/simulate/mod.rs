@@ -13,7 +13,7 @@ use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTe
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
-use crate::physics::reynolds::{GapProfile, ReynoldsParams, ResidualScale, Supply, TimeScheme, Transport};
+use crate::physics::reynolds::{GapProfile, ResidualScale, ReynoldsParams, Supply, TimeScheme, Transport};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
     run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, RingStructure, RingTrace,
@@ -487,9 +487,21 @@ pub fn traces_batch(r: &RingPackResult, surface: &str, lp: &LoadPoint, cfg: &Mod
     let lmin = |m: f64| crate::physics::gas::normal_litres_per_minute(m, &gas);
     let float = |b: TableBuilder, c: &Column, values: Vec<f64>| b.float(c.name, c.unit, c.description, values);
     let mut b = TableBuilder::new()
-        .text(SURFACE_ID.name, SURFACE_ID.description, std::iter::repeat_n(surface.to_string(), n))
-        .int(LOAD_POINT.name, LOAD_POINT.description, std::iter::repeat_n(lp.index as i64, n))
-        .text(DYNAMICS.name, DYNAMICS.description, std::iter::repeat_n(DYNAMICS_2D.to_string(), n));
+        .text(
+            SURFACE_ID.name,
+            SURFACE_ID.description,
+            std::iter::repeat_n(surface.to_string(), n),
+        )
+        .int(
+            LOAD_POINT.name,
+            LOAD_POINT.description,
+            std::iter::repeat_n(lp.index as i64, n),
+        )
+        .text(
+            DYNAMICS.name,
+            DYNAMICS.description,
+            std::iter::repeat_n(DYNAMICS_2D.to_string(), n),
+        );
     b = float(b, &traces::CRANK, t.iter().map(|s| s.crank_angle_deg).collect());
     b = float(b, &traces::PISTON_SPEED, t.iter().map(|s| s.piston_speed).collect());
     b = float(b, &traces::P_CYL, t.iter().map(|s| s.p_cylinder * bar).collect());
@@ -604,7 +616,12 @@ impl SummaryRow {
             col(&summary::MEAN_NEWTON_ITERATIONS, r.mean_iterations),
         ]);
         for (name, unit, x) in &surface.roughness {
-            v.push((name.clone(), unit.clone(), summary::ROUGHNESS_DESCRIPTION.to_string(), *x));
+            v.push((
+                name.clone(),
+                unit.clone(),
+                summary::ROUGHNESS_DESCRIPTION.to_string(),
+                *x,
+            ));
         }
         SummaryRow {
             surface_id: surface.id.clone(),
@@ -624,9 +641,21 @@ pub fn summary_batch(rows: &[SummaryRow], cfg: &ModelConfig) -> Result<RecordBat
         return Err(case_err("summary", "no rows"));
     };
     let mut b = TableBuilder::new()
-        .text(SURFACE_ID.name, SURFACE_ID.description, rows.iter().map(|r| r.surface_id.clone()))
-        .int(LOAD_POINT.name, LOAD_POINT.description, rows.iter().map(|r| r.load_point))
-        .text(DYNAMICS.name, DYNAMICS.description, rows.iter().map(|r| r.dynamics.clone()));
+        .text(
+            SURFACE_ID.name,
+            SURFACE_ID.description,
+            rows.iter().map(|r| r.surface_id.clone()),
+        )
+        .int(
+            LOAD_POINT.name,
+            LOAD_POINT.description,
+            rows.iter().map(|r| r.load_point),
+        )
+        .text(
+            DYNAMICS.name,
+            DYNAMICS.description,
+            rows.iter().map(|r| r.dynamics.clone()),
+        );
     for (k, (name, unit, desc, _)) in first.values.iter().enumerate() {
         if rows.iter().any(|r| r.values.get(k).map(|v| &v.0) != Some(name)) {
             return Err(case_err(
