@@ -195,19 +195,17 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     let p_cyl_peak = trace.iter().map(|t| t.p_cylinder).fold(0.0, f64::max);
     // How far the reported cycle is from the periodic state (its figures: per ring work and smallest film,
     // then the blow-by sum); the last cycle's own figures where no estimate exists.
-    let estimate = if periodic {
-        None
+    let (periodic_distance, friction_work_limit, blow_by_ratio) = if periodic {
+        (0.0, work, 1.0)
     } else {
-        super::periodic::estimate(&clean_history)
-    };
-    let (periodic_distance, friction_work_limit, blow_by_ratio) = match (&estimate, clean_history.last()) {
-        _ if periodic => (0.0, work, 1.0),
-        (Some(e), Some(last)) => {
-            let w: f64 = (0..n_rings).map(|i| e.limits[2 * i]).sum();
-            let bb = e.limits[2 * n_rings] / last[2 * n_rings];
-            (e.distance, w, if bb.is_finite() { bb } else { 1.0 })
+        match (super::periodic::estimate(&clean_history), clean_history.last()) {
+            (Some(e), Some(last)) => {
+                let w: f64 = (0..n_rings).map(|i| e.limits[2 * i]).sum();
+                let bb = e.limits[2 * n_rings] / last[2 * n_rings];
+                (e.distance, w, if bb.is_finite() { bb } else { 1.0 })
+            }
+            _ => (f64::NAN, work, 1.0),
         }
-        _ => (f64::NAN, work, 1.0),
     };
     let inventory_end = pack.inventory();
     let books = pack.books;
