@@ -35,6 +35,7 @@ pub mod tables;
 pub mod plot;
 pub mod pipeline;
 pub mod bench_data;
+pub mod calibrate;
 pub mod analyse;
 
 pub use error::{Error, Result};

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 mod analyse;
 mod bench;
 mod bench_data;
+mod calibrate;
 mod characterise;
 mod ingest;
 mod progress;
@@ -44,6 +45,8 @@ enum Command {
     Bench(bench::Args),
     /// Validate an engine-bench folder (blow-by, 2nd-land and cylinder pressure, friction) and summarise it.
     BenchData(bench_data::Args),
+    /// Fit the model's levers (z, gas-flow coefficients, friction) to engine-bench data -> out/calibration/.
+    Calibrate(calibrate::Args),
 }
 
 /// Run the chosen subcommand.
@@ -58,5 +61,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Analyse(a) => analyse::run(a),
         Command::Bench(a) => bench::run(a),
         Command::BenchData(a) => bench_data::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     }
 }

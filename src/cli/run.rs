@@ -31,6 +31,7 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
         all: true,
         surfaces_dir: a.surfaces.clone(),
         config: PathBuf::from("pipelines"),
+        calibration: None,
         out: a.out.clone(),
         force: a.force,
         shard: None,

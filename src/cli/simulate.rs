@@ -36,6 +36,10 @@ pub struct Args {
     /// Folder of the model files (engine.toml, ringpack.toml, lubricant.toml, loadmap.toml, simulate.toml).
     #[arg(long, default_value = "pipelines")]
     pub config: PathBuf,
+    /// A calibration overlay (`topo calibrate`'s OUT/calibration/calibrated.toml) applied over the model
+    /// files; it enters the cases' input hash.
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -155,7 +159,12 @@ fn earlier_stages(a: &Args) -> anyhow::Result<ExitCode> {
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let t0 = std::time::Instant::now();
-    let cfg = ModelConfig::load(&a.config)?;
+    let overlay = a
+        .calibration
+        .as_deref()
+        .map(topo::pipeline::simulate::overlay::Overlay::read)
+        .transpose()?;
+    let cfg = ModelConfig::load_with(&a.config, overlay.as_ref())?;
     let mut worst = ExitCode::SUCCESS;
     if a.all {
         worst = earlier_stages(&a)?;

@@ -20,3 +20,4 @@ pub mod readers;
 mod analyse;
 mod simulate_batch;
 mod repro;
+mod calibrate;

@@ -276,6 +276,26 @@ impl GasNetwork {
         Ok(())
     }
 
+    /// Set a volume chamber's pressure, Pa abs (its mass follows from its volume and temperature, thesis
+    /// 2.21): a start state taken from another network.
+    ///
+    /// # Errors
+    /// [`GasError::Parameter`] for an unknown or boundary chamber or a non-positive pressure.
+    pub fn set_pressure(&mut self, id: ChamberId, p: f64) -> Result<(), GasError> {
+        let r = self.gas.gas_constant;
+        let c = self.chamber_mut(id)?;
+        if c.boundary {
+            return Err(GasError::Parameter {
+                field: format!("chamber {}", c.name),
+                detail: "a boundary chamber's pressure is set with set_boundary".into(),
+            });
+        }
+        check_pos(|| format!("chamber {} pressure", c.name), p)?;
+        c.pressure = p;
+        c.mass = p * c.volume / (r * c.temperature);
+        Ok(())
+    }
+
     fn chamber_mut(&mut self, id: ChamberId) -> Result<&mut Chamber, GasError> {
         let n = self.chambers.len();
         self.chambers.get_mut(id.0).ok_or_else(|| GasError::Parameter {

@@ -361,6 +361,15 @@ impl RingPackGas {
         &mut self.net
     }
 
+    /// Take over the volume chambers' pressures of `other` (a network of the same pack with other
+    /// coefficients: a warm start), each chamber keeping its own volume and temperature.
+    pub fn take_state(&mut self, other: &RingPackGas) {
+        for k in [TOP_LAND, groove(0), LAND_2, groove(1), LAND_3, groove(2)] {
+            // both networks are valid, so the pressure is positive and the chamber a volume
+            let _ = self.net.set_pressure(self.ch[k], other.net.pressure(other.ch[k]));
+        }
+    }
+
     /// Current pressures in [`CHAMBER_NAMES`] order, Pa abs.
     pub fn pressures(&self) -> [f64; 8] {
         let mut p = [0.0; 8];

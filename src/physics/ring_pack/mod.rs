@@ -20,6 +20,7 @@
 //! is at s = z(phi) + position_i. In each ring's frame the liner moves with U = −V (V piston speed,
 //! positive downward), as in [`crate::physics::ring_cycle`].
 mod cycle;
+mod gas_only;
 mod liner;
 mod oil;
 pub mod periodic;
@@ -27,6 +28,7 @@ mod section2d;
 mod step;
 mod structure;
 
+pub use gas_only::{run_gas_only, GasCycle};
 pub use structure::{RingStructure, Station};
 
 use crate::physics::cylinder::CylinderPressure;

@@ -40,7 +40,7 @@ impl RunContext<'_> {
     }
 
     /// Each ring's running end gap at piston position `z`, m.
-    fn end_gaps(&self, z: f64) -> [f64; GAS_NETWORK_RINGS] {
+    pub(super) fn end_gaps(&self, z: f64) -> [f64; GAS_NETWORK_RINGS] {
         let mut g = [0.0; GAS_NETWORK_RINGS];
         for (i, r) in self.model.rings.iter().enumerate() {
             g[i] = r.end_gap.gap(self.ring_liner_temperature(i, z), r.groove_temperature);
@@ -49,7 +49,7 @@ impl RunContext<'_> {
     }
 
     /// The gas network's inputs at crank angle `phi`.
-    fn gas_inputs(&self, phi: f64, lift: [f64; GAS_NETWORK_RINGS], gaps: [f64; GAS_NETWORK_RINGS]) -> RingPackInputs {
+    pub(super) fn gas_inputs(&self, phi: f64, lift: [f64; GAS_NETWORK_RINGS], gaps: [f64; GAS_NETWORK_RINGS]) -> RingPackInputs {
         let model = self.model;
         let t_grooves: [f64; GAS_NETWORK_RINGS] = std::array::from_fn(|i| model.rings[i].groove_temperature);
         RingPackInputs {
@@ -77,7 +77,7 @@ impl RunContext<'_> {
     }
 }
 
-fn gas_error(phi: f64, source: crate::physics::gas::GasError) -> RingPackError {
+pub(super) fn gas_error(phi: f64, source: crate::physics::gas::GasError) -> RingPackError {
     RingPackError::Gas {
         crank_angle_deg: phi.to_degrees(),
         source,

@@ -3,6 +3,7 @@
 use crate::physics::lubricant::Lubricant;
 use crate::physics::reynolds::Supply;
 use crate::units::{read_toml, ConfigError, Dimension, Section};
+use super::overlay::Overlay;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
@@ -290,10 +291,26 @@ impl ModelConfig {
     /// # Errors
     /// [`ConfigError`] naming the file, the key and the expected unit.
     pub fn load(dir: &Path) -> Result<Self, ConfigError> {
+        Self::load_with(dir, None)
+    }
+
+    /// Read the model files from `dir` with `overlay`'s values in place of theirs (a calibration, see
+    /// [`Overlay`]); the overlay enters the configuration hash.
+    ///
+    /// # Errors
+    /// As [`ModelConfig::load`]; and [`ConfigError::File`] naming the overlay for a key it cannot apply.
+    pub fn load_with(dir: &Path, overlay: Option<&Overlay>) -> Result<Self, ConfigError> {
         let mut hasher = Sha256::new();
+        if let Some(o) = overlay.filter(|o| !o.table.is_empty()) {
+            hasher.update(b"overlay");
+            hasher.update(o.to_toml_string().as_bytes());
+        }
         let mut read = |name: &str| -> Result<(PathBuf, toml::Table), ConfigError> {
             let path = dir.join(name);
-            let table = read_toml(&path)?;
+            let mut table = read_toml(&path)?;
+            if let Some(o) = overlay {
+                o.apply(name.trim_end_matches(".toml"), &path, &mut table)?;
+            }
             hasher.update(name.as_bytes());
             hasher.update(std::fs::read(&path).unwrap_or_default());
             Ok((path, table))

@@ -6,6 +6,7 @@
 //! tables (`out/traces/surface=<id>/lp<N>_2d.parquet`, `out/summary.parquet`).
 pub mod config;
 pub mod batch;
+pub mod overlay;
 
 use crate::physics::contact::CachedContact;
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
@@ -392,12 +393,28 @@ pub fn load_surface(out: &Path, id: &str, cfg: &ModelConfig) -> Result<SurfaceIn
 /// [`Error::Case`] naming the surface, load point and the failed step.
 pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint) -> Result<RingPackResult> {
     let case = format!("surface {} load point {}", surface.id, lp.index);
-    let model = build_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))?;
     let cyl = cylinder_model(cfg, lp).map_err(|e| case_err(&case, e))?;
+    simulate_case_with(cfg, surface, lp, cyl.as_ref())
+}
+
+/// Run one surface at one load point driven by `cylinder` (e.g. a bench's measured pressure) instead of the
+/// model files' combustion model.
+///
+/// # Errors
+/// As [`simulate_case`].
+pub fn simulate_case_with(
+    cfg: &ModelConfig,
+    surface: &SurfaceInputs,
+    lp: &LoadPoint,
+    cylinder: &dyn CylinderPressure,
+) -> Result<RingPackResult> {
+    let case = format!("surface {} load point {}", surface.id, lp.index);
+    let model = build_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))?;
+    let cyl = cylinder;
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
     let contact = CachedContact::new(surface.contact.as_ref(), surface.sigma);
     let run = |m: &RingPackModel| {
-        run_ring_pack(m, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
+        run_ring_pack(m, cyl, surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
     };
     // the settling cycles at the coarse numerics, whose end state the cycles at the chosen numerics start from
     let settled = |m: &RingPackModel| -> Result<RingPackModel> {

@@ -1,0 +1,419 @@
+//! `topo calibrate`: the model's uncertain levers fitted to an engine bench (thesis chapter 3.3: E1 fits the
+//! ring temperature multiplier z to the blow-by, E2 the gas-flow coefficients ψ to the 2nd-land pressure; the
+//! floating liner's friction trace fits the friction levers).
+//!
+//! Data flow: a bench folder ([`BenchData`]) and the model files → one [`evaluate::BenchCase`] per bench load
+//! point (its measured cylinder pressure drives the pack) → for trial lever values an [`Overlay`] on the
+//! model files → the simulated channels on the bench's grid ([`evaluate::Evaluator`]) → the objectives
+//! ([`objective`]) → a bounded multi-start Nelder–Mead ([`fit::minimise`]) → the Gauss–Newton uncertainty
+//! ([`fit::uncertainty`]) → `calibrated.toml` (an overlay), `calibration.parquet` and figures ([`output`]).
+pub mod evaluate;
+pub mod fit;
+pub mod levers;
+pub mod objective;
+pub mod output;
+
+use crate::bench_data::{BenchChannel, BenchData, BenchError};
+use crate::pipeline::simulate::config::ModelConfig;
+use crate::pipeline::simulate::overlay::Overlay;
+use crate::pipeline::simulate::SurfaceInputs;
+use crate::units::ConfigError;
+pub use evaluate::Fidelity;
+use evaluate::{BenchCase, Evaluator, Simulated};
+use fit::{Bounds, FitResult, FitSettings, Uncertainty};
+use levers::Lever;
+use objective::{Noise, Objective};
+use std::path::{Path, PathBuf};
+
+/// A calibration could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrateError {
+    /// The bench folder is invalid.
+    #[error(transparent)]
+    Bench(BenchError),
+    /// The model files (or the overlay of a trial point) are invalid.
+    #[error(transparent)]
+    Config(ConfigError),
+    /// The request cannot be met (names the option and the fix).
+    #[error("topo calibrate: {0}")]
+    Usage(String),
+    /// The model fails at the first guess, so there is nothing to start from.
+    #[error("topo calibrate: the model fails at the first guess: {0}")]
+    FirstGuess(String),
+    /// Writing an output failed.
+    #[error("topo calibrate: {0}")]
+    Output(String),
+}
+
+/// What to calibrate and how.
+#[derive(Debug, Clone)]
+pub struct CalibrateOptions {
+    /// Lever names (`levers::library`); empty: z and the ψ of the first two rings when the bench has blow-by
+    /// or 2nd-land pressure, the friction levers when it has only friction.
+    pub params: Vec<String>,
+    /// Objectives; empty: E1 when the bench has blow-by, E2 (3.4a) when it has the 2nd-land pressure,
+    /// friction when it has friction and a friction lever is chosen.
+    pub objectives: Vec<Objective>,
+    /// Optimiser settings.
+    pub fit: FitSettings,
+    /// Crank step of the gas model in the optimisation loop, rad (the final point is re-run at the model
+    /// files' step).
+    pub fast_step: f64,
+    /// Composite roughness σ of the smooth Gaussian surface when no surface is given, m.
+    pub sigma: f64,
+}
+
+impl Default for CalibrateOptions {
+    fn default() -> Self {
+        CalibrateOptions {
+            params: Vec::new(),
+            objectives: Vec::new(),
+            fit: FitSettings::default(),
+            fast_step: 0.5f64.to_radians(),
+            sigma: 0.3e-6,
+        }
+    }
+}
+
+/// One calibrated lever.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeverFit {
+    /// The lever.
+    pub lever: Lever,
+    /// Value before (the model files' or the default), SI.
+    pub initial: f64,
+    /// Calibrated value, SI.
+    pub value: f64,
+    /// Standard error, SI (∞: the chosen channels do not constrain it).
+    pub std_err: f64,
+    /// 95 % interval (value ± 1.96 σ, clipped to the bounds), SI.
+    pub interval: (f64, f64),
+    /// The value sits within 0.1 % of the range of a bound.
+    pub at_bound: bool,
+}
+
+/// Misfit of one objective at one load point (None: not measured there), before and after.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MisfitRow {
+    /// Objective.
+    pub objective: Objective,
+    /// Bench load point, `None` for the objective over all load points.
+    pub load_point: Option<u32>,
+    /// Before, in the objective's unit.
+    pub before: f64,
+    /// After.
+    pub after: f64,
+}
+
+/// The result of `topo calibrate`.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The bench folder.
+    pub bench: PathBuf,
+    /// The model files' folder.
+    pub model_dir: PathBuf,
+    /// The calibrated levers.
+    pub levers: Vec<LeverFit>,
+    /// The objectives.
+    pub objectives: Vec<Objective>,
+    /// Noise per channel used.
+    pub noise: Noise,
+    /// Misfits before/after per objective and load point, then overall.
+    pub misfits: Vec<MisfitRow>,
+    /// The optimisation.
+    pub fit: FitResult,
+    /// The uncertainty (None when the Jacobian could not be formed).
+    pub uncertainty: Option<Uncertainty>,
+    /// Cost at the optimum with the loop's fast numerics and re-run at the model files' numerics.
+    pub cost_fast_vs_default: (f64, f64),
+    /// Largest 2nd-land pressure difference between the fast and the default numerics at the optimum, Pa,
+    /// and largest relative blow-by difference.
+    pub fast_numerics_error: (f64, f64),
+    /// The simulated channels before and after (default numerics), per case.
+    pub before: Vec<Simulated>,
+    /// After.
+    pub after: Vec<Simulated>,
+    /// The bench cases.
+    pub cases: Vec<BenchCase>,
+    /// Warnings (identifiability, bounds, failed evaluations).
+    pub warnings: Vec<String>,
+    /// The overlay with the calibrated values.
+    pub overlay: Overlay,
+    /// Model evaluations (each = every load point once) in the loop and wall time, s.
+    pub evaluations: usize,
+    /// Wall time of the whole calibration, s.
+    pub seconds: f64,
+    /// Fidelity of the loop.
+    pub fidelity: Fidelity,
+}
+
+/// Calibrate the levers of the model in `model_dir` against the bench in `bench_dir`.
+///
+/// # Errors
+/// [`CalibrateError`] for an invalid bench folder or model, an unknown lever or objective, a request the
+/// bench cannot answer (an objective without its channel), or a model that fails at the first guess.
+pub fn calibrate(
+    bench_dir: &Path,
+    model_dir: &Path,
+    surface: Option<&SurfaceInputs>,
+    options: &CalibrateOptions,
+    progress: Option<&dyn Fn(usize, f64)>,
+) -> Result<Calibration, CalibrateError> {
+    let t0 = std::time::Instant::now();
+    let bench = BenchData::read(bench_dir).map_err(CalibrateError::Bench)?;
+    let cfg = ModelConfig::load(model_dir).map_err(CalibrateError::Config)?;
+    let ring_names: Vec<String> = cfg.rings.iter().map(|r| r.name.clone()).collect();
+    let library = levers::library(&ring_names);
+    let has = |c: BenchChannel| bench.has(c);
+    let params: Vec<String> = if options.params.is_empty() {
+        let mut p = Vec::new();
+        if has(BenchChannel::Blowby) || has(BenchChannel::SecondLand) {
+            p.push("z".to_string());
+            for r in ring_names.iter().take(2) {
+                for k in ["gap", "upper", "lower"] {
+                    p.push(format!("psi_{k}_{r}"));
+                }
+            }
+        } else if has(BenchChannel::Friction) {
+            p.extend(["boundary_friction", "viscosity_factor"].map(String::from));
+        }
+        p
+    } else {
+        options.params.clone()
+    };
+    if params.is_empty() {
+        return Err(CalibrateError::Usage(format!(
+            "{}: no blow-by, 2nd-land pressure or friction to calibrate against",
+            bench_dir.display()
+        )));
+    }
+    let chosen = levers::select(&library, &params).map_err(CalibrateError::Usage)?;
+    let friction_lever = chosen
+        .iter()
+        .any(|l| ["boundary_friction", "viscosity_factor", "sigma_scale"].contains(&l.name.as_str()));
+    let objectives: Vec<Objective> = if options.objectives.is_empty() {
+        let mut o = Vec::new();
+        if has(BenchChannel::Blowby) {
+            o.push(Objective::Blowby);
+        }
+        if has(BenchChannel::SecondLand) {
+            o.push(Objective::SecondLandRms);
+        }
+        if has(BenchChannel::Friction) && friction_lever {
+            o.push(Objective::Friction);
+        }
+        o
+    } else {
+        options.objectives.clone()
+    };
+    for o in &objectives {
+        let channel = match o {
+            Objective::Blowby => BenchChannel::Blowby,
+            Objective::SecondLandRms | Objective::SecondLandPeak => BenchChannel::SecondLand,
+            Objective::Friction => BenchChannel::Friction,
+        };
+        if !has(channel) {
+            return Err(CalibrateError::Usage(format!(
+                "objective {}: {} has no {} file ({}.csv)",
+                o.name(),
+                bench_dir.display(),
+                channel.description(),
+                channel.file_stem()
+            )));
+        }
+    }
+    if objectives.is_empty() {
+        return Err(CalibrateError::Usage("no objective: choose one with --objectives".into()));
+    }
+    let noise = {
+        let n = bench.noise();
+        let get = |c: BenchChannel| n.iter().find(|e| e.channel == c).map(|e| e.sigma);
+        Noise {
+            blowby_rel: get(BenchChannel::Blowby).unwrap_or(crate::bench_data::noise::DEFAULT_BLOWBY_REL),
+            second_land: get(BenchChannel::SecondLand).unwrap_or(0.07e5),
+            friction: get(BenchChannel::Friction).unwrap_or(3.0),
+        }
+    };
+    let cases = evaluate::bench_cases(&bench, &cfg)?;
+    let needs_film = objectives.iter().any(|o| o.needs_film());
+    let lifts = cfg.settings.effects.ring_lift;
+    let fidelity = if needs_film || lifts {
+        Fidelity::Pack
+    } else {
+        Fidelity::Gas {
+            step: options.fast_step,
+        }
+    };
+    let default_fidelity = match fidelity {
+        Fidelity::Gas { .. } => Fidelity::Gas {
+            step: cfg.settings.crank_step,
+        },
+        Fidelity::Pack => Fidelity::Pack,
+    };
+    let mut warnings = Vec::new();
+    if lifts && !needs_film {
+        warnings.push(
+            "ring_lift = true: the gas channels need the rings' axial dynamics, so every trial point runs the whole \
+             pack (slow); the gas model (seated rings) is used when simulate.toml has ring_lift = false"
+                .to_string(),
+        );
+    }
+    let mut evaluator = Evaluator {
+        model_dir: model_dir.to_path_buf(),
+        base: Overlay::default(),
+        levers: &chosen,
+        cases: &cases,
+        surface,
+        sigma: options.sigma,
+        friction_rings: bench.config.friction_rings.clone(),
+        warm: Vec::new(),
+    };
+    let bounds: Vec<Bounds> = chosen.iter().map(|l| (l.lower, l.upper)).collect();
+    let mut x0 = Vec::new();
+    for l in &chosen {
+        let v = l.current(model_dir, None).map_err(CalibrateError::Usage)?;
+        if v < l.lower || v > l.upper {
+            warnings.push(format!(
+                "{}: the model files' value {v} is outside its physical range [{}, {}]; starting from the nearest bound",
+                l.name, l.lower, l.upper
+            ));
+        }
+        x0.push(v.clamp(l.lower, l.upper));
+    }
+    evaluator
+        .prime(&x0, fidelity)
+        .map_err(|e| CalibrateError::FirstGuess(e.to_string()))?;
+    let evaluator = evaluator;
+    let simulate = |x: &[f64], f: Fidelity| -> Result<Vec<Simulated>, String> {
+        let runs = evaluator.run(x, f).map_err(|e| e.to_string())?;
+        runs.into_iter().collect()
+    };
+    let before = simulate(&x0, default_fidelity).map_err(CalibrateError::FirstGuess)?;
+    let failures = std::sync::Mutex::new(Vec::<String>::new());
+    let cost = |x: &[f64]| -> Option<f64> {
+        match simulate(x, fidelity) {
+            Ok(s) => Some(objective::residuals(&objectives, &cases, &s, &noise).0.iter().map(|r| r * r).sum()),
+            Err(e) => {
+                failures.lock().unwrap().push(format!("at {x:?}: {e}"));
+                None
+            }
+        }
+    };
+    let fit = fit::minimise(&cost, &bounds, &x0, &options.fit, progress);
+    let x = fit.x.clone();
+    let after = simulate(&x, default_fidelity).map_err(CalibrateError::FirstGuess)?;
+    let fast_at_opt = simulate(&x, fidelity).map_err(CalibrateError::FirstGuess)?;
+    let cost_of = |s: &[Simulated]| -> f64 {
+        objective::residuals(&objectives, &cases, s, &noise).0.iter().map(|r| r * r).sum()
+    };
+    let cost_fast_vs_default = (cost_of(&fast_at_opt), cost_of(&after));
+    let mut dp: f64 = 0.0;
+    let mut db: f64 = 0.0;
+    for (a, b) in fast_at_opt.iter().zip(&after) {
+        for (p, q) in a.second_land.iter().zip(&b.second_land) {
+            dp = dp.max((p - q).abs());
+        }
+        db = db.max((a.blowby / b.blowby - 1.0).abs());
+    }
+    let residuals = |p: &[f64]| -> Option<(Vec<f64>, Vec<usize>)> {
+        let s = simulate(p, default_fidelity).ok()?;
+        Some(objective::residuals(&objectives, &cases, &s, &noise))
+    };
+    let uncertainty = fit::uncertainty(&residuals, &x, &bounds);
+    let mut fits = Vec::new();
+    for (i, l) in chosen.iter().enumerate() {
+        let se = uncertainty.as_ref().map_or(f64::INFINITY, |u| u.std_err[i]);
+        let span = l.upper - l.lower;
+        let at_bound = x[i] - l.lower < 1e-3 * span || l.upper - x[i] < 1e-3 * span;
+        if at_bound {
+            warnings.push(format!(
+                "{} = {:.4} sits on its bound [{}, {}]: the data want it further; a missing effect may be pushing it \
+                 (see `topo diagnose`)",
+                l.name, x[i], l.lower, l.upper
+            ));
+        }
+        if !se.is_finite() {
+            warnings.push(format!(
+                "{}: the chosen channels do not depend on it (no interval); leave it out or switch on the effect it \
+                 acts through (e.g. z needs end_gap_thermal = true)",
+                l.name
+            ));
+        }
+        fits.push(LeverFit {
+            lever: l.clone(),
+            initial: x0[i],
+            value: x[i],
+            std_err: se,
+            interval: ((x[i] - 1.96 * se).max(l.lower), (x[i] + 1.96 * se).min(l.upper)),
+            at_bound,
+        });
+    }
+    if let Some(u) = &uncertainty {
+        let n = chosen.len();
+        for p in 0..n {
+            for q in p + 1..n {
+                let r = u.correlation[p * n + q];
+                if r.abs() > 0.95 {
+                    warnings.push(format!(
+                        "{} and {} correlate at {r:.3}: these data cannot tell them apart (fix one, or add a channel \
+                         that sees one only)",
+                        chosen[p].name, chosen[q].name
+                    ));
+                }
+            }
+        }
+    }
+    let failed = failures.into_inner().unwrap();
+    if !failed.is_empty() {
+        warnings.push(format!(
+            "{} trial point(s) failed and were penalised; first: {}",
+            failed.len(),
+            failed[0]
+        ));
+    }
+    let mut misfits = Vec::new();
+    for &o in &objectives {
+        for (k, c) in cases.iter().enumerate() {
+            if let (Some(b), Some(a)) = (objective::misfit(o, c, &before[k]), objective::misfit(o, c, &after[k])) {
+                misfits.push(MisfitRow {
+                    objective: o,
+                    load_point: Some(c.load_point.index as u32),
+                    before: b,
+                    after: a,
+                });
+            }
+        }
+        if let (Some(b), Some(a)) = (
+            objective::overall(o, &cases, &before),
+            objective::overall(o, &cases, &after),
+        ) {
+            misfits.push(MisfitRow {
+                objective: o,
+                load_point: None,
+                before: b,
+                after: a,
+            });
+        }
+    }
+    Ok(Calibration {
+        bench: bench_dir.to_path_buf(),
+        model_dir: model_dir.to_path_buf(),
+        overlay: evaluator.overlay(&x),
+        levers: fits,
+        objectives,
+        noise,
+        misfits,
+        evaluations: fit.evaluations,
+        fit,
+        uncertainty,
+        cost_fast_vs_default,
+        fast_numerics_error: (dp, db),
+        before,
+        after,
+        cases,
+        warnings,
+        seconds: t0.elapsed().as_secs_f64(),
+        fidelity,
+    })
+}
