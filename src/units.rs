@@ -33,6 +33,8 @@ pub enum Dimension {
     Energy,
     /// m³
     Volume,
+    /// m²
+    Area,
     /// W/(m² K)
     HeatTransfer,
     /// pure number
@@ -108,6 +110,10 @@ fn unit_factor(dim: Dimension, unit: &str) -> Option<f64> {
         (Volume, "m3" | "m³") => 1.0,
         (Volume, "cm3" | "cm³" | "cc") => 1e-6,
         (Volume, "mm3" | "mm³") => 1e-9,
+        (Area, "m2" | "m²") => 1.0,
+        (Area, "cm2" | "cm²") => 1e-4,
+        (Area, "mm2" | "mm²") => 1e-6,
+        (Area, "um2" | "µm2" | "µm²") => 1e-12,
         (HeatTransfer, "W/m2K" | "W/(m2 K)" | "W/(m² K)") => 1.0,
         (Dimensionless, "" | "1") => 1.0,
         (Dimensionless, "%") => 0.01,
@@ -130,6 +136,7 @@ fn example(dim: Dimension) -> &'static str {
         Viscosity => "10 mPa s",
         Energy => "8 kJ",
         Volume => "2.5 cm3",
+        Area => "2.2 mm2",
         HeatTransfer => "800 W/m2K",
         Dimensionless => "0.12",
     }
@@ -284,6 +291,27 @@ impl<'a> Section<'a> {
         Ok(v)
     }
 
+    /// An optional dimensional value that, when present, must lie in `[lo, hi]` (SI); `None` when absent.
+    ///
+    /// # Errors
+    /// As [`Section::quantity_in`] when present.
+    pub fn quantity_opt_in(&self, key: &str, dim: Dimension, lo: f64, hi: f64) -> Result<Option<f64>, ConfigError> {
+        if self.has(key) {
+            self.quantity_in(key, dim, lo, hi).map(Some)
+        } else {
+            self.used.borrow_mut().push(key.to_string());
+            Ok(None)
+        }
+    }
+
+    /// An optional dimensional value in `[lo, hi]` (SI) with a default for when it is absent.
+    ///
+    /// # Errors
+    /// As [`Section::quantity_in`] when present.
+    pub fn quantity_in_or(&self, key: &str, dim: Dimension, lo: f64, hi: f64, default: f64) -> Result<f64, ConfigError> {
+        Ok(self.quantity_opt_in(key, dim, lo, hi)?.unwrap_or(default))
+    }
+
     /// An optional dimensional value with a default (SI).
     ///
     /// # Errors
@@ -364,6 +392,19 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// An optional sub-table: `None` when absent.
+    ///
+    /// # Errors
+    /// Present but not a table.
+    pub fn table_opt(&self, key: &str) -> Result<Option<Section<'a>>, ConfigError> {
+        if self.has(key) {
+            self.table(key).map(Some)
+        } else {
+            self.used.borrow_mut().push(key.to_string());
+            Ok(None)
+        }
+    }
+
     /// A required array of tables (`[[key]]`).
     ///
     /// # Errors
@@ -421,6 +462,19 @@ impl<'a> Section<'a> {
                 other => Err(self.err(key, format!("{other} is not a string with a unit"))),
             })
             .collect()
+    }
+
+    /// An optional array of strings: `None` when absent.
+    ///
+    /// # Errors
+    /// Present but not an array of strings.
+    pub fn string_list_opt(&self, key: &str) -> Result<Option<Vec<&'a str>>, ConfigError> {
+        if self.has(key) {
+            self.string_list(key).map(Some)
+        } else {
+            self.used.borrow_mut().push(key.to_string());
+            Ok(None)
+        }
     }
 
     /// Reject keys of this section that were never read (misspelt or unsupported).

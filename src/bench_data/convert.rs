@@ -27,6 +27,10 @@ impl BenchData {
                 speed: p.speed,
                 load: p.load,
                 trace: None,
+                // the bench gives no temperatures: the model's engine.toml ones
+                groove: None,
+                liner_top: None,
+                liner_bottom: None,
             })
             .collect())
     }

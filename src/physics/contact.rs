@@ -31,6 +31,34 @@ impl ContactCurve for NoContact {
     }
 }
 
+/// A contact curve whose composite roughness σ is scaled by `scale` (s): p_c(h) = p_inner(h / s),
+/// dp_c/dh = p_inner'(h / s) / s, A_c/A(h) = (A_c/A)_inner(h / s). Exact for a curve that depends on h
+/// only through h/σ at fixed dimensionless summit statistics (Greenwood–Tripp with ηβσ and σ/β held: thesis
+/// 2.16–2.17); for a measured or elastic-plastic curve a stand-in for a rougher or smoother surface.
+pub struct ScaledContact<'a> {
+    inner: &'a dyn ContactCurve,
+    scale: f64,
+}
+
+impl<'a> ScaledContact<'a> {
+    /// `inner` with its roughness scaled by `scale` (> 0, dimensionless).
+    pub fn new(inner: &'a dyn ContactCurve, scale: f64) -> Self {
+        ScaledContact { inner, scale }
+    }
+}
+
+impl ContactCurve for ScaledContact<'_> {
+    fn pressure(&self, h: f64) -> f64 {
+        self.inner.pressure(h / self.scale)
+    }
+    fn area_ratio(&self, h: f64) -> f64 {
+        self.inner.area_ratio(h / self.scale)
+    }
+    fn pressure_slope(&self, h: f64) -> f64 {
+        self.inner.pressure_slope(h / self.scale) / self.scale
+    }
+}
+
 /// A contact curve tabulated once for fast evaluation in the film solver's Newton loop: ln p_c(h) by cubic
 /// Hermite interpolation on h in [-6 sigma, 40 sigma] with step sigma/64, nodes from the curve's own pressure
 /// and slope (d ln p/dh = p'/p). Pressure and slope are the interpolant's (consistent for Newton).

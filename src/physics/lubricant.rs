@@ -250,6 +250,22 @@ impl LinerTemperature {
         };
         self.top + (self.bottom - self.top) * f
     }
+
+    /// Mean temperature (K) over the positions `z` in `[from, to]` (m below the TDC position, from < to),
+    /// each position weighted equally: the exact integral of [`LinerTemperature::at`] (linear inside
+    /// [0, stroke], constant outside) over the interval, divided by its length.
+    pub fn mean_over(&self, from: f64, to: f64) -> f64 {
+        if !(to > from) || self.stroke <= 0.0 {
+            return self.at(from);
+        }
+        let s = self.stroke;
+        // ∫ at(z) dz: the constant parts beyond the ends plus the trapezoid over [0, stroke] ∩ [from, to]
+        let (a, b) = (from.clamp(0.0, s), to.clamp(0.0, s));
+        let inside = 0.5 * (self.at(a) + self.at(b)) * (b - a);
+        let before = self.top * (to.min(0.0) - from).max(0.0);
+        let after = self.bottom * (to - from.max(s)).max(0.0);
+        (before + inside + after) / (to - from)
+    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub mod end_gap;
 pub use end_gap::{EndGapThermal, RingTemperatureLaw};
 pub use network::{ChamberId, GasNetwork, OrificeId};
 pub use orifice::{orifice_flow, orifice_flow_derivs};
-pub use ring_pack::{RingPackGas, RingPackGeometry, RingPackInputs, RingPackStep};
+pub use ring_pack::{FixedOrifice, RingPackGas, RingPackGeometry, RingPackInputs, RingPackStep, DEFAULT_PSI};
 
 /// Properties of the gas (combustion products treated as one ideal gas).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -294,6 +294,31 @@ impl GasNetwork {
         self.chambers.get(id.0).map_or(f64::NAN, |c| c.mass)
     }
 
+    /// Volume of a chamber, m³ (infinite for a boundary; NaN for an unknown id).
+    pub fn volume(&self, id: ChamberId) -> f64 {
+        self.chambers.get(id.0).map_or(f64::NAN, |c| c.volume)
+    }
+
+    /// Flow area of an orifice for the next (or last) step, m² (NaN for an unknown id).
+    pub fn area(&self, id: OrificeId) -> f64 {
+        self.orifices.get(id.0).map_or(f64::NAN, |o| o.area)
+    }
+
+    /// Discharge coefficient ψ of an orifice (thesis 2.20; NaN for an unknown id).
+    pub fn discharge_coefficient(&self, id: OrificeId) -> f64 {
+        self.orifices.get(id.0).map_or(f64::NAN, |o| o.cd)
+    }
+
+    /// The orifice of this name, if any.
+    pub fn orifice_by_name(&self, name: &str) -> Option<OrificeId> {
+        self.orifices.iter().position(|o| o.name == name).map(OrificeId)
+    }
+
+    /// The chamber of this name, if any.
+    pub fn chamber_by_name(&self, name: &str) -> Option<ChamberId> {
+        self.chambers.iter().position(|c| c.name == name).map(ChamberId)
+    }
+
     /// Temperature of a chamber, K.
     pub fn temperature(&self, id: ChamberId) -> f64 {
         self.chambers.get(id.0).map_or(f64::NAN, |c| c.temperature)

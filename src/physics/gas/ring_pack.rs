@@ -5,16 +5,25 @@
 //! and ring 1), groove behind ring 1, 2nd land, groove behind ring 2, 3rd land, groove behind ring 3 (oil
 //! ring), crankcase (boundary).
 //!
-//! Orifices: `crown` (combustion → top land, the top-land annulus π D c), and per ring i with land above U,
-//! groove G and land below L:
+//! Orifices: `crown` (combustion → top land, the top-land annulus π D c unless `crevice_area` is given),
+//! and per ring i with land above U, groove G and land below L:
 //! * `gap i` U → L, area = end gap width × `end_gap_height` (per-step end gap, e.g. from
-//!   [`super::EndGapThermal`]);
-//! * `upper flank i` U ↔ G, area = π D_f (h_leak + (1 − lift) c_ax);
-//! * `lower flank i` G ↔ L, area = π D_f (h_leak + lift c_ax);
+//!   [`super::EndGapThermal`]), ψ = `psi_end_gap[i]`;
+//! * `upper flank i` U ↔ G, area = π D_f (h_leak + (1 − lift) c_ax), ψ = `psi_upper_flank[i]`: the
+//!   clearance between the ring's upper face and the groove's upper flank, open while the ring sits low;
+//! * `lower flank i` G ↔ L, area = π D_f (h_leak + lift c_ax), ψ = `psi_lower_flank[i]`: the ring's lower
+//!   face on the groove's lower flank, sealed (h_leak) while the ring sits on it;
 //!
 //! with lift ∈ [0, 1] the ring's axial position in the groove (0 = on the lower flank, 1 = on the upper),
 //! c_ax the groove's axial clearance, D_f = D − w_r the mean flank diameter and h_leak a leakage floor of a
-//! seated flank; plus `oil drain` (groove 3 → crankcase, the drain holes of the oil-ring groove).
+//! seated flank; plus `oil drain` (groove 3 → crankcase, the drain holes of the oil-ring groove). These
+//! are the three throttles per ring of thesis 3.4 ("at the top of the ring, at the bottom of the ring and
+//! at the ring gap"), each with its own ψ (2.20), bounded 0.2 ≤ ψ ≤ 1 by thesis 3.5.
+//!
+//! With [`RingPackGeometry::oil_ring_drain`] given, the oil ring's path to the crankcase is one fixed
+//! orifice: `gap 3` (3rd land → crankcase) takes that area and ψ instead of the oil ring's end gap, and
+//! the groove's drain holes are closed (area 0), so the oil-ring groove only breathes through the ring's
+//! flanks. Otherwise (the default) the oil ring has its end gap and its groove the drain holes.
 //! Every orifice is signed, so reverse flow (blow-back, 2nd land above top land) needs no extra path.
 //! Flank flow is modelled as an orifice like the gaps (thesis 2.20); Namazian & Heywood (SAE 820088) use
 //! laminar channel flow for a seated flank, which `flank_leak_height` stands in for.
@@ -50,6 +59,9 @@ pub const fn groove(i: usize) -> usize {
     2 + 2 * i
 }
 
+/// Default discharge coefficient ψ of every orifice: a sharp-edged orifice (thesis 3.3 calibrates ψ).
+pub const DEFAULT_PSI: f64 = 0.65;
+
 /// Geometry and flow coefficients of the ring pack, SI. Arrays are per ring (0 = top ring, 1 = 2nd ring,
 /// 2 = oil ring) or per land (0 = top land above ring 1, 1 = 2nd land, 2 = 3rd land).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,18 +82,40 @@ pub struct RingPackGeometry {
     pub groove_back_clearance: [f64; 3],
     /// Nominal (running) end gap width of each ring, m (per-step inputs override it).
     pub end_gap: [f64; 3],
-    /// Effective height of the end-gap flow area (area = gap width × this), m.
+    /// Effective depth of the end-gap flow channel (area = gap width × this), m.
     pub end_gap_height: [f64; 3],
     /// Equivalent orifice height of a seated (sealing) flank, m: the leakage floor.
     pub flank_leak_height: f64,
     /// Total flow area of the oil-ring groove drain holes to the crankcase, m² (0 = none).
     pub oil_drain_area: f64,
-    /// Discharge coefficient of the end gaps.
-    pub cd_gap: f64,
-    /// Discharge coefficient of the flank clearances.
-    pub cd_flank: f64,
-    /// Discharge coefficient of the crown (combustion → top land) and the oil drain.
-    pub cd_other: f64,
+    /// Discharge coefficient ψ (thesis 2.20) of each ring's end gap.
+    pub psi_end_gap: [f64; 3],
+    /// ψ of each ring's upper flank clearance (land above ↔ groove).
+    pub psi_upper_flank: [f64; 3],
+    /// ψ of each ring's lower flank clearance (groove ↔ land below).
+    pub psi_lower_flank: [f64; 3],
+    /// ψ of the crown path (combustion chamber → top land).
+    pub crevice_psi: f64,
+    /// Flow area of the crown path, m², or `None`: the top-land annulus π (D − c) c.
+    pub crevice_area: Option<f64>,
+    /// ψ of the oil-ring groove drain holes.
+    pub oil_drain_psi: f64,
+    /// A fixed path from the 3rd land to the crankcase that replaces the oil ring's end gap and closes the
+    /// groove drain holes (module doc), or `None`.
+    pub oil_ring_drain: Option<FixedOrifice>,
+    /// Given volume of each land chamber, m³, or `None`: the annulus of [`RingPackGeometry::land_volume`].
+    pub land_volumes: [Option<f64>; 3],
+    /// Given volume of each groove chamber, m³, or `None`: the computed groove volume.
+    pub groove_volumes: [Option<f64>; 3],
+}
+
+/// An orifice of fixed area: area, m², and discharge coefficient ψ (thesis 2.20).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedOrifice {
+    /// Flow area, m² (> 0).
+    pub area: f64,
+    /// Discharge coefficient ψ, (0, 1].
+    pub psi: f64,
 }
 
 impl Default for RingPackGeometry {
@@ -91,8 +125,9 @@ impl Default for RingPackGeometry {
     /// 3.0 mm (≈ D/30), axial clearances 80 / 60 / 40 µm, back clearances 0.6 mm: typical heavy-duty
     /// values, our assumption; end-gap height = land clearance above the ring (the gap × crevice-clearance
     /// area of Namazian & Heywood, SAE 820088, as recalled); leakage floor 0.02 µm (a seated flank passes a
-    /// few % of its gap's flow; our assumption); oil drain 4 holes of Ø 2 mm (assumption); C_d 0.65 for all
-    /// (sharp-edged orifice; thesis 3.3 calibrates ψ).
+    /// few % of its gap's flow; our assumption); oil drain 4 holes of Ø 2 mm (assumption); ψ = C_d 0.65 for
+    /// all ([`DEFAULT_PSI`]: sharp-edged orifice; thesis 3.3 calibrates ψ); the crown path the top-land
+    /// annulus; volumes computed from the geometry; no fixed oil-ring drain.
     fn default() -> Self {
         RingPackGeometry {
             bore: 0.130,
@@ -106,25 +141,38 @@ impl Default for RingPackGeometry {
             end_gap_height: [0.5e-3, 0.4e-3, 0.3e-3],
             flank_leak_height: 0.02e-6,
             oil_drain_area: 4.0 * PI / 4.0 * 2.0e-3 * 2.0e-3,
-            cd_gap: 0.65,
-            cd_flank: 0.65,
-            cd_other: 0.65,
+            psi_end_gap: [DEFAULT_PSI; 3],
+            psi_upper_flank: [DEFAULT_PSI; 3],
+            psi_lower_flank: [DEFAULT_PSI; 3],
+            crevice_psi: DEFAULT_PSI,
+            crevice_area: None,
+            oil_drain_psi: DEFAULT_PSI,
+            oil_ring_drain: None,
+            land_volumes: [None; 3],
+            groove_volumes: [None; 3],
         }
     }
 }
 
 impl RingPackGeometry {
-    /// Volume of land `i` (0 = top land; i > 2 is taken as 2), m³: the annulus π (D − c) c h.
+    /// Volume of land `i` (0 = top land; i > 2 is taken as 2), m³: the given one, else the annulus
+    /// π (D − c) c h.
     pub fn land_volume(&self, i: usize) -> f64 {
         let i = i.min(2);
+        if let Some(v) = self.land_volumes[i] {
+            return v;
+        }
         let c = self.land_clearance[i];
         PI * (self.bore - c) * c * self.land_height[i]
     }
 
-    /// Volume of the groove behind ring `i`, m³: the annulus behind the ring over the groove height plus the
-    /// flank clearance over the ring's radial width (i > 2 is taken as 2).
+    /// Volume of the groove behind ring `i`, m³: the given one, else the annulus behind the ring over the
+    /// groove height plus the flank clearance over the ring's radial width (i > 2 is taken as 2).
     pub fn groove_volume(&self, i: usize) -> f64 {
         let i = i.min(2);
+        if let Some(v) = self.groove_volumes[i] {
+            return v;
+        }
         let (w, b, cax) = (
             self.ring_radial_width[i],
             self.groove_back_clearance[i],
@@ -132,6 +180,13 @@ impl RingPackGeometry {
         );
         let d_back = self.bore - 2.0 * w - b;
         PI * d_back * b * (self.ring_height[i] + cax) + PI * (self.bore - w) * w * cax
+    }
+
+    /// Flow area of the crown path (combustion → top land), m²: the given one, else the top-land annulus
+    /// π (D − c) c.
+    pub fn crevice_flow_area(&self) -> f64 {
+        self.crevice_area
+            .unwrap_or(PI * (self.bore - self.land_clearance[0]) * self.land_clearance[0])
     }
 
     /// Mean flank circumference π (D − w_r) of ring `i`, m.
@@ -183,17 +238,36 @@ impl RingPackGeometry {
                 });
             }
         }
-        for (name, v) in [
-            ("cd_gap", self.cd_gap),
-            ("cd_flank", self.cd_flank),
-            ("cd_other", self.cd_other),
-        ] {
-            if !(pos(v) && v <= 1.0) {
-                return Err(GasError::Parameter {
-                    field: name.into(),
+        let psi_ok = |field: String, v: f64| {
+            if pos(v) && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(GasError::Parameter {
+                    field,
                     detail: format!("{v}: a discharge coefficient is in (0, 1]"),
-                });
+                })
             }
+        };
+        for i in 0..3 {
+            psi_ok(format!("psi_end_gap[{i}]"), self.psi_end_gap[i])?;
+            psi_ok(format!("psi_upper_flank[{i}]"), self.psi_upper_flank[i])?;
+            psi_ok(format!("psi_lower_flank[{i}]"), self.psi_lower_flank[i])?;
+            for (name, v) in [("land_volumes", self.land_volumes[i]), ("groove_volumes", self.groove_volumes[i])] {
+                if let Some(v) = v.filter(|&v| !pos(v)) {
+                    return Err(bad(format!("{name}[{i}]"), v));
+                }
+            }
+        }
+        psi_ok("crevice_psi".into(), self.crevice_psi)?;
+        psi_ok("oil_drain_psi".into(), self.oil_drain_psi)?;
+        if let Some(a) = self.crevice_area.filter(|&a| !pos(a)) {
+            return Err(bad("crevice_area".into(), a));
+        }
+        if let Some(d) = self.oil_ring_drain {
+            if !pos(d.area) {
+                return Err(bad("oil_ring_drain.area".into(), d.area));
+            }
+            psi_ok("oil_ring_drain.psi".into(), d.psi)?;
         }
         Ok(())
     }
@@ -317,8 +391,7 @@ impl RingPackGas {
         let g3 = net.add_chamber(CHAMBER_NAMES[6], g.groove_volume(2), p0, initial.t_groove[2])?;
         let cc = net.add_boundary(CHAMBER_NAMES[7], initial.p_crankcase, initial.t_crankcase)?;
         let ch = [c, tl, g1, l2, g2, l3, g3, cc];
-        let crown_area = PI * (g.bore - g.land_clearance[0]) * g.land_clearance[0];
-        let crown = net.add_orifice("crown", c, tl, g.cd_other, crown_area)?;
+        let crown = net.add_orifice("crown", c, tl, g.crevice_psi, g.crevice_flow_area())?;
         let above = [tl, l2, l3];
         let below = [l2, l3, cc];
         let grooves = [g1, g2, g3];
@@ -326,11 +399,30 @@ impl RingPackGas {
         let mut upper = [OrificeId(0); 3];
         let mut lower = [OrificeId(0); 3];
         for i in 0..3 {
-            gap[i] = net.add_orifice(&format!("gap {}", i + 1), above[i], below[i], g.cd_gap, 0.0)?;
-            upper[i] = net.add_orifice(&format!("upper flank {}", i + 1), above[i], grooves[i], g.cd_flank, 0.0)?;
-            lower[i] = net.add_orifice(&format!("lower flank {}", i + 1), grooves[i], below[i], g.cd_flank, 0.0)?;
+            // the throttles at the ring gap, the top and the bottom of the ring, each with its ψ (thesis 3.4)
+            let psi_gap = match (i, g.oil_ring_drain) {
+                (2, Some(d)) => d.psi,
+                _ => g.psi_end_gap[i],
+            };
+            gap[i] = net.add_orifice(&format!("gap {}", i + 1), above[i], below[i], psi_gap, 0.0)?;
+            upper[i] = net.add_orifice(
+                &format!("upper flank {}", i + 1),
+                above[i],
+                grooves[i],
+                g.psi_upper_flank[i],
+                0.0,
+            )?;
+            lower[i] = net.add_orifice(
+                &format!("lower flank {}", i + 1),
+                grooves[i],
+                below[i],
+                g.psi_lower_flank[i],
+                0.0,
+            )?;
         }
-        let drain = net.add_orifice("oil drain", g3, cc, g.cd_other, g.oil_drain_area)?;
+        // a given oil-ring drain is the oil ring's whole path to the crankcase: the groove's holes close
+        let drain_area = if g.oil_ring_drain.is_some() { 0.0 } else { g.oil_drain_area };
+        let drain = net.add_orifice("oil drain", g3, cc, g.oil_drain_psi, drain_area)?;
         let mut pack = RingPackGas {
             geometry,
             net,
@@ -382,7 +474,11 @@ impl RingPackGas {
             let lift = inp.lift[i].clamp(0.0, 1.0);
             let len = g.flank_length(i);
             let cax = g.groove_axial_clearance[i];
-            self.net.set_area(self.gap[i], inp.end_gap[i] * g.end_gap_height[i]);
+            let gap_area = match (i, g.oil_ring_drain) {
+                (2, Some(d)) => d.area,
+                _ => inp.end_gap[i] * g.end_gap_height[i],
+            };
+            self.net.set_area(self.gap[i], gap_area);
             self.net
                 .set_area(self.upper[i], len * (g.flank_leak_height + (1.0 - lift) * cax));
             self.net

@@ -27,6 +27,8 @@ mod section2d;
 mod step;
 mod structure;
 
+use step::GAS_NETWORK_RINGS;
+
 pub use structure::{RingStructure, Station};
 
 use crate::physics::cylinder::CylinderPressure;
@@ -91,18 +93,51 @@ pub enum TwistModel {
 pub enum EndGapModel {
     /// A fixed running gap, m.
     Fixed(f64),
-    /// Thermal expansion of ring and liner (thesis 3.3).
+    /// Thermal expansion of ring and liner (thesis 3.3), the ring at the liner temperature under it: the
+    /// gap breathes with the crank angle.
     Thermal(EndGapThermal),
+    /// Thermal expansion with one liner temperature for the whole cycle (`ring_temperature =
+    /// "cycle_constant"`): the liner temperature averaged over the ring's stroke, so the gap is constant.
+    ThermalCycleConstant {
+        /// The thermal law.
+        law: EndGapThermal,
+        /// The liner temperature averaged over the ring's stroke, K.
+        liner_temperature: f64,
+    },
 }
 
 impl EndGapModel {
-    /// Running gap, m, at liner and groove temperatures (K).
+    /// Running gap, m, at liner and groove temperatures (K) (the cycle-constant gap ignores `t_liner`).
     pub fn gap(&self, t_liner: f64, t_groove: f64) -> f64 {
         match self {
             EndGapModel::Fixed(g) => *g,
             EndGapModel::Thermal(t) => t.gap(t_liner, t_groove),
+            EndGapModel::ThermalCycleConstant { law, liner_temperature } => law.gap(*liner_temperature, t_groove),
         }
     }
+
+    /// The gap before clamping at 0, m (negative: the ends would overlap; thesis 3.3 requires > 0).
+    pub fn gap_unclamped(&self, t_liner: f64, t_groove: f64) -> f64 {
+        match self {
+            EndGapModel::Fixed(g) => *g,
+            EndGapModel::Thermal(t) => t.gap_unclamped(t_liner, t_groove),
+            EndGapModel::ThermalCycleConstant { law, liner_temperature } => {
+                law.gap_unclamped(*liner_temperature, t_groove)
+            }
+        }
+    }
+}
+
+/// Gas temperatures of the pack's chambers (thesis 2.3: isothermal chambers), K.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackGasTemperatures {
+    /// Gas temperature of each land chamber (top, 2nd, 3rd), K.
+    pub land: [f64; 3],
+    /// Gas temperature of each groove chamber (behind ring 1, 2, 3), K.
+    pub groove: [f64; 3],
+    /// Temperature of the gas entering the pack from the cylinder, K, or `None`: the cylinder model's gas
+    /// temperature at each crank angle.
+    pub inlet: Option<f64>,
 }
 
 /// A running land of a ring face: its own film and load balance.
@@ -162,6 +197,8 @@ pub struct RingPackModel {
     pub rings: Vec<RingModel>,
     /// Gas network geometry.
     pub gas_geometry: RingPackGeometry,
+    /// Gas temperatures of the network's chambers and of the gas entering from the cylinder.
+    pub gas_temperatures: PackGasTemperatures,
     /// Gas properties.
     pub gas: GasProperties,
     /// Lubricant laws.
@@ -184,6 +221,9 @@ pub struct RingPackModel {
     pub blow_up_factor: f64,
     /// Composite roughness σ, m.
     pub sigma: f64,
+    /// Factor on the viscosity of the ring-face films (a stand-in for shear thinning; 1 = the lubricant's
+    /// law).
+    pub film_viscosity_factor: f64,
     /// Boundary friction coefficient (2.27).
     pub boundary_friction: f64,
     /// Archard law of the liner.
@@ -206,6 +246,38 @@ pub struct RingPackModel {
     pub start: Option<PackState>,
     /// Film solver controls.
     pub params: ReynoldsParams,
+}
+
+impl RingPackModel {
+    /// Liner temperature at liner position `s` (m below the crown at TDC), K: the profile runs along the top
+    /// ring's stroke.
+    pub fn liner_temperature_at(&self, s: f64) -> f64 {
+        self.liner_temperature.at(s - self.rings[0].position)
+    }
+
+    /// Liner temperature under the middle of ring `i` at piston position `z` (m from TDC), K.
+    pub fn ring_liner_temperature(&self, i: usize, z: f64) -> f64 {
+        let ring = &self.rings[i];
+        self.liner_temperature_at(z + ring.position + 0.5 * ring.height)
+    }
+
+    /// Each ring's running end gap at piston position `z` (m from TDC), m: the gas network's input.
+    pub fn end_gaps(&self, z: f64) -> [f64; GAS_NETWORK_RINGS] {
+        let mut g = [0.0; GAS_NETWORK_RINGS];
+        for (i, r) in self.rings.iter().take(GAS_NETWORK_RINGS).enumerate() {
+            g[i] = r.end_gap.gap(self.ring_liner_temperature(i, z), r.groove_temperature);
+        }
+        g
+    }
+
+    /// The gas network as a run starts it at crank angle `phi0` (rad), all rings on their lower flanks:
+    /// chambers at the crankcase pressure, the model's volumes, temperatures and orifices.
+    ///
+    /// # Errors
+    /// [`RingPackError::Gas`] for a geometry or input the network refuses.
+    pub fn gas_network(&self, cylinder: &dyn CylinderPressure, phi0: f64) -> Result<RingPackGas, RingPackError> {
+        step::start_gas(self, cylinder, phi0)
+    }
 }
 
 /// The slow state of a ring pack between cycles (at the cycle's start angle): what a continuation needs to

@@ -144,7 +144,7 @@ impl Section2DRing {
                 p_above: pa,
                 p_below: pb,
                 p_behind: pbh,
-                mu: model.lubricant.mu(ctx.ring_liner_temperature(self.index, z), 0.0),
+                mu: model.lubricant.mu(ctx.ring_liner_temperature(self.index, z), 0.0) * model.film_viscosity_factor,
                 supply_top: Supply::Film(model.initial_liner_film),
                 supply_bottom: if self.lowest && l + 1 == n {
                     model.oil_ring_supply
@@ -208,7 +208,7 @@ impl Section2DRing {
             ..RingTrace::default()
         };
         let pass = |k: usize| if down { n - 1 - k } else { k };
-        let mu = model.lubricant.mu(ctx.ring_liner_temperature(i, s.z), 0.0);
+        let mu = model.lubricant.mu(ctx.ring_liner_temperature(i, s.z), 0.0) * model.film_viscosity_factor;
         // Inflow edge reads (and takes) the liner film it sweeps (`take_supply`, over `step_reach`); the
         // lowest land's downstroke inflow is the crankcase supply. (A land's outflow is laid on the liner
         // after the ring is solved: it is where the ring has just been, away from any land's inflow edge

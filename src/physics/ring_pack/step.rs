@@ -30,51 +30,72 @@ impl RunContext<'_> {
     /// Liner temperature at liner position `s` (m below the crown at TDC), K: the profile runs along the top
     /// ring's stroke.
     pub fn liner_temperature(&self, s: f64) -> f64 {
-        self.model.liner_temperature.at(s - self.model.rings[0].position)
+        self.model.liner_temperature_at(s)
     }
 
     /// Liner temperature under the middle of ring `i` at piston position `z`, K.
     pub fn ring_liner_temperature(&self, i: usize, z: f64) -> f64 {
-        let ring = &self.model.rings[i];
-        self.liner_temperature(z + ring.position + 0.5 * ring.height)
+        self.model.ring_liner_temperature(i, z)
     }
 
     /// Each ring's running end gap at piston position `z`, m.
     fn end_gaps(&self, z: f64) -> [f64; GAS_NETWORK_RINGS] {
-        let mut g = [0.0; GAS_NETWORK_RINGS];
-        for (i, r) in self.model.rings.iter().enumerate() {
-            g[i] = r.end_gap.gap(self.ring_liner_temperature(i, z), r.groove_temperature);
-        }
-        g
+        self.model.end_gaps(z)
     }
 
     /// The gas network's inputs at crank angle `phi`.
     fn gas_inputs(&self, phi: f64, lift: [f64; GAS_NETWORK_RINGS], gaps: [f64; GAS_NETWORK_RINGS]) -> RingPackInputs {
-        let model = self.model;
-        let t_grooves: [f64; GAS_NETWORK_RINGS] = std::array::from_fn(|i| model.rings[i].groove_temperature);
-        RingPackInputs {
-            p_cylinder: self.cylinder.pressure(phi),
-            t_cylinder: self.cylinder.temperature(phi),
-            p_crankcase: model.crankcase.0,
-            t_crankcase: model.crankcase.1,
-            lift,
-            end_gap: gaps,
-            // land gas at the temperature of the groove below it (the piston's temperature there)
-            t_land: t_grooves,
-            t_groove: t_grooves,
-        }
+        gas_inputs(self.model, self.cylinder, phi, lift, gaps)
     }
 
     /// The gas network at the run's first crank angle `phi0`, all rings on their lower flanks.
     pub fn start_gas(&self, phi0: f64) -> Result<RingPackGas, RingPackError> {
-        let model = self.model;
-        let inputs = self.gas_inputs(
-            phi0,
-            [0.0; GAS_NETWORK_RINGS],
-            self.end_gaps(model.crank.position(phi0)),
-        );
-        RingPackGas::new(model.gas_geometry.clone(), model.gas, &inputs).map_err(|e| gas_error(phi0, e))
+        start_gas(self.model, self.cylinder, phi0)
     }
+}
+
+/// The gas network's inputs at crank angle `phi`: the cylinder (or the given inlet temperature), the
+/// crankcase, the rings' lifts and end gaps, and the chambers' gas temperatures.
+fn gas_inputs(
+    model: &RingPackModel,
+    cylinder: &dyn CylinderPressure,
+    phi: f64,
+    lift: [f64; GAS_NETWORK_RINGS],
+    gaps: [f64; GAS_NETWORK_RINGS],
+) -> RingPackInputs {
+    let t = &model.gas_temperatures;
+    RingPackInputs {
+        p_cylinder: cylinder.pressure(phi),
+        t_cylinder: t.inlet.unwrap_or_else(|| cylinder.temperature(phi)),
+        p_crankcase: model.crankcase.0,
+        t_crankcase: model.crankcase.1,
+        lift,
+        end_gap: gaps,
+        t_land: t.land,
+        t_groove: t.groove,
+    }
+}
+
+/// The gas network at crank angle `phi0`, all rings on their lower flanks.
+pub(super) fn start_gas(
+    model: &RingPackModel,
+    cylinder: &dyn CylinderPressure,
+    phi0: f64,
+) -> Result<RingPackGas, RingPackError> {
+    if model.rings.len() != GAS_NETWORK_RINGS {
+        return Err(RingPackError::Model(format!(
+            "{} rings: the gas network has {GAS_NETWORK_RINGS}",
+            model.rings.len()
+        )));
+    }
+    let inputs = gas_inputs(
+        model,
+        cylinder,
+        phi0,
+        [0.0; GAS_NETWORK_RINGS],
+        model.end_gaps(model.crank.position(phi0)),
+    );
+    RingPackGas::new(model.gas_geometry.clone(), model.gas, &inputs).map_err(|e| gas_error(phi0, e))
 }
 
 fn gas_error(phi: f64, source: crate::physics::gas::GasError) -> RingPackError {

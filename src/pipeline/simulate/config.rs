@@ -1,5 +1,6 @@
 //! The simulation model as read from `pipelines/`: engine, ring pack, lubricant, load map and stage
 //! settings, every value resolved to SI and checked, every error naming the file, the key and the unit.
+use crate::physics::gas::DEFAULT_PSI;
 use crate::physics::lubricant::Lubricant;
 use crate::physics::reynolds::Supply;
 use crate::units::{read_toml, ConfigError, Dimension, Section};
@@ -65,6 +66,25 @@ pub struct EngineConfig {
     pub crankcase_temperature: f64,
     /// Crankcase pressure, Pa.
     pub crankcase_pressure: f64,
+    /// Linear thermal expansion coefficient of the liner, 1/K (`temperatures.liner_thermal_expansion`,
+    /// default 11e-6: grey cast iron; accepted [1e-6, 3e-5]: steel 11–13e-6, aluminium 21–24e-6).
+    pub liner_thermal_expansion: f64,
+    /// Fixed gas temperatures of the pack's chambers (`[gas_temperatures]`).
+    pub gas_temperatures: GasTemperatures,
+}
+
+/// Fixed gas temperatures of the gas network's chambers, K (`engine.toml [gas_temperatures]`, every key
+/// optional). A chamber without one has its gas at the piston groove temperature below it less the
+/// part-load drop (`temperatures.groove`; the land above a ring takes that ring's groove temperature).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GasTemperatures {
+    /// Top, 2nd and 3rd land (`top_land`, `second_land`, `third_land`), K, accepted [250, 1000] K.
+    pub land: [Option<f64>; 3],
+    /// Groove behind ring 1, 2, 3 (`groove_1`, `groove_2`, `groove_3`), K, accepted [250, 1000] K.
+    pub groove: [Option<f64>; 3],
+    /// Gas entering the pack from the cylinder (`inlet`), K, accepted [250, 3000] K; default the cylinder
+    /// model's gas temperature at each crank angle.
+    pub inlet: Option<f64>,
 }
 
 /// A ring's running-face profile.
@@ -122,6 +142,22 @@ pub struct RingSpec {
     pub groove_depth: f64,
     /// Face profile.
     pub face: Face,
+    /// Discharge coefficient ψ of the upper flank clearance (land above ↔ groove; thesis 2.20, 3.4),
+    /// `psi_upper_flank`, default 0.65, accepted (0, 1] (thesis 3.5 bounds calibrations to [0.2, 1]).
+    pub psi_upper_flank: f64,
+    /// ψ of the lower flank clearance (groove ↔ land below), `psi_lower_flank`, as `psi_upper_flank`.
+    pub psi_lower_flank: f64,
+    /// ψ of the end gap (land above → land below), `psi_end_gap`, as `psi_upper_flank`.
+    pub psi_end_gap: f64,
+    /// Effective depth of the end gap's flow channel (area = gap width × depth), m
+    /// (`end_gap_channel_depth`, accepted [10 µm, 10 mm]), or `None`: the land clearance above the ring.
+    pub end_gap_channel_depth: Option<f64>,
+    /// Linear thermal expansion coefficient of the ring, 1/K (`thermal_expansion`, default 11e-6: cast
+    /// iron; accepted [1e-6, 3e-5]; steel 11–13e-6).
+    pub thermal_expansion: f64,
+    /// Gas volume of the groove behind the ring, m³ (`groove_volume`, accepted [1 mm³, 100 cm³]), or
+    /// `None`: computed from the groove depth, the ring section and the axial clearance.
+    pub groove_volume: Option<f64>,
 }
 
 /// Piston-land radial clearances, m.
@@ -133,6 +169,41 @@ pub struct Lands {
     pub second: f64,
     /// Third land.
     pub third: f64,
+    /// Given gas volumes of the top, 2nd and 3rd land, m³ (`top_land_volume`, `second_land_volume`,
+    /// `third_land_volume`, accepted [1 mm³, 1000 cm³]); `None`: the annulus π (D − c) c × land height.
+    pub volumes: [Option<f64>; 3],
+}
+
+/// The gas paths of the ring pack that are not a ring's (`ringpack.toml [gas]`, every key optional).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GasPaths {
+    /// Equivalent height of a seated flank's leak, m (`flank_leak_height`, default 0.02 µm, accepted
+    /// [0, 10 µm]).
+    pub flank_leak_height: f64,
+    /// ψ of the combustion chamber → top land path (`crevice_psi`, default 0.65, accepted (0, 1]).
+    pub crevice_psi: f64,
+    /// Flow area of that path, m² (`crevice_area`, accepted [0.01 mm², 100 cm²]), or `None`: the top-land
+    /// annulus π (D − c) c.
+    pub crevice_area: Option<f64>,
+    /// Area of a fixed path from the 3rd land to the crankcase, m² (`oil_ring_drain_area`, accepted
+    /// [0.001 mm², 10 cm²]): when given it replaces the oil ring's end gap, and the oil-ring groove's drain
+    /// holes (groove → crankcase, 4 × Ø 2 mm by default) are closed; `None`: the end gap and the holes.
+    pub oil_ring_drain_area: Option<f64>,
+    /// ψ of that path (`oil_ring_drain_psi`, default 0.65, accepted (0, 1]; only with the area).
+    pub oil_ring_drain_psi: f64,
+}
+
+impl Default for GasPaths {
+    /// Today's paths: 0.02 µm leak floor, ψ 0.65, the annulus, the oil ring's end gap and drain holes.
+    fn default() -> Self {
+        GasPaths {
+            flank_leak_height: 0.02e-6,
+            crevice_psi: DEFAULT_PSI,
+            crevice_area: None,
+            oil_ring_drain_area: None,
+            oil_ring_drain_psi: DEFAULT_PSI,
+        }
+    }
 }
 
 /// Empirical lube-oil-consumption constants (thesis 2.22–2.24).
@@ -176,6 +247,14 @@ pub struct LoadPoint {
     pub load: f64,
     /// Measured cylinder-pressure trace for `combustion.model = "trace"`.
     pub trace: Option<PathBuf>,
+    /// Groove temperatures of this point, K, one per ring (`groove`), replacing the engine's less the
+    /// part-load drop; `None`: the engine's.
+    pub groove: Option<Vec<f64>>,
+    /// Liner temperature at the top ring's TDC position at this point, K (`liner_top`), replacing the
+    /// engine's less the part-load drop; `None`: the engine's.
+    pub liner_top: Option<f64>,
+    /// Liner temperature at the top ring's BDC position at this point, K (`liner_bottom`), as `liner_top`.
+    pub liner_bottom: Option<f64>,
 }
 
 impl LoadPoint {
@@ -183,6 +262,30 @@ impl LoadPoint {
     pub fn rpm(&self) -> f64 {
         self.speed * 30.0 / std::f64::consts::PI
     }
+}
+
+/// How the ring temperature of the end-gap thermal law follows the liner and groove temperatures
+/// (`effects.ring_temperature_law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RingTemperatureLawKind {
+    /// `"blend"` (default): T_ring = T_liner + z (T_groove − T_liner), z ∈ [0, 1] (z = 1/2: the thesis'
+    /// baseline, the mean of liner and groove, ch. 4.1).
+    #[default]
+    Blend,
+    /// `"thesis"`: T_ring = z T_groove (thesis 3.3), applied in °C (the thesis gives no scale; its groove
+    /// temperatures are measured in °C). T_liner ≤ T_ring ≤ T_groove (3.3) holds for
+    /// T_liner/T_groove ≤ z ≤ 1 (°C); accepted (0, 1.5].
+    Thesis,
+}
+
+/// Which liner temperature the ring takes in the end-gap thermal law (`effects.ring_temperature`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RingTemperatureSite {
+    /// `"local"` (default): the liner temperature under the ring at each crank angle (the gap breathes).
+    #[default]
+    Local,
+    /// `"cycle_constant"`: the liner temperature averaged over the ring's stroke (one gap per cycle).
+    CycleConstant,
 }
 
 /// Optional effects, each a value composed into the model.
@@ -194,8 +297,12 @@ pub struct Effects {
     pub twist: bool,
     /// End gaps from thermal expansion.
     pub end_gap_thermal: bool,
-    /// Ring temperature lever z (thesis 3.3).
+    /// Ring temperature lever z (thesis 3.3) of `ring_temperature_law`.
     pub ring_temperature_z: f64,
+    /// The ring-temperature law z belongs to.
+    pub ring_temperature_law: RingTemperatureLawKind,
+    /// Local or cycle-constant liner temperature of the ring.
+    pub ring_temperature: RingTemperatureSite,
     /// Liner temperature gradient along the stroke (off: the mean).
     pub liner_temperature_gradient: bool,
     /// Starved oil-ring supply (`Some(film)`), else the lubricant's supply.
@@ -218,6 +325,26 @@ pub struct WearSettings {
     pub liner_hardness: f64,
     /// Boundary friction coefficient (thesis 2.27).
     pub boundary_friction: f64,
+}
+
+/// Film friction levers (`simulate.toml [friction]`, every key optional).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionSettings {
+    /// Factor on the ring-face film viscosity (`viscosity_factor`, default 1, accepted [0.3, 2]): a
+    /// stand-in for shear thinning (< 1) or a thicker oil.
+    pub viscosity_factor: f64,
+    /// Factor on the composite roughness σ the film (flow factors at h/σ) and the asperity contact (the
+    /// curve at h/scale) see (`sigma_scale`, default 1, accepted [0.3, 3]).
+    pub sigma_scale: f64,
+}
+
+impl Default for FrictionSettings {
+    fn default() -> Self {
+        FrictionSettings {
+            viscosity_factor: 1.0,
+            sigma_scale: 1.0,
+        }
+    }
 }
 
 /// Numerics and effects of the simulate stage.
@@ -249,6 +376,8 @@ pub struct SimulateSettings {
     pub effects: Effects,
     /// Wear and friction constants.
     pub wear: WearSettings,
+    /// Film friction levers.
+    pub friction: FrictionSettings,
     /// Which flow-factor model of `flow_factors.parquet` the film uses (`numerical`, `patir_cheng_fit`).
     pub flow_factors: String,
     /// Which contact curve of `contact_curves.parquet` (`greenwood_tripp`, `bem_elastic`,
@@ -263,8 +392,10 @@ pub struct ModelConfig {
     pub engine: EngineConfig,
     /// Rings, top first.
     pub rings: Vec<RingSpec>,
-    /// Land clearances.
+    /// Land clearances and volumes.
     pub lands: Lands,
+    /// Gas paths that are not a ring's.
+    pub gas: GasPaths,
     /// Lubricant.
     pub lubricant: LubricantConfig,
     /// Operating map.
@@ -304,7 +435,7 @@ impl ModelConfig {
         let (mp, mt) = read("loadmap.toml")?;
         let (sp, st) = read("simulate.toml")?;
         let engine = engine(&Section::root(&ep, &et))?;
-        let (rings, lands) = ring_pack(&Section::root(&rp, &rt), dir)?;
+        let (rings, lands, gas) = ring_pack(&Section::root(&rp, &rt), dir)?;
         if engine.groove.len() != rings.len() {
             return Err(ConfigError::File {
                 path: ep,
@@ -317,7 +448,7 @@ impl ModelConfig {
             });
         }
         let lubricant = lubricant(&Section::root(&lp, &lt))?;
-        let load_map = load_map(&Section::root(&mp, &mt), dir, &engine)?;
+        let load_map = load_map(&Section::root(&mp, &mt), dir, &engine, rings.len())?;
         let settings = settings(&Section::root(&sp, &st))?;
         for p in load_map.iter().filter_map(|p| p.trace.as_ref()) {
             hasher.update(std::fs::read(p).unwrap_or_default());
@@ -328,15 +459,53 @@ impl ModelConfig {
             }
         }
         let hash = hasher.finalize().iter().map(|b| format!("{b:02x}")).collect();
-        Ok(ModelConfig {
+        let cfg = ModelConfig {
             engine,
             rings,
             lands,
+            gas,
             lubricant,
             load_map,
             settings,
             hash,
-        })
+        };
+        cfg.check_end_gaps().map_err(|detail| ConfigError::File { path: sp, detail })?;
+        Ok(cfg)
+    }
+
+    /// Thesis 3.3's constraint g_ring > 0: with the end-gap thermal law on, every ring's running gap must
+    /// stay open at every load point over the liner temperatures the ring sees.
+    ///
+    /// # Errors
+    /// The message (naming `effects.ring_temperature_z`, the ring, the load point, the temperatures and
+    /// the gap) for the first gap that closes.
+    pub fn check_end_gaps(&self) -> Result<(), String> {
+        let fx = &self.settings.effects;
+        if !fx.end_gap_thermal || self.rings.len() != 3 {
+            return Ok(());
+        }
+        for lp in &self.load_map {
+            if let Some(c) = super::closed_end_gap(self, lp) {
+                let law = match fx.ring_temperature_law {
+                    RingTemperatureLawKind::Blend => "blend: T_liner + z (T_groove - T_liner)",
+                    RingTemperatureLawKind::Thesis => "thesis 3.3: T_ring = z T_groove in degC",
+                };
+                return Err(format!(
+                    "effects.ring_temperature_z: z = {} ({law}) closes the end gap of ring {:?} at load point {}: \
+                     {:.4} mm at liner {:.1} degC, groove {:.1} degC, ring {:.1} degC (thesis 3.3 requires an open \
+                     gap; T_liner <= T_ring <= T_groove holds for z in [0, 1] (blend) or [T_liner/T_groove, 1] in \
+                     degC (thesis)): lower z, or check end_gap, thermal_expansion and liner_thermal_expansion",
+                    fx.ring_temperature_z,
+                    self.rings[c.ring].name,
+                    lp.index,
+                    c.gap * 1e3,
+                    c.t_liner - 273.15,
+                    c.t_groove - 273.15,
+                    c.t_ring - 273.15,
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -380,7 +549,20 @@ fn engine(root: &Section) -> Result<EngineConfig, ConfigError> {
             }))
         }
     };
-    let groove = groove_list(&t)?;
+    let groove = groove_list(&t, "groove")?;
+    let gas_temperatures = match root.table_opt("gas_temperatures")? {
+        None => GasTemperatures::default(),
+        Some(g) => {
+            let chamber = |k: &str| g.quantity_opt_in(k, Temperature, 250.0, 1000.0);
+            let out = GasTemperatures {
+                land: [chamber("top_land")?, chamber("second_land")?, chamber("third_land")?],
+                groove: [chamber("groove_1")?, chamber("groove_2")?, chamber("groove_3")?],
+                inlet: g.quantity_opt_in("inlet", Temperature, 250.0, 3000.0)?,
+            };
+            g.finish()?;
+            out
+        }
+    };
     let out = EngineConfig {
         bore: e.quantity_in("bore", Length, 0.02, 1.5)?,
         stroke: e.quantity_in("stroke", Length, 0.02, 3.0)?,
@@ -394,6 +576,8 @@ fn engine(root: &Section) -> Result<EngineConfig, ConfigError> {
         groove,
         crankcase_temperature: t.quantity_in("crankcase", Temperature, 250.0, 500.0)?,
         crankcase_pressure: t.quantity_in("crankcase_pressure", Pressure, 1e4, 1e6)?,
+        liner_thermal_expansion: t.quantity_in_or("liner_thermal_expansion", Dimensionless, 1e-6, 3e-5, 11e-6)?,
+        gas_temperatures,
     };
     for s in [&e, &c, &t] {
         s.finish()?;
@@ -402,9 +586,11 @@ fn engine(root: &Section) -> Result<EngineConfig, ConfigError> {
     Ok(out)
 }
 
-fn groove_list(t: &Section) -> Result<Vec<f64>, ConfigError> {
-    let key = "groove";
-    let list = t.string_list(key)?;
+fn groove_list(t: &Section, key: &str) -> Result<Vec<f64>, ConfigError> {
+    temperature_list(t, key, t.string_list(key)?)
+}
+
+fn temperature_list(t: &Section, key: &str, list: Vec<&str>) -> Result<Vec<f64>, ConfigError> {
     list.iter()
         .enumerate()
         .map(|(i, v)| {
@@ -441,7 +627,22 @@ fn face(s: &Section, dir: &Path) -> Result<Face, ConfigError> {
     Ok(out)
 }
 
-fn ring_pack(root: &Section, dir: &Path) -> Result<(Vec<RingSpec>, Lands), ConfigError> {
+/// A discharge coefficient ψ (thesis 2.20), default [`DEFAULT_PSI`], in (0, 1].
+fn psi(s: &Section, key: &str) -> Result<f64, ConfigError> {
+    let v = s.quantity_or(key, Dimensionless, DEFAULT_PSI)?;
+    if !(v > 0.0 && v <= 1.0) {
+        return Err(s.wrap(ConfigError::OutOfRange {
+            key: s.key(key),
+            detail: format!(
+                "{v}: a discharge coefficient ψ (dimensionless, thesis 2.20) is in (0, 1]; thesis 3.5 calibrates \
+                 it within [0.2, 1]"
+            ),
+        }));
+    }
+    Ok(v)
+}
+
+fn ring_pack(root: &Section, dir: &Path) -> Result<(Vec<RingSpec>, Lands, GasPaths), ConfigError> {
     let mut rings = Vec::new();
     for r in root.tables("ring")? {
         let spec = RingSpec {
@@ -457,6 +658,12 @@ fn ring_pack(root: &Section, dir: &Path) -> Result<(Vec<RingSpec>, Lands), Confi
             groove_axial_clearance: r.quantity_in("groove_axial_clearance", Length, 1e-6, 1e-3)?,
             groove_depth: r.quantity_in("groove_depth", Length, 1e-4, 0.05)?,
             face: face(&r, dir)?,
+            psi_upper_flank: psi(&r, "psi_upper_flank")?,
+            psi_lower_flank: psi(&r, "psi_lower_flank")?,
+            psi_end_gap: psi(&r, "psi_end_gap")?,
+            end_gap_channel_depth: r.quantity_opt_in("end_gap_channel_depth", Length, 1e-5, 0.01)?,
+            thermal_expansion: r.quantity_in_or("thermal_expansion", Dimensionless, 1e-6, 3e-5, 11e-6)?,
+            groove_volume: r.quantity_opt_in("groove_volume", Volume, 1e-9, 1e-4)?,
         };
         r.finish()?;
         rings.push(spec);
@@ -481,10 +688,38 @@ fn ring_pack(root: &Section, dir: &Path) -> Result<(Vec<RingSpec>, Lands), Confi
         top: l.quantity_in("top_land_clearance", Length, 1e-5, 0.01)?,
         second: l.quantity_in("second_land_clearance", Length, 1e-5, 0.01)?,
         third: l.quantity_in("third_land_clearance", Length, 1e-5, 0.01)?,
+        volumes: [
+            l.quantity_opt_in("top_land_volume", Volume, 1e-9, 1e-3)?,
+            l.quantity_opt_in("second_land_volume", Volume, 1e-9, 1e-3)?,
+            l.quantity_opt_in("third_land_volume", Volume, 1e-9, 1e-3)?,
+        ],
     };
     l.finish()?;
+    let gas = match root.table_opt("gas")? {
+        None => GasPaths::default(),
+        Some(g) => {
+            let d = GasPaths::default();
+            let out = GasPaths {
+                flank_leak_height: g.quantity_in_or("flank_leak_height", Length, 0.0, 1e-5, d.flank_leak_height)?,
+                crevice_psi: psi(&g, "crevice_psi")?,
+                crevice_area: g.quantity_opt_in("crevice_area", Area, 1e-8, 1e-2)?,
+                oil_ring_drain_area: g.quantity_opt_in("oil_ring_drain_area", Area, 1e-9, 1e-3)?,
+                oil_ring_drain_psi: psi(&g, "oil_ring_drain_psi")?,
+            };
+            if out.oil_ring_drain_area.is_none() && g.has("oil_ring_drain_psi") {
+                return Err(g.wrap(ConfigError::OutOfRange {
+                    key: g.key("oil_ring_drain_psi"),
+                    detail: "given without gas.oil_ring_drain_area: the oil ring then has its end gap (psi_end_gap \
+                             of its [[ring]]); give the drain's area too, or drop the key"
+                        .into(),
+                }));
+            }
+            g.finish()?;
+            out
+        }
+    };
     root.finish()?;
-    Ok((rings, lands))
+    Ok((rings, lands, gas))
 }
 
 fn lubricant(root: &Section) -> Result<LubricantConfig, ConfigError> {
@@ -532,7 +767,7 @@ fn lubricant(root: &Section) -> Result<LubricantConfig, ConfigError> {
     Ok(out)
 }
 
-fn load_map(root: &Section, dir: &Path, engine: &EngineConfig) -> Result<Vec<LoadPoint>, ConfigError> {
+fn load_map(root: &Section, dir: &Path, engine: &EngineConfig, rings: usize) -> Result<Vec<LoadPoint>, ConfigError> {
     let mut out = Vec::new();
     for (i, p) in root.tables("point")?.into_iter().enumerate() {
         let trace = p.string_opt("trace")?.map(|t| dir.join(t));
@@ -548,6 +783,27 @@ fn load_map(root: &Section, dir: &Path, engine: &EngineConfig) -> Result<Vec<Loa
             speed: p.quantity_in("speed", AngularSpeed, 10.0, 2000.0)?,
             load: p.quantity_in("load", Dimensionless, 0.0, 2.0)?,
             trace,
+            groove: match p.string_list_opt("groove")? {
+                None => None,
+                Some(list) => {
+                    let g = temperature_list(&p, "groove", list)?;
+                    if g.len() != rings {
+                        return Err(p.wrap(ConfigError::OutOfRange {
+                            key: p.key("groove"),
+                            detail: format!("{} temperatures for {rings} rings (give one per ring, top first)", g.len()),
+                        }));
+                    }
+                    if let Some(bad) = g.iter().find(|t| !(250.0..=900.0).contains(*t)) {
+                        return Err(p.wrap(ConfigError::OutOfRange {
+                            key: p.key("groove"),
+                            detail: format!("{bad} K is outside the physical range [250, 900] K"),
+                        }));
+                    }
+                    Some(g)
+                }
+            },
+            liner_top: p.quantity_opt_in("liner_top", Temperature, 250.0, 700.0)?,
+            liner_bottom: p.quantity_opt_in("liner_bottom", Temperature, 250.0, 700.0)?,
         });
         p.finish()?;
     }
@@ -578,6 +834,51 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         let v = s.quantity_in(key, Dimensionless, lo, hi)?;
         Ok(v.round() as usize)
     };
+    let law = match e.string_opt("ring_temperature_law")? {
+        None | Some("blend") => RingTemperatureLawKind::Blend,
+        Some("thesis") => RingTemperatureLawKind::Thesis,
+        Some(other) => {
+            return Err(e.wrap(ConfigError::OutOfRange {
+                key: e.key("ring_temperature_law"),
+                detail: format!("{other:?}: use \"blend\" (T_liner + z (T_groove - T_liner)) or \"thesis\" (thesis 3.3: T_ring = z T_groove, degC)"),
+            }))
+        }
+    };
+    let z = match law {
+        // z ∈ [0, 1] keeps T_liner <= T_ring <= T_groove (thesis 3.3)
+        RingTemperatureLawKind::Blend => e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 1.0)?,
+        RingTemperatureLawKind::Thesis => {
+            let z = e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 1.5)?;
+            if z <= 0.0 {
+                return Err(e.wrap(ConfigError::OutOfRange {
+                    key: e.key("ring_temperature_z"),
+                    detail: "0: the thesis law T_ring = z T_groove needs z in (0, 1.5] (T_liner/T_groove <= z <= 1 in degC keeps T_liner <= T_ring <= T_groove)".into(),
+                }));
+            }
+            z
+        }
+    };
+    let site = match e.string_opt("ring_temperature")? {
+        None | Some("local") => RingTemperatureSite::Local,
+        Some("cycle_constant") => RingTemperatureSite::CycleConstant,
+        Some(other) => {
+            return Err(e.wrap(ConfigError::OutOfRange {
+                key: e.key("ring_temperature"),
+                detail: format!("{other:?}: use \"local\" (the liner under the ring at each crank angle) or \"cycle_constant\" (the liner averaged over the ring's stroke)"),
+            }))
+        }
+    };
+    let friction = match root.table_opt("friction")? {
+        None => FrictionSettings::default(),
+        Some(f) => {
+            let out = FrictionSettings {
+                viscosity_factor: f.quantity_in_or("viscosity_factor", Dimensionless, 0.3, 2.0, 1.0)?,
+                sigma_scale: f.quantity_in_or("sigma_scale", Dimensionless, 0.3, 3.0, 1.0)?,
+            };
+            f.finish()?;
+            out
+        }
+    };
     let starved = e.flag_or("starvation", false)?;
     let starved_supply = e.quantity_in("starved_supply", Length, 0.0, 1e-3)?;
     let out = SimulateSettings {
@@ -595,7 +896,9 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             ring_lift: e.flag_or("ring_lift", true)?,
             twist: e.flag_or("twist", false)?,
             end_gap_thermal: e.flag_or("end_gap_thermal", true)?,
-            ring_temperature_z: e.quantity_in("ring_temperature_z", Dimensionless, 0.0, 2.0)?,
+            ring_temperature_z: z,
+            ring_temperature_law: law,
+            ring_temperature: site,
             liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
             starvation: starved.then_some(starved_supply),
             worn_liner_time: e.quantity_in("worn_liner_running_time", Time, 0.0, 1e8)?,
@@ -607,6 +910,7 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             liner_hardness: w.quantity_in("liner_hardness", Pressure, 1e8, 1e11)?,
             boundary_friction: w.quantity_in("boundary_friction", Dimensionless, 0.0, 1.0)?,
         },
+        friction,
         flow_factors,
         contact_curve,
     };

@@ -7,17 +7,17 @@
 pub mod config;
 pub mod batch;
 
-use crate::physics::contact::CachedContact;
+use crate::physics::contact::{CachedContact, ScaledContact};
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
-use crate::physics::gas::{EndGapThermal, GasProperties, RingPackGeometry, RingTemperatureLaw};
+use crate::physics::gas::{EndGapThermal, FixedOrifice, GasProperties, RingPackGeometry, RingTemperatureLaw};
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
 use crate::physics::reynolds::{GapProfile, ResidualScale, ReynoldsParams, Supply, TimeScheme, Transport};
 use crate::physics::ring_dynamics::{AxialState, RingGeometry};
 use crate::physics::ring_pack::{
-    run_ring_pack, AxialModel, EndGapModel, Land, RingModel, RingPackModel, RingPackResult, RingStructure, RingTrace,
-    TwistModel,
+    run_ring_pack, AxialModel, EndGapModel, Land, PackGasTemperatures, RingModel, RingPackModel, RingPackResult,
+    RingStructure, RingTrace, TwistModel,
 };
 use crate::physics::wear::ArchardLaw;
 use crate::physics::{ContactCurve, FlowFactors};
@@ -25,7 +25,7 @@ use crate::tables::builder::TableBuilder;
 use crate::tables::simulate::{summary, traces, Column, RingColumn, DYNAMICS, LOAD_POINT, SURFACE_ID};
 use crate::{Error, Result};
 use arrow_array::RecordBatch;
-use config::{Combustion, Face, LoadPoint, ModelConfig, RingSpec};
+use config::{Combustion, Face, LoadPoint, ModelConfig, RingSpec, RingTemperatureLawKind, RingTemperatureSite};
 use std::path::Path;
 
 /// Name of the 2D ring-dynamics model in the tables' `dynamics` column.
@@ -179,7 +179,116 @@ fn ring_geometry(cfg: &ModelConfig, r: &RingSpec, land_clearance: f64) -> RingGe
     }
 }
 
-/// The ring pack at a load point for a surface of composite roughness `sigma` (m).
+/// The liner temperature profile (K along the top ring's stroke) and the groove temperature behind each
+/// ring (K) at a load point: the load point's own values where `loadmap.toml` gives them, else the
+/// engine's less the part-load drop (the full drop at 25 % load, linear in the load fraction).
+fn point_temperatures(cfg: &ModelConfig, lp: &LoadPoint) -> (LinerTemperature, Vec<f64>) {
+    let e = &cfg.engine;
+    // temperatures fall toward part load: the full drop at 25 % load
+    let drop = e.part_load_drop * ((1.0 - lp.load) / 0.75).clamp(-0.2, 1.0);
+    let (mut top, mut bottom) = (
+        lp.liner_top.unwrap_or(e.liner_top - drop),
+        lp.liner_bottom.unwrap_or(e.liner_bottom - drop),
+    );
+    if !cfg.settings.effects.liner_temperature_gradient {
+        let mean = 0.5 * (top + bottom);
+        (top, bottom) = (mean, mean);
+    }
+    let groove = match &lp.groove {
+        Some(g) => g.clone(),
+        None => e.groove.iter().map(|t| t - drop).collect(),
+    };
+    let liner = LinerTemperature {
+        top,
+        bottom,
+        stroke: e.stroke,
+    };
+    (liner, groove)
+}
+
+/// Where ring `i`'s middle runs on the liner profile (which starts at the top ring's TDC position): from
+/// TDC to BDC, m.
+fn ring_liner_span(cfg: &ModelConfig, i: usize) -> (f64, f64) {
+    let (r, top) = (&cfg.rings[i], &cfg.rings[0]);
+    let d = r.position + 0.5 * r.height - top.position;
+    (d, d + cfg.engine.stroke)
+}
+
+/// Ring `i`'s end-gap model at a load point's liner profile (`effects.end_gap_thermal`,
+/// `ring_temperature_law`, `ring_temperature`; thesis 3.3).
+fn end_gap_model(cfg: &ModelConfig, i: usize, liner: &LinerTemperature) -> EndGapModel {
+    let (fx, r) = (&cfg.settings.effects, &cfg.rings[i]);
+    if !fx.end_gap_thermal {
+        return EndGapModel::Fixed(r.end_gap);
+    }
+    let z = fx.ring_temperature_z;
+    let law = EndGapThermal {
+        cold_gap: r.end_gap,
+        bore: cfg.engine.bore,
+        alpha_ring: r.thermal_expansion,
+        alpha_liner: cfg.engine.liner_thermal_expansion,
+        law: match fx.ring_temperature_law {
+            RingTemperatureLawKind::Blend => RingTemperatureLaw::Blend { w: z },
+            RingTemperatureLawKind::Thesis => RingTemperatureLaw::GrooveMultiplier { z },
+        },
+        ..EndGapThermal::default()
+    };
+    match fx.ring_temperature {
+        RingTemperatureSite::Local => EndGapModel::Thermal(law),
+        RingTemperatureSite::CycleConstant => {
+            let (from, to) = ring_liner_span(cfg, i);
+            EndGapModel::ThermalCycleConstant {
+                law,
+                liner_temperature: liner.mean_over(from, to),
+            }
+        }
+    }
+}
+
+/// A running end gap that closes (thesis 3.3 forbids it): the ring, the temperatures (K) and the gap (m).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ClosedGap {
+    pub ring: usize,
+    pub t_liner: f64,
+    pub t_groove: f64,
+    pub t_ring: f64,
+    pub gap: f64,
+}
+
+/// The first ring whose end gap closes at this load point over the liner temperatures it sees (the gap is
+/// linear in the liner temperature under both laws, so the ends of the ring's span decide), or `None`.
+pub(crate) fn closed_end_gap(cfg: &ModelConfig, lp: &LoadPoint) -> Option<ClosedGap> {
+    let (liner, groove) = point_temperatures(cfg, lp);
+    for i in 0..cfg.rings.len().min(groove.len()) {
+        let model = end_gap_model(cfg, i, &liner);
+        let (law, temps) = match model {
+            EndGapModel::Fixed(_) => continue,
+            EndGapModel::Thermal(law) => {
+                let (from, to) = ring_liner_span(cfg, i);
+                (law, [liner.at(from), liner.at(to)])
+            }
+            EndGapModel::ThermalCycleConstant { law, liner_temperature } => {
+                (law, [liner_temperature, liner_temperature])
+            }
+        };
+        for t_liner in temps {
+            let gap = law.gap_unclamped(t_liner, groove[i]);
+            if !(gap > 0.0) {
+                return Some(ClosedGap {
+                    ring: i,
+                    t_liner,
+                    t_groove: groove[i],
+                    t_ring: law.ring_temperature(t_liner, groove[i]),
+                    gap,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// The ring pack at a load point for a surface of composite roughness `sigma` (m; scaled by
+/// `friction.sigma_scale`).
 ///
 /// # Errors
 /// [`Error::Case`] naming the ring or value that is invalid.
@@ -190,13 +299,6 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
     let case = format!("load point {}", lp.index);
     let crank =
         SliderCrank::new(0.5 * e.stroke, e.conrod, e.pin_offset, lp.speed).map_err(|err| case_err(&case, err))?;
-    // temperatures fall toward part load: the full drop at 25 % load
-    let drop = e.part_load_drop * ((1.0 - lp.load) / 0.75).clamp(-0.2, 1.0);
-    let (mut top, mut bottom) = (e.liner_top - drop, e.liner_bottom - drop);
-    if !fx.liner_temperature_gradient {
-        let mean = 0.5 * (top + bottom);
-        (top, bottom) = (mean, mean);
-    }
     if cfg.rings.len() != 3 {
         return Err(case_err(
             "ringpack.toml",
@@ -204,6 +306,21 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
                 "{} [[ring]] tables: the gas network (physics::gas::ring_pack: top, 2nd and 3rd land, a groove per \
                  ring) and [lands] take exactly three rings, top first; give three",
                 cfg.rings.len()
+            ),
+        ));
+    }
+    let (liner_temperature, groove_temperature) = point_temperatures(cfg, lp);
+    if let Some(c) = closed_end_gap(cfg, lp) {
+        return Err(case_err(
+            &case,
+            format!(
+                "simulate.toml: effects.ring_temperature_z = {} closes the end gap of ring {:?} ({:.4} mm at liner \
+                 {:.1} K, groove {:.1} K; thesis 3.3 requires an open gap)",
+                fx.ring_temperature_z,
+                cfg.rings[c.ring].name,
+                c.gap * 1e3,
+                c.t_liner,
+                c.t_groove
             ),
         ));
     }
@@ -237,19 +354,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
                 AxialModel::Rigid(state)
             },
             twist: if fx.twist { TwistModel::Static } else { TwistModel::Off },
-            end_gap: if fx.end_gap_thermal {
-                EndGapModel::Thermal(EndGapThermal {
-                    cold_gap: r.end_gap,
-                    bore: e.bore,
-                    law: RingTemperatureLaw::Blend {
-                        w: fx.ring_temperature_z.clamp(0.0, 1.0),
-                    },
-                    ..EndGapThermal::default()
-                })
-            } else {
-                EndGapModel::Fixed(r.end_gap)
-            },
-            groove_temperature: e.groove[i] - drop,
+            end_gap: end_gap_model(cfg, i, &liner_temperature),
+            groove_temperature: groove_temperature[i],
             wear: ArchardLaw::new(s.wear.ring_coefficient, s.wear.ring_hardness).map_err(|err| case_err(&case, err))?,
             // the 2D ring: one station for the whole circumference
             structure: RingStructure::section_2d(e.bore),
@@ -267,8 +373,29 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         groove_axial_clearance: per_ring(|r| r.groove_axial_clearance),
         groove_back_clearance: per_ring(|r| (r.groove_depth - r.radial_width).max(1e-4)),
         end_gap: per_ring(|r| r.end_gap),
-        end_gap_height: land_clearance,
+        // the gap × crevice-clearance area unless a channel depth is given
+        end_gap_height: std::array::from_fn(|i| cfg.rings[i].end_gap_channel_depth.unwrap_or(land_clearance[i])),
+        flank_leak_height: cfg.gas.flank_leak_height,
+        psi_end_gap: per_ring(|r| r.psi_end_gap),
+        psi_upper_flank: per_ring(|r| r.psi_upper_flank),
+        psi_lower_flank: per_ring(|r| r.psi_lower_flank),
+        crevice_psi: cfg.gas.crevice_psi,
+        crevice_area: cfg.gas.crevice_area,
+        oil_ring_drain: cfg.gas.oil_ring_drain_area.map(|area| FixedOrifice {
+            area,
+            psi: cfg.gas.oil_ring_drain_psi,
+        }),
+        land_volumes: cfg.lands.volumes,
+        groove_volumes: std::array::from_fn(|i| cfg.rings[i].groove_volume),
         ..RingPackGeometry::default()
+    };
+    let given = &e.gas_temperatures;
+    // without given gas temperatures the land gas is at the temperature of the groove below it (the
+    // piston's temperature there), as is the groove's
+    let gas_temperatures = PackGasTemperatures {
+        land: std::array::from_fn(|i| given.land[i].unwrap_or(groove_temperature[i])),
+        groove: std::array::from_fn(|i| given.groove[i].unwrap_or(groove_temperature[i])),
+        inlet: given.inlet,
     };
     let l = &cfg.lubricant;
     Ok(RingPackModel {
@@ -276,13 +403,10 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         bore: e.bore,
         rings,
         gas_geometry,
+        gas_temperatures,
         gas: GasProperties::default(),
         lubricant: l.lubricant,
-        liner_temperature: LinerTemperature {
-            top,
-            bottom,
-            stroke: e.stroke,
-        },
+        liner_temperature,
         crankcase: (e.crankcase_pressure, e.crankcase_temperature),
         gravity: 9.81, // upright engine
         oil_ring_supply: match fx.starvation {
@@ -299,7 +423,8 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         },
         throw_off_factor: l.loc.throw_off_factor,
         blow_up_factor: l.loc.blow_up_factor,
-        sigma,
+        sigma: sigma * s.friction.sigma_scale,
+        film_viscosity_factor: s.friction.viscosity_factor,
         boundary_friction: s.wear.boundary_friction,
         liner_wear: ArchardLaw::new(s.wear.liner_coefficient, s.wear.liner_hardness)
             .map_err(|err| case_err(&case, err))?,
@@ -394,8 +519,12 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
     let case = format!("surface {} load point {}", surface.id, lp.index);
     let model = build_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))?;
     let cyl = cylinder_model(cfg, lp).map_err(|e| case_err(&case, e))?;
+    // the roughness lever scales the contact curve's σ as it scales the film's (`friction.sigma_scale`)
+    let scale = cfg.settings.friction.sigma_scale;
+    let scaled = ScaledContact::new(surface.contact.as_ref(), scale);
+    let inner: &dyn ContactCurve = if scale == 1.0 { surface.contact.as_ref() } else { &scaled };
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
-    let contact = CachedContact::new(surface.contact.as_ref(), surface.sigma);
+    let contact = CachedContact::new(inner, surface.sigma * scale);
     let run = |m: &RingPackModel| {
         run_ring_pack(m, cyl.as_ref(), surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
     };
