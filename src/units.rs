@@ -308,7 +308,14 @@ impl<'a> Section<'a> {
     ///
     /// # Errors
     /// As [`Section::quantity_in`] when present.
-    pub fn quantity_in_or(&self, key: &str, dim: Dimension, lo: f64, hi: f64, default: f64) -> Result<f64, ConfigError> {
+    pub fn quantity_in_or(
+        &self,
+        key: &str,
+        dim: Dimension,
+        lo: f64,
+        hi: f64,
+        default: f64,
+    ) -> Result<f64, ConfigError> {
         Ok(self.quantity_opt_in(key, dim, lo, hi)?.unwrap_or(default))
     }
 

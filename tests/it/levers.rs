@@ -70,7 +70,16 @@ fn close(a: f64, b: f64, rel: f64, what: &str) {
 fn twin_dev_model_carries_the_data_sheet_into_the_gas_network() {
     let cfg = ModelConfig::load(&twin_dev()).unwrap();
     assert_eq!(cfg.load_map.len(), 8);
-    let points = [(1200, 25), (1200, 50), (1200, 75), (1200, 100), (1600, 50), (1600, 100), (1800, 75), (1800, 110)];
+    let points = [
+        (1200, 25),
+        (1200, 50),
+        (1200, 75),
+        (1200, 100),
+        (1600, 50),
+        (1600, 100),
+        (1800, 75),
+        (1800, 110),
+    ];
     let cm3 = 1e-6;
     let mm2 = 1e-6;
     for (k, &(rpm, load)) in points.iter().enumerate() {
@@ -128,7 +137,12 @@ fn twin_dev_model_carries_the_data_sheet_into_the_gas_network() {
     // 250 N total radial load: 2 F_t / D per unit circumference over pi D
     close(m.rings[0].elastic * PI * 0.130, 250.0, 1e-4, "top-ring radial load");
     // sheet's Vogel fit at 100 degC, by hand: 0.1645e-3 exp(836.5 / 195) = 12.0 mPa s
-    close(m.lubricant.mu_vogel(373.15), 0.1645e-3 * (836.5f64 / 195.0).exp(), 1e-12, "Vogel");
+    close(
+        m.lubricant.mu_vogel(373.15),
+        0.1645e-3 * (836.5f64 / 195.0).exp(),
+        1e-12,
+        "Vogel",
+    );
     close(m.lubricant.mu_vogel(373.15), 12.0e-3, 5e-3, "12 mPa s at 100 degC");
 }
 
@@ -146,7 +160,10 @@ fn choked(psi_a: f64, pu: f64, tu: f64, gas: &GasProperties) -> f64 {
 fn end_gap_psi_from_the_file_scales_the_choked_flow_linearly() {
     let needle = "psi_end_gap = 0.65             # sheet (Cd)";
     let flow = |psi: f64| {
-        let (_d, dir) = edited(&twin_dev(), &[("ringpack.toml", needle, &format!("psi_end_gap = {psi}"))]);
+        let (_d, dir) = edited(
+            &twin_dev(),
+            &[("ringpack.toml", needle, &format!("psi_end_gap = {psi}"))],
+        );
         let cfg = ModelConfig::load(&dir).unwrap();
         let (m, g) = network(&cfg, 6);
         let (area, cd) = orifice(&g, "gap 1");
@@ -177,7 +194,11 @@ fn gap_by_hand(d: f64, g0: f64, a_l: f64, a_r: f64, t_l: f64, t_r: f64) -> f64 {
 #[test]
 fn end_gap_laws_match_the_closed_form_and_cycle_constant_holds_one_gap() {
     let materials = [
-        ("ringpack.toml", "name = \"top\"", "name = \"top\"\nthermal_expansion = 11.5e-6"),
+        (
+            "ringpack.toml",
+            "name = \"top\"",
+            "name = \"top\"\nthermal_expansion = 11.5e-6",
+        ),
         (
             "engine.toml",
             "crankcase_pressure = \"1.0 bar\"",
@@ -186,9 +207,8 @@ fn end_gap_laws_match_the_closed_form_and_cycle_constant_holds_one_gap() {
     ];
     for (law, z) in [("blend", 0.5), ("thesis", 0.8)] {
         for site in ["local", "cycle_constant"] {
-            let effects = format!(
-                "ring_temperature_z = {z}\nring_temperature_law = \"{law}\"\nring_temperature = \"{site}\""
-            );
+            let effects =
+                format!("ring_temperature_z = {z}\nring_temperature_law = \"{law}\"\nring_temperature = \"{site}\"");
             let mut edits = materials.to_vec();
             edits.push(("simulate.toml", "ring_temperature_z = 0.5", &effects));
             let (_d, dir) = edited(&pipelines(), &edits);
@@ -236,10 +256,16 @@ fn end_gap_laws_match_the_closed_form_and_cycle_constant_holds_one_gap() {
                     gaps.push(hi - lo);
                 }
                 if site == "cycle_constant" {
-                    assert!(gaps.iter().all(|&g| g == 0.0), "{law} LP{lp}: one gap per cycle, {gaps:?}");
+                    assert!(
+                        gaps.iter().all(|&g| g == 0.0),
+                        "{law} LP{lp}: one gap per cycle, {gaps:?}"
+                    );
                 } else {
                     // the liner runs 70 K warmer at the top: the gap breathes by tens of um
-                    assert!(gaps.iter().all(|&g| g > 10e-6), "{law} LP{lp}: local gap varies, {gaps:?}");
+                    assert!(
+                        gaps.iter().all(|&g| g > 10e-6),
+                        "{law} LP{lp}: local gap varies, {gaps:?}"
+                    );
                 }
             }
         }
@@ -265,7 +291,12 @@ fn load_point_temperatures_override_the_engine() {
     close(m.liner_temperature.bottom, 273.15 + 110.0 - 30.0, 1e-12, "liner bottom");
     // the second point keeps the engine's
     let m2 = build_model(&cfg, &cfg.load_map[1], 0.4e-6).unwrap();
-    close(m2.rings[0].groove_temperature, 273.15 + 230.0 - 20.0, 1e-12, "LP2 groove");
+    close(
+        m2.rings[0].groove_temperature,
+        273.15 + 230.0 - 20.0,
+        1e-12,
+        "LP2 groove",
+    );
 }
 
 /// `[friction]`: σ scaled for the film and the contact, the film viscosity factor; a scaled contact is
@@ -301,17 +332,72 @@ fn bad_lever_values_name_file_and_key() {
     let top = "name = \"top\"";
     let lands = "third_land_clearance = \"0.35 mm\"";
     let cases: Vec<(&str, &str, String, Vec<&str>)> = vec![
-        ("ringpack.toml", top, format!("{top}\npsi_end_gap = 1.5"), vec!["ring[0].psi_end_gap", "(0, 1]"]),
-        ("ringpack.toml", top, format!("{top}\npsi_upper_flank = \"high\""), vec!["ring[0].psi_upper_flank"]),
-        ("ringpack.toml", top, format!("{top}\npsi_lower_flank = 0"), vec!["ring[0].psi_lower_flank"]),
-        ("ringpack.toml", top, format!("{top}\nthermal_expansion = \"11e-6 1/K\""), vec!["ring[0].thermal_expansion"]),
-        ("ringpack.toml", top, format!("{top}\ngroove_volume = \"0.8 mm\""), vec!["ring[0].groove_volume", "Volume"]),
-        ("ringpack.toml", top, format!("{top}\nend_gap_channel_depth = \"-1 mm\""), vec!["ring[0].end_gap_channel_depth"]),
-        ("ringpack.toml", lands, format!("{lands}\ntop_land_volume = \"-1 cm3\""), vec!["lands.top_land_volume"]),
-        ("ringpack.toml", lands, format!("{lands}\n\n[gas]\ncrevice_area = \"2 mm\""), vec!["gas.crevice_area", "Area"]),
-        ("ringpack.toml", lands, format!("{lands}\n\n[gas]\ncrevice_psi = 1.2"), vec!["gas.crevice_psi"]),
-        ("ringpack.toml", lands, format!("{lands}\n\n[gas]\noil_ring_drain_psi = 0.6"), vec!["gas.oil_ring_drain_psi"]),
-        ("ringpack.toml", lands, format!("{lands}\n\n[gas]\nflank_leak_hieght = \"0.05 um\""), vec!["gas.flank_leak_hieght", "unknown key"]),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\npsi_end_gap = 1.5"),
+            vec!["ring[0].psi_end_gap", "(0, 1]"],
+        ),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\npsi_upper_flank = \"high\""),
+            vec!["ring[0].psi_upper_flank"],
+        ),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\npsi_lower_flank = 0"),
+            vec!["ring[0].psi_lower_flank"],
+        ),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\nthermal_expansion = \"11e-6 1/K\""),
+            vec!["ring[0].thermal_expansion"],
+        ),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\ngroove_volume = \"0.8 mm\""),
+            vec!["ring[0].groove_volume", "Volume"],
+        ),
+        (
+            "ringpack.toml",
+            top,
+            format!("{top}\nend_gap_channel_depth = \"-1 mm\""),
+            vec!["ring[0].end_gap_channel_depth"],
+        ),
+        (
+            "ringpack.toml",
+            lands,
+            format!("{lands}\ntop_land_volume = \"-1 cm3\""),
+            vec!["lands.top_land_volume"],
+        ),
+        (
+            "ringpack.toml",
+            lands,
+            format!("{lands}\n\n[gas]\ncrevice_area = \"2 mm\""),
+            vec!["gas.crevice_area", "Area"],
+        ),
+        (
+            "ringpack.toml",
+            lands,
+            format!("{lands}\n\n[gas]\ncrevice_psi = 1.2"),
+            vec!["gas.crevice_psi"],
+        ),
+        (
+            "ringpack.toml",
+            lands,
+            format!("{lands}\n\n[gas]\noil_ring_drain_psi = 0.6"),
+            vec!["gas.oil_ring_drain_psi"],
+        ),
+        (
+            "ringpack.toml",
+            lands,
+            format!("{lands}\n\n[gas]\nflank_leak_hieght = \"0.05 um\""),
+            vec!["gas.flank_leak_hieght", "unknown key"],
+        ),
         (
             "engine.toml",
             "crankcase_pressure = \"1.0 bar\"",
@@ -387,7 +473,10 @@ fn bundled_model_keeps_todays_lever_values() {
     let (m, g) = network(&cfg, 5);
     let geo = &m.gas_geometry;
     for i in 0..3 {
-        assert_eq!((geo.psi_end_gap[i], geo.psi_upper_flank[i], geo.psi_lower_flank[i]), (0.65, 0.65, 0.65));
+        assert_eq!(
+            (geo.psi_end_gap[i], geo.psi_upper_flank[i], geo.psi_lower_flank[i]),
+            (0.65, 0.65, 0.65)
+        );
         let c = [cfg.lands.top, cfg.lands.second, cfg.lands.third][i];
         assert_eq!(geo.end_gap_height[i], c);
         // the land annulus pi (D - c) c h, h from the ring positions of ringpack.toml
@@ -422,8 +511,16 @@ fn each_psi_reaches_its_own_orifice() {
     let (_d, dir) = edited(
         &pipelines(),
         &[
-            ("ringpack.toml", second, "name = \"second\"\npsi_upper_flank = 0.5\npsi_lower_flank = 0.3\npsi_end_gap = 0.9"),
-            ("ringpack.toml", oil, "name = \"oil\"\npsi_end_gap = 0.4\nend_gap_channel_depth = \"0.2 mm\""),
+            (
+                "ringpack.toml",
+                second,
+                "name = \"second\"\npsi_upper_flank = 0.5\npsi_lower_flank = 0.3\npsi_end_gap = 0.9",
+            ),
+            (
+                "ringpack.toml",
+                oil,
+                "name = \"oil\"\npsi_end_gap = 0.4\nend_gap_channel_depth = \"0.2 mm\"",
+            ),
         ],
     );
     let cfg = ModelConfig::load(&dir).unwrap();
@@ -436,12 +533,25 @@ fn each_psi_reaches_its_own_orifice() {
     assert_eq!(ends("upper flank 2").0, 0.5);
     assert_eq!(ends("lower flank 2").0, 0.3);
     assert_eq!(ends("gap 2").0, 0.9);
-    assert_eq!((ends("upper flank 1").0, ends("lower flank 1").0, ends("gap 1").0), (0.65, 0.65, 0.65));
+    assert_eq!(
+        (ends("upper flank 1").0, ends("lower flank 1").0, ends("gap 1").0),
+        (0.65, 0.65, 0.65)
+    );
     assert_eq!(ends("gap 3").0, 0.4);
     // the oil ring's end gap with its given channel depth: running gap × 0.2 mm
     let z = m.crank.position(-PI);
-    close(orifice(&g, "gap 3").0, m.end_gaps(z)[2] * 0.2e-3, 1e-12, "oil-ring gap area");
+    close(
+        orifice(&g, "gap 3").0,
+        m.end_gaps(z)[2] * 0.2e-3,
+        1e-12,
+        "oil-ring gap area",
+    );
     // the upper flank of ring 2 opens between the 2nd land and groove 2 while the ring sits low
     let (area, _) = orifice(&g, "upper flank 2");
-    close(area, PI * (0.13 - cfg.rings[1].radial_width) * (0.02e-6 + cfg.rings[1].groove_axial_clearance), 1e-12, "open upper flank");
+    close(
+        area,
+        PI * (0.13 - cfg.rings[1].radial_width) * (0.02e-6 + cfg.rings[1].groove_axial_clearance),
+        1e-12,
+        "open upper flank",
+    );
 }

@@ -252,7 +252,10 @@ impl RingPackGeometry {
             psi_ok(format!("psi_end_gap[{i}]"), self.psi_end_gap[i])?;
             psi_ok(format!("psi_upper_flank[{i}]"), self.psi_upper_flank[i])?;
             psi_ok(format!("psi_lower_flank[{i}]"), self.psi_lower_flank[i])?;
-            for (name, v) in [("land_volumes", self.land_volumes[i]), ("groove_volumes", self.groove_volumes[i])] {
+            for (name, v) in [
+                ("land_volumes", self.land_volumes[i]),
+                ("groove_volumes", self.groove_volumes[i]),
+            ] {
                 if let Some(v) = v.filter(|&v| !pos(v)) {
                     return Err(bad(format!("{name}[{i}]"), v));
                 }
@@ -327,7 +330,8 @@ pub struct RingPackStep {
     pub pressures: [f64; 8],
     /// Flow into the top land from the combustion chamber (negative = blow-back).
     pub crown_flow: f64,
-    /// Flow through each ring's end gap, land above → land below.
+    /// Flow through each ring's end gap, land above → land below (ring 3: the fixed oil-ring drain when
+    /// the geometry has one).
     pub end_gap_flow: [f64; 3],
     /// Flow through each ring's upper flank clearance, land above → groove.
     pub upper_flank_flow: [f64; 3],
@@ -421,7 +425,11 @@ impl RingPackGas {
             )?;
         }
         // a given oil-ring drain is the oil ring's whole path to the crankcase: the groove's holes close
-        let drain_area = if g.oil_ring_drain.is_some() { 0.0 } else { g.oil_drain_area };
+        let drain_area = if g.oil_ring_drain.is_some() {
+            0.0
+        } else {
+            g.oil_drain_area
+        };
         let drain = net.add_orifice("oil drain", g3, cc, g.oil_drain_psi, drain_area)?;
         let mut pack = RingPackGas {
             geometry,

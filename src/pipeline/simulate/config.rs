@@ -469,7 +469,8 @@ impl ModelConfig {
             settings,
             hash,
         };
-        cfg.check_end_gaps().map_err(|detail| ConfigError::File { path: sp, detail })?;
+        cfg.check_end_gaps()
+            .map_err(|detail| ConfigError::File { path: sp, detail })?;
         Ok(cfg)
     }
 
@@ -790,7 +791,10 @@ fn load_map(root: &Section, dir: &Path, engine: &EngineConfig, rings: usize) -> 
                     if g.len() != rings {
                         return Err(p.wrap(ConfigError::OutOfRange {
                             key: p.key("groove"),
-                            detail: format!("{} temperatures for {rings} rings (give one per ring, top first)", g.len()),
+                            detail: format!(
+                                "{} temperatures for {rings} rings (give one per ring, top first)",
+                                g.len()
+                            ),
                         }));
                     }
                     if let Some(bad) = g.iter().find(|t| !(250.0..=900.0).contains(*t)) {

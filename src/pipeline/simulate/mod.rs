@@ -522,7 +522,11 @@ pub fn simulate_case(cfg: &ModelConfig, surface: &SurfaceInputs, lp: &LoadPoint)
     // the roughness lever scales the contact curve's σ as it scales the film's (`friction.sigma_scale`)
     let scale = cfg.settings.friction.sigma_scale;
     let scaled = ScaledContact::new(surface.contact.as_ref(), scale);
-    let inner: &dyn ContactCurve = if scale == 1.0 { surface.contact.as_ref() } else { &scaled };
+    let inner: &dyn ContactCurve = if scale == 1.0 {
+        surface.contact.as_ref()
+    } else {
+        &scaled
+    };
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
     let contact = CachedContact::new(inner, surface.sigma * scale);
     let run = |m: &RingPackModel| {
