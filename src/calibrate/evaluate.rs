@@ -94,6 +94,21 @@ pub fn bench_cases(bench: &BenchData, cfg: &ModelConfig) -> Result<Vec<BenchCase
                 })
                 .unwrap_or(p);
             let n = lp.index as u32;
+            // temperatures measured on the bench (bench.toml [[temperatures]]) replace the model's
+            let mut lp = lp;
+            if let Some(t) = bench.temperatures(n) {
+                if t.groove_top.is_some() || t.groove_second.is_some() {
+                    let mut g = lp.groove.clone().unwrap_or_else(|| e.groove.clone());
+                    for (i, v) in [t.groove_top, t.groove_second].into_iter().enumerate() {
+                        if let (Some(v), Some(slot)) = (v, g.get_mut(i)) {
+                            *slot = v;
+                        }
+                    }
+                    lp.groove = Some(g);
+                }
+                lp.liner_top = t.liner_top.or(lp.liner_top);
+                lp.liner_bottom = t.liner_bottom.or(lp.liner_bottom);
+            }
             Ok(BenchCase {
                 cylinder: bench.cylinder_trace(n, &options).map_err(CalibrateError::Bench)?,
                 blowby: bench

@@ -12,6 +12,7 @@ pub mod fit;
 pub mod levers;
 pub mod objective;
 pub mod output;
+pub mod synthetic;
 
 use crate::bench_data::{BenchChannel, BenchData, BenchError};
 use crate::pipeline::simulate::config::ModelConfig;

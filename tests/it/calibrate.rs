@@ -1,16 +1,11 @@
 //! `topo calibrate`: the levers come back from bench data written at known values (identifiability), a
 //! mis-set lever costs the misfit the thesis reports, bad input fails cleanly.
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use topo::calibrate::synthetic::{self, SyntheticNoise};
 use topo::calibrate::{calibrate, CalibrateOptions};
-use topo::physics::ring_pack::run_gas_only;
-use topo::pipeline::simulate::config::{LoadPoint, ModelConfig};
+use topo::pipeline::simulate::config::ModelConfig;
 use topo::pipeline::simulate::overlay::Overlay;
-use topo::pipeline::simulate::{build_model, cylinder_model};
 
 fn pipelines() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines")
@@ -32,55 +27,10 @@ fn seated_model(dir: &Path, z: f64) {
     }
 }
 
-/// Bench files written by topo's own gas model at the overlay's lever values, at three load points, with
-/// seeded white noise of the twin-dev bench's levels (blow-by 1.5 %, 2nd land 0.07 bar, pcyl 0.10 bar).
+/// Bench files written by topo's own gas model at the overlay's lever values at three load points of the
+/// bundled map (1200 rpm 25 % and 100 %, 1800 rpm 100 %), with the twin-dev bench's noise levels.
 fn write_bench(model_dir: &Path, truth: &Overlay, bench: &Path, seed: u64) {
-    std::fs::create_dir_all(bench).unwrap();
-    let cfg = ModelConfig::load_with(model_dir, Some(truth)).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let white = Normal::new(0.0, 1.0).unwrap();
-    let (mut bb, mut p2, mut pc) = (
-        String::from("load_point,rpm,load_pct,blowby_l_min\n"),
-        String::from("load_point,crank_deg,p_bar\n"),
-        String::from("load_point,crank_deg,p_bar\n"),
-    );
-    // load points 1, 3 and 7 of the bundled map: 1200 rpm at 25 % and 100 %, 1800 rpm at 100 %
-    for (k, i) in [0usize, 2, 6].iter().enumerate() {
-        let lp = LoadPoint {
-            index: k + 1,
-            ..cfg.load_map[*i].clone()
-        };
-        let cyl = cylinder_model(&cfg, &lp).unwrap();
-        let mut model = build_model(&cfg, &lp, 0.3e-6).unwrap();
-        model.step = 0.25f64.to_radians();
-        let gas = run_gas_only(&model, cyl.as_ref(), None, 30, 1e-9).unwrap();
-        let normal_l_min = gas.blow_by * model.gas.gas_constant * 273.15 / 101_325.0 * 60e3;
-        let rpm = lp.speed * 30.0 / std::f64::consts::PI;
-        writeln!(
-            bb,
-            "{},{rpm:.0},{:.0},{:.4}",
-            k + 1,
-            lp.load * 100.0,
-            normal_l_min * (1.0 + 0.015 * white.sample(&mut rng))
-        )
-        .unwrap();
-        for j in 0..1440 {
-            let deg = -360.0 + 0.5 * j as f64;
-            let phi = deg.to_radians();
-            let p = gas.second_land_at(phi) / 1e5 + 0.07 * white.sample(&mut rng);
-            writeln!(p2, "{},{deg:.1},{p:.4}", k + 1).unwrap();
-            let c = cyl.pressure(phi) / 1e5 + 0.10 * white.sample(&mut rng);
-            writeln!(pc, "{},{deg:.1},{c:.4}", k + 1).unwrap();
-        }
-    }
-    std::fs::write(bench.join("blowby.csv"), bb).unwrap();
-    std::fs::write(bench.join("p2ndland.csv"), p2).unwrap();
-    std::fs::write(bench.join("pcyl.csv"), pc).unwrap();
-    std::fs::write(
-        bench.join("bench.toml"),
-        "[noise]\nblowby_rel = 0.015\np2_bar = 0.07\npcyl_bar = 0.10\n",
-    )
-    .unwrap();
+    synthetic::write_bench(model_dir, truth, &[0, 2, 6], &SyntheticNoise::default(), seed, bench).unwrap();
 }
 
 /// z comes back from bench data written at z = 0.3 (first guess: the model files' mis-set 1.0) within its interval,
