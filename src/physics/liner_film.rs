@@ -92,6 +92,22 @@ impl LinerFilm {
         k + 1
     }
 
+    /// The exact record: breakpoints (one more than films) and the film of each segment, m.
+    pub fn segments_exact(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.x.clone(), self.h.clone())
+    }
+
+    /// Replace the whole record by an exact record of [`Self::segments_exact`] of a liner of the same length
+    /// and resolution; false (record unchanged) otherwise.
+    pub fn set_segments(&mut self, x: &[f64], h: &[f64], dz: f64) -> bool {
+        if x.len() != h.len() + 1 || h.is_empty() || x[0] != 0.0 || x[x.len() - 1] != self.length() || dz != self.dz {
+            return false;
+        }
+        self.x = x.to_vec();
+        self.h = h.to_vec();
+        true
+    }
+
     /// Replace the whole record by `cells.len()` equal cells holding the given films (m; negative read as 0).
     pub fn set_cells(&mut self, cells: &[f64]) {
         if cells.is_empty() {

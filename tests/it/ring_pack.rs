@@ -1195,3 +1195,44 @@ fn a_ring_count_the_gas_network_cannot_take_is_refused_clearly() {
         .to_string();
     assert!(e.contains("2 rings") && e.contains("ringpack.toml"), "{e}");
 }
+
+/// A run continued from a saved state at the same numerics carries on where it stopped: 4 cycles in one run
+/// against 2 + 2 cycles (the second run from the first's end state) give the same last cycle. Before the
+/// land films and inlet beads were part of the state, the continuation's first cycle started its films
+/// afresh: the top ring's friction work fell 2–3 % and took ~20 cycles to come back (liner_08 LP5), so a
+/// settled case's reported cycle sat several tolerances away from its periodic state.
+#[test]
+fn a_continuation_at_the_same_numerics_carries_on_where_the_run_stopped() {
+    let cfg = config();
+    let mut m = model(&cfg, 5, 1.0, 40);
+    m.liner_cells = 1000;
+    m.film_extrapolation = false;
+    m.periodic_tolerance = 1e-9;
+    m.periodic_film_floor = 0.0;
+    m.max_cycles = 4;
+    let whole = run(&cfg, &m, 5);
+    m.max_cycles = 2;
+    let first = run(&cfg, &m, 5);
+    m.start = Some(first.end_state);
+    let rest = run(&cfg, &m, 5);
+    assert_eq!((whole.cycles, rest.cycles), (4, 2));
+    for (a, b) in whole.rings.iter().zip(&rest.rings) {
+        let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(y.abs());
+        assert!(
+            rel(a.friction_work, b.friction_work) < 2e-4,
+            "{}: friction work {} in one run, {} continued",
+            a.name,
+            a.friction_work,
+            b.friction_work
+        );
+        assert!(
+            rel(a.h_min, b.h_min) < 2e-4,
+            "{}: h_min {} vs {}",
+            a.name,
+            a.h_min,
+            b.h_min
+        );
+    }
+    let rel_bb = (whole.blow_by - rest.blow_by).abs() / whole.blow_by;
+    assert!(rel_bb < 2e-4, "blow-by {} vs {}", whole.blow_by, rest.blow_by);
+}

@@ -51,7 +51,11 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     let pack_depth = model.rings.iter().map(|r| r.position + r.height).fold(0.0, f64::max);
     let mut liner = LinerFilm::new(stroke + pack_depth + 1e-3, model.liner_cells, model.initial_liner_film);
     if let Some(st) = &model.start {
-        liner.set_cells(&st.liner_film);
+        // the exact record when the liner is the same (always in a case), else its cell means
+        let (x, h, dz) = &st.liner_exact;
+        if !liner.set_segments(x, h, *dz) {
+            liner.set_cells(&st.liner_film);
+        }
     }
     // One density converts the oil volumes of the books to mass (the top of the liner, where LOC happens).
     let rho_ref = model.lubricant.rho(model.liner_temperature.top, 0.0);
@@ -64,7 +68,14 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     if let Some(st) = &model.start {
         gas.clone_from(&st.gas);
         for (i, ring) in rings.iter_mut().enumerate() {
-            ring.resume(&st.axial[i], st.lift[i]);
+            ring.resume(
+                &st.axial[i],
+                st.lift[i],
+                st.beads.get(i).map_or(&[][..], |b| b.as_slice()),
+            );
+            // the land films too where the face cells are the same: a film started afresh holds other oil
+            // than the settled one, and the pack's slow memory (the liner oil) takes ~20 cycles to forget it
+            ring.resume_films(&st.films[i]);
         }
         (books.top_land, books.land2) = (st.top_land, st.land2);
     }
@@ -136,10 +147,19 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
             .collect();
         clean_history.push(hm.clone());
         if prev_hmin.len() == hm.len() {
+            // a ring's smallest film (odd figures before the blow-by) that moved by at most the floor is settled
             periodic_change = hm
                 .iter()
                 .zip(&prev_hmin)
-                .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()).max(1e-300))
+                .enumerate()
+                .map(|(k, (a, b))| {
+                    let film = k % 2 == 1 && k < 2 * n_rings;
+                    if film && (a - b).abs() <= model.periodic_film_floor {
+                        0.0
+                    } else {
+                        (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+                    }
+                })
                 .fold(0.0, f64::max);
             if periodic_change <= model.periodic_tolerance && !jumped {
                 periodic = true;
@@ -198,7 +218,16 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
     let (periodic_distance, friction_work_limit, blow_by_ratio) = if periodic {
         (0.0, work, 1.0)
     } else {
-        match (super::periodic::estimate(&clean_history), clean_history.last()) {
+        let floors: Vec<f64> = (0..=2 * n_rings)
+            .map(|k| {
+                if k % 2 == 1 && k < 2 * n_rings {
+                    model.periodic_film_floor
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        match (super::periodic::estimate(&clean_history, &floors), clean_history.last()) {
             (Some(e), Some(last)) => {
                 let w: f64 = (0..n_rings).map(|i| e.limits[2 * i]).sum();
                 let bb = e.limits[2 * n_rings] / last[2 * n_rings];
@@ -251,6 +280,12 @@ pub(super) fn run(ctx: RunContext<'_>) -> Result<RingPackResult, RingPackError> 
             gas: pack.gas.clone(),
             axial: pack.rings.iter().map(|r| r.axial().clone()).collect(),
             lift: pack.rings.iter().map(|r| r.lift()).collect(),
+            beads: pack.rings.iter().map(|r| r.beads()).collect(),
+            liner_exact: {
+                let (x, h) = liner.segments_exact();
+                (x, h, liner.dz())
+            },
+            films: pack.rings.iter().map(|r| r.films().to_vec()).collect(),
             top_land: books.top_land,
             land2: books.land2,
             cycles_run: model.start.as_ref().map_or(0, |s| s.cycles_run) + cycles,

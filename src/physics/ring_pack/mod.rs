@@ -194,8 +194,12 @@ pub struct RingPackModel {
     pub liner_cells: usize,
     /// Maximum cycles.
     pub max_cycles: usize,
-    /// Periodicity tolerance on the minimum films.
+    /// Periodicity tolerance: largest relative change between cycles of the cycle figures (each ring's
+    /// friction work and smallest film, the blow-by).
     pub periodic_tolerance: f64,
+    /// A ring's smallest film whose change between cycles is at most this (m) counts as settled whatever
+    /// its relative change (a film of a few tens of nm moves by nm with the mesh of the contact table).
+    pub periodic_film_floor: f64,
     /// Accelerate the slow drift of the liner oil film between cycles (see [`LinerExtrapolation`]).
     pub film_extrapolation: bool,
     /// The worn liner the rings run on (wear depth along the liner, added to the gap), or a new liner.
@@ -208,9 +212,11 @@ pub struct RingPackModel {
     pub params: ReynoldsParams,
 }
 
-/// The slow state of a ring pack between cycles (at the cycle's start angle): what a continuation needs to
-/// pick up where a run ended, also at other numerics (the liner film is kept as cell means, the ring films
-/// are not kept: they settle within a cycle).
+/// The state of a ring pack between cycles (at the cycle's start angle): what a continuation needs to pick
+/// up where a run ended, also at other numerics: the liner film (exact record, and its cell means for a
+/// liner of other resolution), gas, axial states, inlet beads and the land films (taken up by a
+/// continuation at the same face cells; at other cells the films start afresh, which perturbs the liner
+/// oil for ~20 cycles).
 #[derive(Debug, Clone)]
 pub struct PackState {
     /// Liner oil film, m, in equal cells over the record's length.
@@ -220,6 +226,13 @@ pub struct PackState {
     /// Each ring's axial state and lift fraction.
     axial: Vec<AxialModel>,
     lift: Vec<f64>,
+    /// The exact liner record (breakpoints, films, resolution) for a continuation on the same liner.
+    liner_exact: (Vec<f64>, Vec<f64>, f64),
+    /// Each ring's land films (a continuation at the same face cells starts from them).
+    films: Vec<Vec<crate::physics::ring_cycle::RingFilm>>,
+    /// Each ring's inlet beads (the meniscus ahead of each land's top and bottom edge), m³ per unit
+    /// circumference, land by land: oil the pack holds between steps, carried like the liner film.
+    beads: Vec<Vec<[f64; 2]>>,
     /// Oil on the top land and the 2nd land, m³.
     top_land: f64,
     land2: f64,

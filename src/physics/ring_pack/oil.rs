@@ -49,6 +49,11 @@ pub(super) struct InletBead {
 }
 
 impl InletBead {
+    /// A bead holding `volume`, m³/m (a run continued from a saved state).
+    pub(super) fn holding(volume: f64) -> Self {
+        InletBead { volume, offered: 0.0 }
+    }
+
     /// Offer the bead to the gap for this step.
     pub(super) fn offer(&mut self) -> f64 {
         self.offered = self.volume;

@@ -21,16 +21,17 @@ pub struct PeriodicEstimate {
 }
 
 /// The periodic limits from the figures of the last three clean cycles (`history[k]`: the figures of cycle
-/// k, all of one length), or None with fewer than three cycles or a figure that does not contract.
-pub fn estimate(history: &[Vec<f64>]) -> Option<PeriodicEstimate> {
+/// k, all of one length), or None with fewer than three cycles or a figure that does not contract. A
+/// figure whose last change is at most its entry of `floors` (absent: 0) is settled: its own limit.
+pub fn estimate(history: &[Vec<f64>], floors: &[f64]) -> Option<PeriodicEstimate> {
     let [.., x1, x2, x3] = history else {
         return None;
     };
     let mut limits = Vec::with_capacity(x3.len());
     let mut distance = 0.0f64;
-    for ((&a, &b), &c) in x1.iter().zip(x2).zip(x3) {
+    for (k, ((&a, &b), &c)) in x1.iter().zip(x2).zip(x3).enumerate() {
         let (d1, d2) = (b - a, c - b);
-        let limit = if d2 == 0.0 {
+        let limit = if d2.abs() <= floors.get(k).copied().unwrap_or(0.0) {
             c
         } else {
             let r = d2 / d1;
@@ -54,7 +55,7 @@ mod tests {
         // x_k = 5 + 0.6^k (-2) and y_k = 1e-6 (1 + (-0.5)^k 0.1): exact limits, exact distances
         let fig = |k: i32| vec![5.0 - 2.0 * 0.6f64.powi(k), 1e-6 * (1.0 + 0.1 * (-0.5f64).powi(k))];
         let h: Vec<Vec<f64>> = (1..=4).map(fig).collect();
-        let e = estimate(&h).unwrap();
+        let e = estimate(&h, &[]).unwrap();
         assert!((e.limits[0] - 5.0).abs() < 1e-12 && (e.limits[1] - 1e-6).abs() < 1e-18);
         let d0 = 2.0 * 0.6f64.powi(4) / 5.0;
         let d1 = 0.1 * 0.5f64.powi(4);
@@ -63,15 +64,20 @@ mod tests {
 
     #[test]
     fn flutter_gives_the_midpoint_and_no_contraction_gives_none() {
-        let e = estimate(&[vec![1.0], vec![1.01], vec![1.0]]).unwrap();
+        let e = estimate(&[vec![1.0], vec![1.01], vec![1.0]], &[]).unwrap();
         assert!((e.limits[0] - 1.005).abs() < 1e-15);
         // a steady drift (r = 1) and a growing one have no limit; a figure that starts to move after
         // standing still neither
-        assert!(estimate(&[vec![1.0], vec![1.1], vec![1.2]]).is_none());
-        assert!(estimate(&[vec![1.0], vec![1.1], vec![1.3]]).is_none());
-        assert!(estimate(&[vec![1.0], vec![1.0], vec![1.3]]).is_none());
-        assert!(estimate(&[vec![1.0], vec![1.0]]).is_none());
+        assert!(estimate(&[vec![1.0], vec![1.1], vec![1.2]], &[]).is_none());
+        assert!(estimate(&[vec![1.0], vec![1.1], vec![1.3]], &[]).is_none());
+        assert!(estimate(&[vec![1.0], vec![1.0], vec![1.3]], &[]).is_none());
+        assert!(estimate(&[vec![1.0], vec![1.0]], &[]).is_none());
+        // a figure that moved within its floor is settled
+        assert_eq!(
+            estimate(&[vec![1.0], vec![1.1], vec![1.105]], &[0.01]).unwrap().limits[0],
+            1.105
+        );
         // a figure at rest is its own limit
-        assert_eq!(estimate(&[vec![2.0], vec![2.0], vec![2.0]]).unwrap().distance, 0.0);
+        assert_eq!(estimate(&[vec![2.0], vec![2.0], vec![2.0]], &[]).unwrap().distance, 0.0);
     }
 }

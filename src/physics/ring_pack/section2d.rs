@@ -61,6 +61,8 @@ pub(super) struct Section2DRing {
     work: [f64; 2],
     /// Asperity pressure per face cell (scratch).
     contact_p: Vec<f64>,
+    /// The films were taken from a saved state (no start settling).
+    films_resumed: bool,
 }
 
 impl Section2DRing {
@@ -97,16 +99,23 @@ impl Section2DRing {
             wear: Vec::new(),
             work: [0.0; 2],
             contact_p: Vec::new(),
+            films_resumed: false,
         }
     }
 
     /// Continue from a saved axial state and lift: the ring keeps its model (rigid or in its groove),
     /// started from the state it had.
-    pub(super) fn resume(&mut self, axial: &AxialModel, lift: f64) {
+    pub(super) fn resume(&mut self, axial: &AxialModel, lift: f64, beads: &[[f64; 2]]) {
         if std::mem::discriminant(&self.axial) == std::mem::discriminant(axial) {
             self.axial.clone_from(axial);
         }
         self.lift = lift;
+        if beads.len() == self.beads.len() {
+            for (b, v) in self.beads.iter_mut().zip(beads) {
+                b[0] = InletBead::holding(v[0]);
+                b[1] = InletBead::holding(v[1]);
+            }
+        }
     }
 
     fn lands(&self, ctx: &RunContext<'_>) -> usize {
@@ -137,6 +146,9 @@ impl Section2DRing {
     pub(super) fn start(&mut self, ctx: &RunContext, phi0: f64, z: f64, gas: RingGas) -> Result<(), RingPackError> {
         let model = ctx.model;
         let n = self.films.len();
+        if self.films_resumed {
+            return Ok(());
+        }
         for (l, film) in self.films.iter_mut().enumerate() {
             let (pa, pb, pbh) = Self::land_gas(gas, l, n);
             let c = RingConditions {
@@ -453,6 +465,29 @@ impl Section2DRing {
     /// Oil the ring's inlet beads hold, m³ per unit circumference, land by land [top edge, bottom edge].
     pub(super) fn bead_volumes(&self) -> impl Iterator<Item = f64> + '_ {
         self.beads.iter().flatten().map(|b| b.volume)
+    }
+
+    /// Start from saved land films of the same cells (skips the start settling).
+    pub(super) fn resume_films(&mut self, films: &[RingFilm]) {
+        if films.len() == self.films.len()
+            && films
+                .iter()
+                .zip(&self.films)
+                .all(|(a, b)| a.solver().cells() == b.solver().cells())
+        {
+            self.films = films.to_vec();
+            self.films_resumed = true;
+        }
+    }
+
+    /// The land films.
+    pub(super) fn films(&self) -> &[RingFilm] {
+        &self.films
+    }
+
+    /// Each land's inlet beads [top edge, bottom edge], m³ per unit circumference (the run's end state).
+    pub(super) fn beads(&self) -> Vec<[f64; 2]> {
+        self.beads.iter().map(|b| [b[0].volume, b[1].volume]).collect()
     }
 
     /// Oil in the ring's films, m³ per unit circumference, land by land.

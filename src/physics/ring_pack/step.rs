@@ -159,9 +159,30 @@ impl RingState {
     }
 
     /// Continue from a saved axial state and lift.
-    pub fn resume(&mut self, axial: &AxialModel, lift: f64) {
+    pub fn resume(&mut self, axial: &AxialModel, lift: f64, beads: &[[f64; 2]]) {
         match self {
-            RingState::Section2D(r) => r.resume(axial, lift),
+            RingState::Section2D(r) => r.resume(axial, lift, beads),
+        }
+    }
+
+    /// Start from saved land films (same cells) instead of settling them at the start.
+    pub fn resume_films(&mut self, films: &[crate::physics::ring_cycle::RingFilm]) {
+        match self {
+            RingState::Section2D(r) => r.resume_films(films),
+        }
+    }
+
+    /// The land films.
+    pub fn films(&self) -> &[crate::physics::ring_cycle::RingFilm] {
+        match self {
+            RingState::Section2D(r) => r.films(),
+        }
+    }
+
+    /// Each land's inlet beads [top edge, bottom edge], m³ per unit circumference.
+    pub fn beads(&self) -> Vec<[f64; 2]> {
+        match self {
+            RingState::Section2D(r) => r.beads(),
         }
     }
 

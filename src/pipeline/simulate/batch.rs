@@ -232,7 +232,21 @@ fn run_one(
                 cfg.load_map.len()
             ),
         })?;
+    let t0 = std::time::Instant::now();
     let result = simulate_case(cfg, surface, lp)?;
+    if std::env::var_os("TOPO_CASE_LOG").is_some() {
+        eprintln!(
+            "case {} lp{}: {:.2} s, cycles {}, periodic {}, change {:.3e}, distance {:.3e}, iters {:.2}",
+            c.surface,
+            c.load_point,
+            t0.elapsed().as_secs_f64(),
+            result.cycles,
+            result.periodic,
+            result.periodic_change,
+            result.periodic_distance,
+            result.mean_iterations
+        );
+    }
     let traces = traces_batch(&result, &c.surface, lp, cfg)?;
     tables::write_parquet_atomic(&traces_path(&inp.out, c), &traces)?;
     let plot_warnings = write_trace_plots(&inp.out, c, &result);

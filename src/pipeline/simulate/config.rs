@@ -233,6 +233,9 @@ pub struct SimulateSettings {
     pub max_cycles: usize,
     /// Periodicity tolerance (relative change of the cycle figures between cycles).
     pub periodic_tolerance: f64,
+    /// Change of a ring's smallest film between cycles that counts as settled, as a fraction of σ
+    /// (`periodic_film_floor`, default 0.01).
+    pub periodic_film_floor: f64,
     /// Extrapolate the liner film's slow drift between cycles (`liner_film_extrapolation`).
     pub film_extrapolation: bool,
     /// Second-order (MUSCL, van Leer) Couette transport of the partly filled face film instead of
@@ -586,6 +589,9 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
         liner_cells: int(&n, "liner_cells", 100.0, 1e6)?,
         max_cycles: int(&n, "max_cycles", 1.0, 100.0)?,
         periodic_tolerance: n.quantity_in("periodic_tolerance", Dimensionless, 1e-9, 0.5)?,
+        periodic_film_floor: n
+            .quantity_or("periodic_film_floor", Dimensionless, 0.01)?
+            .clamp(0.0, 1.0),
         film_extrapolation: n.flag_or("liner_film_extrapolation", true)?,
         muscl_transport: n.flag_or("muscl_transport", true)?,
         settle_cycles: int(&n, "settle_cycles", 0.0, 1000.0)?,

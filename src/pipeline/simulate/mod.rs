@@ -307,6 +307,7 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         liner_cells: s.liner_cells,
         max_cycles: s.max_cycles,
         periodic_tolerance: s.periodic_tolerance,
+        periodic_film_floor: s.periodic_film_floor * sigma,
         film_extrapolation: s.film_extrapolation,
         worn_liner: None,
         start: None,
@@ -467,6 +468,7 @@ pub fn settling_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<O
     let mut m = build_model(&coarse, lp, sigma)?;
     m.max_cycles = s.settle_cycles;
     m.periodic_tolerance = 0.0;
+    m.periodic_film_floor = 0.0;
     // the coarse stage's steps are judged against the largest flux of the problem: its job is the slow oil
     // state, not the thin crown film, and the per-cell test stalls there in a few steps near the dead
     // centres (6 of the 120 bundled cases fell back to a cold start)
