@@ -17,6 +17,7 @@
 //! * [`tables`]: Arrow schemas and the atomic Parquet writer.
 //! * [`pipeline`]: the stages as library functions (`ingest`, …) that the CLI calls.
 //! * [`bench_data`]: an engine-bench folder (blow-by, 2nd-land and cylinder pressure, friction) read and validated.
+//! * [`diagnose`]: the statistical and measurement-chain building blocks of `topo diagnose` (issue 16).
 //!
 //! Units: SI everywhere inside the code (m, Pa, s, kg, K unless a doc comment says otherwise); unit
 //! suffixes appear only in table column names and at the configuration boundary ([`units`]).
@@ -36,6 +37,7 @@ pub mod plot;
 pub mod pipeline;
 pub mod bench_data;
 pub mod calibrate;
+pub mod diagnose;
 pub mod analyse;
 
 pub use error::{Error, Result};

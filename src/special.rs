@@ -237,6 +237,88 @@ pub fn student_t_quantile(p: f64, nu: f64) -> f64 {
     t
 }
 
+/// Standard normal quantile Φ⁻¹(p) for 0 < p < 1 (NaN outside, ±∞ at 0 and 1), absolute error ≲ 1e-15 ·
+/// max(1, |x|): Acklam's rational approximation (relative error 1.15e-9) refined by two Halley steps on
+/// [`normal_tail`]. For p close to 1 prefer [`normal_upper_quantile`] of the tail 1 − p, which keeps the
+/// digits that forming 1 − p loses.
+pub fn normal_quantile(p: f64) -> f64 {
+    if p.is_nan() || !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p <= 0.5 {
+        normal_lower_quantile(p)
+    } else {
+        // 1 − p is exact for p ≥ 1/2 (Sterbenz), so no digits are lost here.
+        -normal_lower_quantile(1.0 - p)
+    }
+}
+
+/// Upper normal quantile x with Q(x) = P(Z > x) = q, 0 < q < 1, i.e. Φ⁻¹(1 − q) computed from q itself:
+/// accurate for tiny tails (q = 1e-300 gives 37.04…). NaN outside [0, 1].
+pub fn normal_upper_quantile(q: f64) -> f64 {
+    -normal_quantile(q)
+}
+
+/// Φ⁻¹(p) for 0 ≤ p ≤ 1/2 (x ≤ 0), where Φ(x) = Q(−x) keeps full relative accuracy.
+fn normal_lower_quantile(p: f64) -> f64 {
+    if p == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p == 0.5 {
+        return 0.0;
+    }
+    // P. J. Acklam (2003), "An algorithm for computing the inverse normal cumulative distribution function".
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_690e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    let mut x = if p < 0.024_25 {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    };
+    // Halley on Φ(x) − p (cubic convergence: one step takes 1e-9 to ~1e-27, the second guards the far tail).
+    for _ in 0..2 {
+        let e = normal_tail(-x) - p;
+        let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+        if !u.is_finite() {
+            break;
+        }
+        x -= u / (1.0 + 0.5 * x * u);
+    }
+    x
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -307,5 +389,34 @@ mod tests {
         // Table: two-sided p at t = 2.228139 with ν = 10 is 0.05.
         assert!((student_t_two_sided_p(2.228_139, 10.0) - 0.05).abs() < 1e-7);
         assert!((student_t_cdf(0.0, 7.0) - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn normal_quantiles_match_tables() {
+        // Published values (e.g. Wichura 1988 AS241 test values, NIST handbook), 1e-12 covers rounding of
+        // the printed digits to the 15–16 given here.
+        for &(p, x) in &[
+            (0.975, 1.959_963_984_540_054),
+            (0.95, 1.644_853_626_951_472_2),
+            (0.999, 3.090_232_306_167_813_5),
+            (0.841_344_746_068_542_9, 1.0),
+            (0.5, 0.0),
+            (0.25, -0.674_489_750_196_081_7),
+            (1e-10, -6.361_340_902_404_056),
+        ] {
+            let q = normal_quantile(p);
+            assert!((q - x).abs() < 1e-12 * x.abs().max(1.0), "Φ⁻¹({p}) = {q}, table {x}");
+        }
+        // Φ⁻¹(1 − 1e-6) = 4.753424309 (brief / table); from the tail directly and via 1 − p.
+        assert!((normal_upper_quantile(1e-6) - 4.753_424_308_822_899).abs() < 1e-12);
+        assert!((normal_quantile(1.0 - 1e-6) - 4.753_424_308_822_899).abs() < 1e-9);
+        // Round trip against the independent tail Q(x) = erfc(x/√2)/2 over the whole useful range.
+        for i in 0..=380 {
+            let x = -1.0 + 0.1 * i as f64; // to x = 37
+            let q = normal_tail(x);
+            assert!((normal_upper_quantile(q) - x).abs() < 1e-12 * x.abs().max(1.0), "x={x}");
+        }
+        assert!(normal_quantile(-0.1).is_nan() && normal_quantile(1.1).is_nan() && normal_quantile(f64::NAN).is_nan());
+        assert!(normal_quantile(0.0) == f64::NEG_INFINITY && normal_quantile(1.0) == f64::INFINITY);
     }
 }
