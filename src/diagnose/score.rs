@@ -87,7 +87,7 @@ pub struct CandidateScore {
     pub misfit_low: f64,
     /// Upper end of the interval.
     pub misfit_high: f64,
-    /// Closure C of the candidate on the held-out data ([`super::closure`]).
+    /// Closure C of the candidate on the held-out data ([`super::closure::closure`]).
     pub closure: f64,
 }
 

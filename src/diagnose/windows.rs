@@ -74,7 +74,10 @@ pub struct WindowRules {
     /// threshold between them) merge, degrees.
     pub merge_gap_deg: f64,
     /// Windows of fewer samples than this (after merging) are dropped: a physical event lasts at least the
-    /// kernel, a noise excursion at a high level mostly does not.
+    /// kernel, a noise excursion at a high level mostly does not. The rule is load-bearing: N_eff = N/width
+    /// undercounts the tests of a smoothed trace (a smooth Gaussian process crosses a high level t about t
+    /// times as often as N_eff independent samples exceed it, Rice's formula), so without it the per-folder
+    /// false-alarm rate of [`threshold`] is several times α; with it, far below α.
     pub min_samples: usize,
 }
 
@@ -134,7 +137,8 @@ pub struct Window {
 }
 
 /// The family-wise threshold t = Φ⁻¹(1 − α/(2 N_eff M)), N_eff = max(1, N / width) (diagnosis.md §2): a
-/// Bonferroni bound over N_eff independent two-sided tests in each of M traces.
+/// Bonferroni bound over N_eff independent two-sided tests in each of M traces. A scalar per load point
+/// (blow-by) is N = 1 with `Kernel::Boxcar { half_width: 0 }`.
 ///
 /// # Errors
 /// [`DiagnoseError`] for N = 0, M = 0 or α outside (0, 1).
