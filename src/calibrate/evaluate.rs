@@ -19,6 +19,9 @@ const BENCH_NORMAL_TEMPERATURE: f64 = 273.15;
 /// Pa.
 const BENCH_NORMAL_PRESSURE: f64 = 101_325.0;
 
+/// Periodicity of the gas model's cycle (relative change of every chamber pressure over the cycle).
+const GAS_PERIODIC_TOLERANCE: f64 = 1e-4;
+
 /// One bench load point as the model sees it.
 #[derive(Debug, Clone)]
 pub struct BenchCase {
@@ -43,6 +46,8 @@ pub struct Simulated {
     pub second_land: Vec<f64>,
     /// Friction force at the bench's crank angles, N (empty without a measured trace or in the gas model).
     pub friction: Vec<f64>,
+    /// Cycles the run took.
+    pub cycles: usize,
 }
 
 /// How a trial point is simulated.
@@ -229,10 +234,12 @@ impl Evaluator<'_> {
                     ));
                 }
                 model.step = step;
-                // periodic to 1e-5 of every chamber pressure and the blow-by (a few cycles from the crankcase
-                // state, one or two from a warm start)
-                let gas = run_gas_only(&model, &case.cylinder, warm, 12, 1e-5).map_err(|e| format!("{name}: {e}"))?;
-                if gas.change >= 1e-5 {
+                // periodic to 1e-4 of every chamber pressure and the blow-by: 5e-4 bar of a 5 bar 2nd land, a
+                // hundredth of the twin-dev bench's noise (a few cycles from the crankcase state, one or two
+                // from a warm start)
+                let gas = run_gas_only(&model, &case.cylinder, warm, 12, GAS_PERIODIC_TOLERANCE)
+                    .map_err(|e| format!("{name}: {e}"))?;
+                if gas.change >= GAS_PERIODIC_TOLERANCE {
                     return Err(format!(
                         "{name}: the gas network is not periodic after {} cycles (change {:.1e})",
                         gas.cycles, gas.change
@@ -246,6 +253,7 @@ impl Evaluator<'_> {
                             .collect()
                     }),
                     friction: Vec::new(),
+                    cycles: gas.cycles,
                 };
                 Ok((sim, Some(gas.end)))
             }
@@ -293,6 +301,7 @@ impl Evaluator<'_> {
                     blowby: normal(&model, r.blow_by),
                     second_land: case.second_land.as_ref().map_or_else(Vec::new, |t| sample(&p2, t)),
                     friction: case.friction.as_ref().map_or_else(Vec::new, |t| sample(&f, t)),
+                    cycles: r.cycles,
                 };
                 Ok((sim, None))
             }

@@ -147,6 +147,8 @@ pub struct Calibration {
     pub seconds: f64,
     /// Fidelity of the loop.
     pub fidelity: Fidelity,
+    /// Mean cycles per load point and evaluation in the loop.
+    pub cycles_per_case: f64,
 }
 
 /// Calibrate the levers of the model in `model_dir` against the bench in `bench_dir`.
@@ -294,15 +296,14 @@ pub fn calibrate(
     };
     let before = simulate(&x0, default_fidelity).map_err(CalibrateError::FirstGuess)?;
     let failures = std::sync::Mutex::new(Vec::<String>::new());
+    let cycles = std::sync::atomic::AtomicUsize::new(0);
     let cost = |x: &[f64]| -> Option<f64> {
         match simulate(x, fidelity) {
-            Ok(s) => Some(
-                objective::residuals(&objectives, &cases, &s, &noise)
-                    .0
-                    .iter()
-                    .map(|r| r * r)
-                    .sum(),
-            ),
+            Ok(s) => {
+                let n: usize = s.iter().map(|c| c.cycles).sum();
+                cycles.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+                Some(objective::residuals(&objectives, &cases, &s, &noise).0.iter().map(|r| r * r).sum())
+            }
             Err(e) => {
                 failures.lock().unwrap().push(format!("at {x:?}: {e}"));
                 None
@@ -409,6 +410,8 @@ pub fn calibrate(
             });
         }
     }
+    let cycles_per_case =
+        cycles.into_inner() as f64 / (cases.len().max(1) * (fit.evaluations - fit.failed).max(1)) as f64;
     Ok(Calibration {
         bench: bench_dir.to_path_buf(),
         model_dir: model_dir.to_path_buf(),
@@ -418,7 +421,7 @@ pub fn calibrate(
         noise,
         misfits,
         evaluations: fit.evaluations,
-        fit,
+        fit: fit.clone(),
         uncertainty,
         cost_fast_vs_default,
         fast_numerics_error: (dp, db),
@@ -428,5 +431,6 @@ pub fn calibrate(
         warnings,
         seconds: t0.elapsed().as_secs_f64(),
         fidelity,
+        cycles_per_case,
     })
 }

@@ -1,6 +1,5 @@
 //! Bench folders written by topo's own gas model at known lever values, with seeded white noise: the
 //! identifiability check of a calibration (the levers must come back within their intervals).
-use crate::physics::cylinder::CylinderPressure;
 use crate::physics::ring_pack::run_gas_only;
 use crate::pipeline::simulate::config::{LoadPoint, ModelConfig};
 use crate::pipeline::simulate::overlay::Overlay;

@@ -96,12 +96,14 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     pb.finish_and_clear();
     let written = output::write(&cal, &a.out.join("calibration"))?;
     println!(
-        "calibrated {} lever(s) against {} ({} load points) in {:.1} s: {} model evaluations ({})",
+        "calibrated {} lever(s) against {} ({} load points) in {:.1} s: {} model evaluations, {:.2} cycles per load \
+         point ({})",
         cal.levers.len(),
         cal.bench.display(),
         cal.cases.len(),
         cal.seconds,
         cal.evaluations,
+        cal.cycles_per_case,
         match cal.fidelity {
             Fidelity::Gas { step } => format!("gas network, seated rings, {:.2} deg in the loop", step.to_degrees()),
             Fidelity::Pack => "whole pack".to_string(),

@@ -174,3 +174,33 @@ fn bad_input_exits_2_and_writes_nothing() {
     let e = run(&["--bench", b, "--params", "z"]);
     assert!(e.contains("p2ndland.csv"), "{e}");
 }
+
+/// Data topo did not make: the twin-dev bench D01 (an independent engine model, no effect, noise only),
+/// calibrated from topo's first guess on the data sheet: the 2nd-land pressure within 2× its noise (RMS)
+/// and the blow-by within 3 % at every load point (issue 15). Two end-gap coefficients here; the six ψ
+/// and z are the benchmark (`examples/bench_calibrate.rs`).
+#[test]
+fn twin_dev_d01_is_reproduced_within_its_noise() {
+    let twin = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bench/twin-dev");
+    let options = CalibrateOptions {
+        params: vec!["psi_gap_top".into(), "psi_gap_second".into()],
+        fit: topo::calibrate::fit::FitSettings {
+            starts: 1,
+            ..Default::default()
+        },
+        ..CalibrateOptions::default()
+    };
+    let cal = calibrate(&twin.join("D01"), &twin.join("model"), None, &options, None).unwrap();
+    assert_eq!(cal.cases.len(), 8);
+    let noise_bar = cal.noise.second_land / 1e5;
+    assert!((noise_bar - 0.07).abs() < 1e-9, "bench.toml gives 0.07 bar: {noise_bar}");
+    for m in &cal.misfits {
+        match (m.objective.name(), m.load_point) {
+            ("e2_p2ndland_rms", Some(lp)) => {
+                assert!(m.after < 2.0 * noise_bar, "load point {lp}: 2nd-land RMS {} bar", m.after)
+            }
+            ("e1_blowby", Some(lp)) => assert!(m.after.abs() < 0.03, "load point {lp}: blow-by off by {}", m.after),
+            _ => {}
+        }
+    }
+}
