@@ -412,6 +412,28 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// An optional effect given as a table of its parameters: `None` when absent or `false`, its section when
+    /// a table (`key = { … }` or `[….key]`).
+    ///
+    /// # Errors
+    /// `true` (an effect switched on needs its table: give its parameters) or another value.
+    pub fn effect_table(&self, key: &str) -> Result<Option<Section<'a>>, ConfigError> {
+        match self.table.get(key) {
+            None | Some(toml::Value::Boolean(false)) => {
+                self.used.borrow_mut().push(key.to_string());
+                Ok(None)
+            }
+            Some(toml::Value::Table(_)) => self.table(key).map(Some),
+            Some(toml::Value::Boolean(true)) => Err(self.err(
+                key,
+                "true: the effect is switched on by its table of parameters (`key = { ... }` or [section]); \
+                 false or absent switches it off"
+                    .into(),
+            )),
+            Some(other) => Err(self.err(key, format!("{other} is neither false nor a table of parameters"))),
+        }
+    }
+
     /// A required array of tables (`[[key]]`).
     ///
     /// # Errors

@@ -80,9 +80,19 @@ impl Lever {
 /// Discharge coefficient bounds (thesis 3.5: 0.2 ≤ ψ ≤ 1).
 const PSI: (f64, f64) = (0.2, 1.0);
 
+/// Bounds of a leak area of the effect library, m² (0 … 5 mm²).
+const LEAK_AREA: (f64, f64) = (0.0, 5e-6);
+
 /// The levers a model with rings `rings` (names from `ringpack.toml`, top first) offers, in a fixed order:
 /// `z`; per ring `psi_gap_<ring>`, `psi_upper_<ring>`, `psi_lower_<ring>`; `psi_crevice`, `psi_drain`,
-/// `flank_leak_height`; `boundary_friction`, `viscosity_factor`, `sigma_scale`.
+/// `flank_leak_height`; `boundary_friction`, `viscosity_factor`, `sigma_scale`; then the parameters of the
+/// effect library's gas paths (issue 16 §1, pipelines/LEVERS.md): `bore_leak_area`,
+/// `bore_leak_area_per_load`, `bore_psi`, `bore_leak_area_second`, `bore_leak_area_per_load_second`,
+/// `bore_psi_second`, `reverse_blowby_area`, `reverse_blowby_psi`. An effect's lever is a key of its table
+/// (`simulate.effects.bore_distortion`, `simulate.effects.reverse_blowby`): setting it through an overlay
+/// creates the table and so switches the effect on (a `bore_distortion = false` in the file is replaced by
+/// the table); its other parameters keep their defaults (areas 0, ψ 0.65). Absent from the files, the
+/// effect is off and the lever reads as its default.
 pub fn library(rings: &[String]) -> Vec<Lever> {
     let num = |name: &str, path: &[&str], lower, upper, default, description| Lever {
         name: name.to_string(),
@@ -106,9 +116,21 @@ pub fn library(rings: &[String]) -> Vec<Lever> {
     )];
     for r in rings {
         for (short, key, what) in [
-            ("gap", "psi_end_gap", "end-gap discharge coefficient ψ (thesis 2.20, 3.5)"),
-            ("upper", "psi_upper_flank", "upper-flank discharge coefficient ψ (thesis 2.20, 3.5)"),
-            ("lower", "psi_lower_flank", "lower-flank discharge coefficient ψ (thesis 2.20, 3.5)"),
+            (
+                "gap",
+                "psi_end_gap",
+                "end-gap discharge coefficient ψ (thesis 2.20, 3.5)",
+            ),
+            (
+                "upper",
+                "psi_upper_flank",
+                "upper-flank discharge coefficient ψ (thesis 2.20, 3.5)",
+            ),
+            (
+                "lower",
+                "psi_lower_flank",
+                "lower-flank discharge coefficient ψ (thesis 2.20, 3.5)",
+            ),
         ] {
             out.push(num(
                 &format!("psi_{short}_{r}"),
@@ -173,6 +195,64 @@ pub fn library(rings: &[String]) -> Vec<Lever> {
         3.0,
         1.0,
         "factor on the composite roughness σ of film and contact",
+    ));
+    // the effect library's gas paths: a leak of up to 5 mm² (the order of the top ring's end gap area,
+    // 0.3–0.7 mm², times a few: a loss of sealing beyond it is a broken ring, not a distorted bore)
+    let area = |name: &str, path: &[&str], description| Lever {
+        unit: Some(("mm2", 1e6)),
+        dimension: Dimension::Area,
+        ..num(name, path, LEAK_AREA.0, LEAK_AREA.1, 0.0, description)
+    };
+    let bore = ["simulate", "effects", "bore_distortion"];
+    let key = |k: &'static str| -> Vec<&str> { bore.iter().copied().chain([k]).collect() };
+    out.push(area(
+        "bore_leak_area",
+        &key("leak_area"),
+        "bore distortion: top land <-> 2nd land leak area at no load (A0)",
+    ));
+    out.push(area(
+        "bore_leak_area_per_load",
+        &key("leak_area_per_load"),
+        "bore distortion: top-ring leak area added per unit load fraction (A1)",
+    ));
+    out.push(num(
+        "bore_psi",
+        &key("psi"),
+        PSI.0,
+        PSI.1,
+        0.65,
+        "bore distortion: discharge coefficient ψ of the top-ring leak",
+    ));
+    out.push(area(
+        "bore_leak_area_second",
+        &key("second_leak_area"),
+        "bore distortion: 2nd land <-> 3rd land leak area at no load (A0)",
+    ));
+    out.push(area(
+        "bore_leak_area_per_load_second",
+        &key("second_leak_area_per_load"),
+        "bore distortion: 2nd-ring leak area added per unit load fraction (A1)",
+    ));
+    out.push(num(
+        "bore_psi_second",
+        &key("second_psi"),
+        PSI.0,
+        PSI.1,
+        0.65,
+        "bore distortion: discharge coefficient ψ of the 2nd-ring leak",
+    ));
+    out.push(area(
+        "reverse_blowby_area",
+        &["simulate", "effects", "reverse_blowby", "area"],
+        "reverse blow-by: area of the one-way path 2nd land -> top land",
+    ));
+    out.push(num(
+        "reverse_blowby_psi",
+        &["simulate", "effects", "reverse_blowby", "psi"],
+        PSI.0,
+        PSI.1,
+        0.65,
+        "reverse blow-by: discharge coefficient ψ of the one-way path",
     ));
     out
 }

@@ -16,6 +16,7 @@ mod simulate_config;
 mod ring_dynamics;
 mod ring_pack;
 mod gas;
+mod effects;
 mod levers;
 pub mod readers;
 mod analyse;

@@ -5,7 +5,8 @@
 //! * [`network`]: a [`GasNetwork`] of chambers (ideal gas, thesis 2.21; or fixed-pressure boundaries) and
 //!   orifices with per-step areas, integrated by implicit Euler with Newton (unconditionally stable);
 //! * [`ring_pack`]: the three-ring topology [`RingPackGas`] (combustion chamber, lands, grooves, crankcase)
-//!   with ring lift and end gaps as per-step inputs, blow-by and blow-back as outputs;
+//!   with ring lift and end gaps as per-step inputs, blow-by and blow-back as outputs, and the optional
+//!   paths of the effect library ([`LeakPaths`]: bore-distortion leaks, the one-way reverse blow-by);
 //! * [`end_gap`]: the end-gap thermal law with the ring-temperature multiplier z (thesis 3.3).
 //!
 //! Chamber gas is isothermal at a temperature given per step (thesis 2.3: "isothermal change of state");
@@ -16,9 +17,11 @@ pub mod ring_pack;
 pub mod end_gap;
 
 pub use end_gap::{EndGapThermal, RingTemperatureLaw};
-pub use network::{ChamberId, GasNetwork, OrificeId};
+pub use network::{ChamberId, GasNetwork, OrificeId, OrificeKind};
 pub use orifice::{orifice_flow, orifice_flow_derivs};
-pub use ring_pack::{FixedOrifice, RingPackGas, RingPackGeometry, RingPackInputs, RingPackStep, DEFAULT_PSI};
+pub use ring_pack::{
+    FixedOrifice, LeakPaths, LoadLeak, RingPackGas, RingPackGeometry, RingPackInputs, RingPackStep, DEFAULT_PSI,
+};
 
 /// Properties of the gas (combustion products treated as one ideal gas).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,6 +7,12 @@
 //! are then updated with the converged flows, so the total mass changes exactly by dt × (boundary flows)
 //! whatever the Newton tolerance: with closed ends it is conserved to round-off. Implicit Euler is
 //! unconditionally stable for this stiff system (tiny groove volumes, large orifices) and first order in dt.
+//!
+//! An orifice is two-way (the signed flow of thesis 2.20) or one-way ([`OrificeKind::OneWay`]: a check valve
+//! that passes the isentropic flow from a to b and nothing back). The one-way flow max(ṁ, 0) is continuous
+//! (ṁ = 0 at Δp = 0) and piecewise smooth; its Jacobian entries are the exact derivatives of the branch in
+//! force (zero while the valve is shut), a generalised Jacobian with which Newton converges as on the
+//! two-way network.
 use super::orifice::IsentropicOrifice;
 use super::{GasError, GasProperties};
 
@@ -34,14 +40,40 @@ struct Chamber {
     unknown: usize,
 }
 
+/// How an orifice conducts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OrificeKind {
+    /// Both ways: the signed isentropic flow (thesis 2.20), positive from a to b.
+    #[default]
+    TwoWay,
+    /// From a to b only (a check valve): the isentropic flow while p_a > p_b, none while p_a <= p_b.
+    OneWay,
+}
+
 #[derive(Debug, Clone)]
 struct Orifice {
     name: String,
+    kind: OrificeKind,
     a: usize,
     b: usize,
     cd: f64,
     area: f64,
     flow: f64,
+}
+
+impl Orifice {
+    /// Mass flow a → b, kg/s, and its derivatives d/dp_a, d/dp_b, kg/(s Pa), at pressures `p_a`, `p_b` (Pa)
+    /// and 1/sqrt(T) `rs_a`, `rs_b`: the one place an orifice's kind enters the network.
+    #[inline]
+    fn flow_derivs(&self, model: &IsentropicOrifice, p_a: f64, rs_a: f64, p_b: f64, rs_b: f64) -> (f64, f64, f64) {
+        let f = model.flow_derivs_rs(self.cd * self.area, p_a, rs_a, p_b, rs_b);
+        match self.kind {
+            OrificeKind::TwoWay => f,
+            // the valve shuts against reverse flow: flow and derivatives are those of the zero branch
+            OrificeKind::OneWay if f.0 < 0.0 => (0.0, 0.0, 0.0),
+            OrificeKind::OneWay => f,
+        }
+    }
 }
 
 /// Chambers and orifices with per-step areas, temperatures, volumes and boundary pressures.
@@ -175,6 +207,34 @@ impl GasNetwork {
         cd: f64,
         area: f64,
     ) -> Result<OrificeId, GasError> {
+        self.add_orifice_of_kind(name, OrificeKind::TwoWay, a, b, cd, area)
+    }
+
+    /// Add a one-way orifice ([`OrificeKind::OneWay`]) that passes gas from `a` to `b` only, with
+    /// discharge coefficient `cd` and initial area `area` m² (>= 0). Its flow is >= 0.
+    ///
+    /// # Errors
+    /// As [`GasNetwork::add_orifice`].
+    pub fn add_one_way_orifice(
+        &mut self,
+        name: &str,
+        a: ChamberId,
+        b: ChamberId,
+        cd: f64,
+        area: f64,
+    ) -> Result<OrificeId, GasError> {
+        self.add_orifice_of_kind(name, OrificeKind::OneWay, a, b, cd, area)
+    }
+
+    fn add_orifice_of_kind(
+        &mut self,
+        name: &str,
+        kind: OrificeKind,
+        a: ChamberId,
+        b: ChamberId,
+        cd: f64,
+        area: f64,
+    ) -> Result<OrificeId, GasError> {
         let n = self.chambers.len();
         if a.0 >= n || b.0 >= n || a == b {
             return Err(GasError::Parameter {
@@ -194,6 +254,7 @@ impl GasNetwork {
         }
         self.orifices.push(Orifice {
             name: name.to_string(),
+            kind,
             a: a.0,
             b: b.0,
             cd,
@@ -324,6 +385,11 @@ impl GasNetwork {
         self.orifices.get(id.0).map_or(f64::NAN, |o| o.area)
     }
 
+    /// How an orifice conducts (`None` for an unknown id).
+    pub fn orifice_kind(&self, id: OrificeId) -> Option<OrificeKind> {
+        self.orifices.get(id.0).map(|o| o.kind)
+    }
+
     /// Discharge coefficient ψ of an orifice (thesis 2.20; NaN for an unknown id).
     pub fn discharge_coefficient(&self, id: OrificeId) -> f64 {
         self.orifices.get(id.0).map_or(f64::NAN, |o| o.cd)
@@ -424,7 +490,7 @@ impl GasNetwork {
         for (k, o) in self.orifices.iter().enumerate() {
             let (pa, pb) = (self.p_of(o.a, p), self.p_of(o.b, p));
             let (ra, rb) = (self.chambers[o.a].rs_t, self.chambers[o.b].rs_t);
-            let (m, da, db) = self.model.flow_derivs_rs(o.cd * o.area, pa, ra, pb, rb);
+            let (m, da, db) = o.flow_derivs(&self.model, pa, ra, pb, rb);
             self.flows[k] = m;
             let ua = self.chambers[o.a].unknown;
             let ub = self.chambers[o.b].unknown;
@@ -475,9 +541,7 @@ impl GasNetwork {
             // Only boundaries: flows are explicit functions of the prescribed pressures.
             for (k, o) in self.orifices.iter_mut().enumerate() {
                 let (ca, cb) = (&self.chambers[o.a], &self.chambers[o.b]);
-                o.flow = self
-                    .model
-                    .flow(o.cd * o.area, ca.pressure, ca.temperature, cb.pressure, cb.temperature);
+                o.flow = o.flow_derivs(&self.model, ca.pressure, ca.rs_t, cb.pressure, cb.rs_t).0;
                 self.flows[k] = o.flow;
             }
             self.last_iterations = 0;

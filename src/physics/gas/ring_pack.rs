@@ -25,6 +25,13 @@
 //! the groove's drain holes are closed (area 0), so the oil-ring groove only breathes through the ring's
 //! flanks. Otherwise (the default) the oil ring has its end gap and its groove the drain holes.
 //! Every orifice is signed, so reverse flow (blow-back, 2nd land above top land) needs no extra path.
+//!
+//! The effect library (issue 16 §1) adds fixed paths, none by default ([`RingPackGeometry::leaks`],
+//! [`LeakPaths`]), each built into the network here and nowhere else:
+//! * `bore distortion i` (i = 1, 2): land above ↔ land below ring i in parallel with the ring, a two-way
+//!   orifice of fixed area: the local loss of sealing where the distorted bore leaves the ring's face;
+//! * `reverse blowby`: 2nd land → top land past the top ring (its lower flank and gap), a one-way orifice
+//!   ([`super::OrificeKind::OneWay`]) that conducts only while the 2nd land is at the higher pressure.
 //! Flank flow is modelled as an orifice like the gaps (thesis 2.20); Namazian & Heywood (SAE 820088) use
 //! laminar channel flow for a seated flank, which `flank_leak_height` stands in for.
 use super::network::{ChamberId, GasNetwork, OrificeId};
@@ -107,6 +114,42 @@ pub struct RingPackGeometry {
     pub land_volumes: [Option<f64>; 3],
     /// Given volume of each groove chamber, m³, or `None`: the computed groove volume.
     pub groove_volumes: [Option<f64>; 3],
+    /// The optional paths of the effect library (module doc), none by default.
+    pub leaks: LeakPaths,
+}
+
+/// The optional gas paths of the effect library (issue 16 §1; module doc), each a fixed orifice or `None`
+/// (no path: the network is the one of thesis figure 2.4, bit for bit).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LeakPaths {
+    /// Bore distortion at ring 1 (top land ↔ 2nd land) and ring 2 (2nd land ↔ 3rd land): a two-way leak in
+    /// parallel with the ring (its area at the load point, see [`LoadLeak::at_load`]).
+    pub bore_distortion: [Option<FixedOrifice>; 2],
+    /// Reverse blow-by: a one-way path 2nd land → top land past the top ring, open only while the 2nd land
+    /// is at the higher pressure.
+    pub reverse_blowby: Option<FixedOrifice>,
+}
+
+/// A leak whose area grows with the engine load (bore distortion: thermal and gas-load distortion grow
+/// with load): A = A0 + A1 × load fraction, with the discharge coefficient ψ (thesis 2.20).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadLeak {
+    /// A0, the area at no load, m² (>= 0).
+    pub area: f64,
+    /// A1, the area added per unit load fraction (1 = 100 %), m² (>= 0).
+    pub area_per_load: f64,
+    /// Discharge coefficient ψ, (0, 1].
+    pub psi: f64,
+}
+
+impl LoadLeak {
+    /// The leak at load fraction `load` (1 = 100 %): a fixed orifice of area A0 + A1 × load, m².
+    pub fn at_load(&self, load: f64) -> FixedOrifice {
+        FixedOrifice {
+            area: self.area + self.area_per_load * load,
+            psi: self.psi,
+        }
+    }
 }
 
 /// An orifice of fixed area: area, m², and discharge coefficient ψ (thesis 2.20).
@@ -150,6 +193,7 @@ impl Default for RingPackGeometry {
             oil_ring_drain: None,
             land_volumes: [None; 3],
             groove_volumes: [None; 3],
+            leaks: LeakPaths::default(),
         }
     }
 }
@@ -272,6 +316,24 @@ impl RingPackGeometry {
             }
             psi_ok("oil_ring_drain.psi".into(), d.psi)?;
         }
+        let leaks = &self.leaks;
+        let named = [
+            ("leaks.bore_distortion[0]", leaks.bore_distortion[0]),
+            ("leaks.bore_distortion[1]", leaks.bore_distortion[1]),
+            ("leaks.reverse_blowby", leaks.reverse_blowby),
+        ];
+        for (name, o) in named {
+            if let Some(o) = o {
+                // a leak of zero area is allowed (a calibration's lower bound): the path carries nothing
+                if !(o.area.is_finite() && o.area >= 0.0) {
+                    return Err(GasError::Parameter {
+                        field: format!("{name}.area"),
+                        detail: format!("{} m² must be finite and >= 0", o.area),
+                    });
+                }
+                psi_ok(format!("{name}.psi"), o.psi)?;
+            }
+        }
         Ok(())
     }
 }
@@ -339,6 +401,11 @@ pub struct RingPackStep {
     pub lower_flank_flow: [f64; 3],
     /// Flow through the oil-ring groove drain, groove 3 → crankcase.
     pub drain_flow: f64,
+    /// Flow through each bore-distortion leak, land above → land below ring 1 and ring 2 (0 without the
+    /// path).
+    pub bore_distortion_flow: [f64; 2],
+    /// Flow through the reverse blow-by path, 2nd land → top land (>= 0; 0 without the path).
+    pub reverse_blowby_flow: f64,
     /// Blow-by: net flow into the crankcase (signed; negative when the crankcase feeds the pack).
     pub blow_by: f64,
     /// Blow-back: net flow into the combustion chamber (signed; = −crown_flow). Positive during expansion,
@@ -372,6 +439,8 @@ pub struct RingPackGas {
     upper: [OrificeId; 3],
     lower: [OrificeId; 3],
     drain: OrificeId,
+    bore_distortion: [Option<OrificeId>; 2],
+    reverse_blowby: Option<OrificeId>,
 }
 
 impl RingPackGas {
@@ -431,6 +500,19 @@ impl RingPackGas {
             g.oil_drain_area
         };
         let drain = net.add_orifice("oil drain", g3, cc, g.oil_drain_psi, drain_area)?;
+        // the effect library's paths, after the figure-2.4 orifices so that without them the network (and
+        // its floating-point sums) is exactly the one before; fixed areas, set here once
+        let mut bore_distortion = [None; 2];
+        for (i, leak) in g.leaks.bore_distortion.iter().enumerate() {
+            if let Some(o) = leak {
+                bore_distortion[i] =
+                    Some(net.add_orifice(&format!("bore distortion {}", i + 1), above[i], below[i], o.psi, o.area)?);
+            }
+        }
+        let reverse_blowby = match g.leaks.reverse_blowby {
+            Some(o) => Some(net.add_one_way_orifice("reverse blowby", l2, tl, o.psi, o.area)?),
+            None => None,
+        };
         let mut pack = RingPackGas {
             geometry,
             net,
@@ -440,6 +522,8 @@ impl RingPackGas {
             upper,
             lower,
             drain,
+            bore_distortion,
+            reverse_blowby,
         };
         pack.apply(initial)?;
         Ok(pack)
@@ -522,6 +606,8 @@ impl RingPackGas {
             upper_flank_flow: [0.0; 3],
             lower_flank_flow: [0.0; 3],
             drain_flow: 0.0,
+            bore_distortion_flow: [0.0; 2],
+            reverse_blowby_flow: 0.0,
             blow_by: 0.0,
             blow_back: 0.0,
             newton_iterations: 0,
@@ -546,6 +632,8 @@ impl RingPackGas {
                     out.upper_flank_flow = [0.0; 3];
                     out.lower_flank_flow = [0.0; 3];
                     out.drain_flow = 0.0;
+                    out.bore_distortion_flow = [0.0; 2];
+                    out.reverse_blowby_flow = 0.0;
                     let mut ok = true;
                     for _ in 0..nsub {
                         if let Err(e) = self.net.step(dt / nsub as f64) {
@@ -583,6 +671,14 @@ impl RingPackGas {
             out.end_gap_flow[i] += f(self.gap[i]);
             out.upper_flank_flow[i] += f(self.upper[i]);
             out.lower_flank_flow[i] += f(self.lower[i]);
+        }
+        for (i, id) in self.bore_distortion.iter().enumerate() {
+            if let Some(id) = id {
+                out.bore_distortion_flow[i] += f(*id);
+            }
+        }
+        if let Some(id) = self.reverse_blowby {
+            out.reverse_blowby_flow += f(id);
         }
     }
 }

@@ -1,10 +1,10 @@
 //! The simulation model as read from `pipelines/`: engine, ring pack, lubricant, load map and stage
 //! settings, every value resolved to SI and checked, every error naming the file, the key and the unit.
-use crate::physics::gas::DEFAULT_PSI;
+use super::overlay::Overlay;
+use crate::physics::gas::{FixedOrifice, LoadLeak, DEFAULT_PSI};
 use crate::physics::lubricant::Lubricant;
 use crate::physics::reynolds::Supply;
 use crate::units::{read_toml, ConfigError, Dimension, Section};
-use super::overlay::Overlay;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
@@ -311,6 +311,71 @@ pub struct Effects {
     /// Running time t_acc (s) over which the new liner's wear is extrapolated (thesis 2.19) and fed back
     /// as the worn liner the pack then runs on; 0 = a new liner.
     pub worn_liner_time: f64,
+    /// Bore distortion's loss of sealing (`effects.bore_distortion`, a table; absent or `false`: off).
+    pub bore_distortion: Option<BoreDistortion>,
+    /// Reverse blow-by, a one-way path 2nd land → top land past the top ring (`effects.reverse_blowby`, a
+    /// table with `area` and `psi`; absent or `false`: off).
+    pub reverse_blowby: Option<FixedOrifice>,
+}
+
+/// Bore distortion (issue 16 §1, `[effects.bore_distortion]`): leaks in parallel with the compression rings
+/// whose area grows with the load, A = A0 + A1 × load fraction (pipelines/LEVERS.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoreDistortion {
+    /// The top ring's leak, top land ↔ 2nd land (`leak_area` A0, `leak_area_per_load` A1, each default 0,
+    /// accepted [0, 100 mm²]; `psi`, default 0.65, accepted (0, 1]).
+    pub top: LoadLeak,
+    /// The 2nd ring's leak, 2nd land ↔ 3rd land (`second_leak_area`, `second_leak_area_per_load`,
+    /// `second_psi`, the same defaults and ranges), present when any of these keys is given.
+    pub second: Option<LoadLeak>,
+}
+
+/// Largest leak area of the effect library a configuration accepts, m² (100 mm²: half the top-land annulus
+/// of a 130 mm bore, far beyond any loss of sealing).
+const LEAK_AREA_MAX: f64 = 1e-4;
+
+/// `[effects.bore_distortion]` (absent or `false`: `None`).
+fn bore_distortion(e: &Section) -> Result<Option<BoreDistortion>, ConfigError> {
+    let Some(b) = e.effect_table("bore_distortion")? else {
+        return Ok(None);
+    };
+    let leak = |prefix: &str| -> Result<LoadLeak, ConfigError> {
+        Ok(LoadLeak {
+            area: b.quantity_in_or(&format!("{prefix}leak_area"), Dimension::Area, 0.0, LEAK_AREA_MAX, 0.0)?,
+            area_per_load: b.quantity_in_or(
+                &format!("{prefix}leak_area_per_load"),
+                Dimension::Area,
+                0.0,
+                LEAK_AREA_MAX,
+                0.0,
+            )?,
+            psi: psi(&b, &format!("{prefix}psi"))?,
+        })
+    };
+    let top = leak("")?;
+    let second_keys = ["second_leak_area", "second_leak_area_per_load", "second_psi"];
+    let second = if second_keys.iter().any(|k| b.has(k)) {
+        Some(leak("second_")?)
+    } else {
+        b.ignore(&second_keys);
+        None
+    };
+    b.finish()?;
+    Ok(Some(BoreDistortion { top, second }))
+}
+
+/// `[effects.reverse_blowby]` (absent or `false`: `None`): `area` (default 0, accepted [0, 100 mm²]) and
+/// `psi` (default 0.65, accepted (0, 1]).
+fn reverse_blowby(e: &Section) -> Result<Option<FixedOrifice>, ConfigError> {
+    let Some(r) = e.effect_table("reverse_blowby")? else {
+        return Ok(None);
+    };
+    let out = FixedOrifice {
+        area: r.quantity_in_or("area", Dimension::Area, 0.0, LEAK_AREA_MAX, 0.0)?,
+        psi: psi(&r, "psi")?,
+    };
+    r.finish()?;
+    Ok(Some(out))
 }
 
 /// Archard wear and boundary friction settings.
@@ -929,6 +994,8 @@ fn settings(root: &Section) -> Result<SimulateSettings, ConfigError> {
             liner_temperature_gradient: e.flag_or("liner_temperature_gradient", true)?,
             starvation: starved.then_some(starved_supply),
             worn_liner_time: e.quantity_in("worn_liner_running_time", Time, 0.0, 1e8)?,
+            bore_distortion: bore_distortion(&e)?,
+            reverse_blowby: reverse_blowby(&e)?,
         },
         wear: WearSettings {
             ring_coefficient: w.quantity_in("ring_coefficient", Dimensionless, 0.0, 1.0)?,

@@ -10,7 +10,9 @@ pub mod overlay;
 
 use crate::physics::contact::{CachedContact, ScaledContact};
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
-use crate::physics::gas::{EndGapThermal, FixedOrifice, GasProperties, RingPackGeometry, RingTemperatureLaw};
+use crate::physics::gas::{
+    EndGapThermal, FixedOrifice, GasProperties, LeakPaths, RingPackGeometry, RingTemperatureLaw,
+};
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
@@ -388,6 +390,14 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         }),
         land_volumes: cfg.lands.volumes,
         groove_volumes: std::array::from_fn(|i| cfg.rings[i].groove_volume),
+        // the effect library's paths; bore distortion at this point's load fraction
+        leaks: LeakPaths {
+            bore_distortion: match fx.bore_distortion {
+                None => [None; 2],
+                Some(b) => [Some(b.top.at_load(lp.load)), b.second.map(|l| l.at_load(lp.load))],
+            },
+            reverse_blowby: fx.reverse_blowby,
+        },
         ..RingPackGeometry::default()
     };
     let given = &e.gas_temperatures;
@@ -547,9 +557,8 @@ pub fn simulate_case_with(
     };
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
     let contact = CachedContact::new(inner, surface.sigma * scale);
-    let run = |m: &RingPackModel| {
-        run_ring_pack(m, cyl, surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
-    };
+    let run =
+        |m: &RingPackModel| run_ring_pack(m, cyl, surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e));
     // the settling cycles at the coarse numerics, whose end state the cycles at the chosen numerics start from
     let settled = |m: &RingPackModel| -> Result<RingPackModel> {
         match settling_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))? {
