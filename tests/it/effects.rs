@@ -53,13 +53,20 @@ fn twin_dev() -> PathBuf {
 }
 
 /// The model files of `from` in a temp dir with `extra` (TOML lines) at the top of simulate.toml's
-/// `[effects]`.
+/// `[effects]`, in place of the file's `bore_distortion` and `reverse_blowby` lines.
 fn with_effects(from: &Path, extra: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     for f in MODEL_FILES {
         let mut text = std::fs::read_to_string(from.join(f)).unwrap();
         if f == "simulate.toml" {
-            text = text.replacen("[effects]\n", &format!("[effects]\n{extra}\n"), 1);
+            // the file's own switches of these effects (`= false`) give way to `extra`'s
+            let mut kept: Vec<&str> = text
+                .lines()
+                .filter(|l| !(l.starts_with("bore_distortion =") || l.starts_with("reverse_blowby =")))
+                .collect();
+            let at = kept.iter().position(|l| *l == "[effects]").unwrap() + 1;
+            kept.insert(at, extra);
+            text = kept.join("\n") + "\n";
         }
         std::fs::write(dir.path().join(f), text).unwrap();
     }

@@ -1,5 +1,5 @@
 //! The gas network of a three-ring pack (thesis figure 2.4): combustion chamber and crankcase as
-//! boundaries, six volume chambers between them, eleven orifices.
+//! boundaries, six volume chambers between them, eleven orifices (plus the effect library's, below).
 //!
 //! Chambers, in [`CHAMBER_NAMES`] order: combustion (boundary), top land (piston-liner annulus between crown
 //! and ring 1), groove behind ring 1, 2nd land, groove behind ring 2, 3rd land, groove behind ring 3 (oil
