@@ -35,10 +35,7 @@ fn main() {
         cal.fit.failed
     );
     for f in &cal.levers {
-        println!(
-            "  {:<18} {:.4} -> {:.4} ± {:.4}",
-            f.lever.name, f.initial, f.value, f.std_err
-        );
+        println!("  {:<18} {:.4} -> {:.4} ± {:.4}", f.lever.name, f.initial, f.value, f.std_err);
     }
     for m in &cal.misfits {
         println!(
@@ -66,15 +63,7 @@ fn main() {
     let t = Instant::now();
     for seed in 0..seeds {
         let dir = tempfile_dir(seed);
-        write_bench(
-            &model,
-            &truth,
-            &[0, 1, 2, 3, 4, 5, 6, 7],
-            &SyntheticNoise::default(),
-            seed,
-            &dir,
-        )
-        .unwrap();
+        write_bench(&model, &truth, &[0, 1, 2, 3, 4, 5, 6, 7], &SyntheticNoise::default(), seed, &dir).unwrap();
         let cal = calibrate(&dir, &model, None, &options, None).expect("synthetic calibrates");
         for (f, v) in cal.levers.iter().zip(truth_values) {
             total += 1;

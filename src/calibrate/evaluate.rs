@@ -174,11 +174,7 @@ impl Evaluator<'_> {
     /// # Errors
     /// [`CalibrateError::Config`] when the model files do not accept the values.
     pub fn run(&self, x: &[f64], fidelity: Fidelity) -> Result<Vec<Result<Simulated, String>>, CalibrateError> {
-        Ok(self
-            .run_keeping_state(x, fidelity)?
-            .into_iter()
-            .map(|r| r.map(|s| s.0))
-            .collect())
+        Ok(self.run_keeping_state(x, fidelity)?.into_iter().map(|r| r.map(|s| s.0)).collect())
     }
 
     /// Keep each case's periodic gas state at `x` as the warm start of later evaluations.
@@ -241,9 +237,7 @@ impl Evaluator<'_> {
                 let sim = Simulated {
                     blowby: normal(&model, gas.blow_by),
                     second_land: case.second_land.as_ref().map_or_else(Vec::new, |t| {
-                        (0..t.len())
-                            .map(|i| gas.second_land_at(t.angle_deg(i).to_radians()))
-                            .collect()
+                        (0..t.len()).map(|i| gas.second_land_at(t.angle_deg(i).to_radians())).collect()
                     }),
                     friction: Vec::new(),
                 };

@@ -249,12 +249,7 @@ pub fn uncertainty(
     // per objective: count, mean square (in noise units × count), lag-1 autocorrelation
     let mut inflation = vec![1.0; objectives];
     for (k, infl) in inflation.iter_mut().enumerate() {
-        let rk: Vec<f64> = r0
-            .iter()
-            .zip(&owner)
-            .filter(|(_, o)| **o == k)
-            .map(|(r, _)| *r)
-            .collect();
+        let rk: Vec<f64> = r0.iter().zip(&owner).filter(|(_, o)| **o == k).map(|(r, _)| *r).collect();
         let count = rk.len() as f64;
         let ms = rk.iter().map(|v| v * v).sum::<f64>(); // = mean square / noise² (weights hold 1/count)
         let (mut num, mut den) = (0.0, 0.0);
@@ -264,18 +259,12 @@ pub fn uncertainty(
         for v in &rk {
             den += v * v;
         }
-        let rho = if count > 8.0 && den > 0.0 {
-            (num / den).clamp(0.0, 0.98)
-        } else {
-            0.0
-        };
+        let rho = if count > 8.0 && den > 0.0 { (num / den).clamp(0.0, 0.98) } else { 0.0 };
         *infl = ms.max(1.0) * (1.0 + rho) / (1.0 - rho);
     }
     let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
     let mut bm = nalgebra::DMatrix::<f64>::zeros(n, n);
-    let counts: Vec<f64> = (0..objectives)
-        .map(|k| owner.iter().filter(|o| **o == k).count() as f64)
-        .collect();
+    let counts: Vec<f64> = (0..objectives).map(|k| owner.iter().filter(|o| **o == k).count() as f64).collect();
     for i in 0..m {
         let v = inflation[owner[i]] / counts[owner[i]];
         for p in 0..n {
@@ -288,9 +277,7 @@ pub fn uncertainty(
     }
     // a parameter without effect on the residuals (zero column) is unconstrained: leave it out of the inverse
     let scale: Vec<f64> = (0..n).map(|p| a[(p, p)].sqrt()).collect();
-    let free: Vec<usize> = (0..n)
-        .filter(|&p| scale[p] > 1e-12 * scale.iter().cloned().fold(0.0, f64::max))
-        .collect();
+    let free: Vec<usize> = (0..n).filter(|&p| scale[p] > 1e-12 * scale.iter().cloned().fold(0.0, f64::max)).collect();
     let nf = free.len();
     if nf == 0 {
         return Some(Uncertainty {
@@ -373,10 +360,7 @@ mod tests {
         let n = t.len() as f64;
         let res = |p: &[f64]| -> Option<(Vec<f64>, Vec<usize>)> {
             Some((
-                t.iter()
-                    .zip(&y)
-                    .map(|(t, y)| (p[0] + p[1] * t - y) / sigma / n.sqrt())
-                    .collect(),
+                t.iter().zip(&y).map(|(t, y)| (p[0] + p[1] * t - y) / sigma / n.sqrt()).collect(),
                 vec![0; t.len()],
             ))
         };
@@ -384,12 +368,7 @@ mod tests {
         let (st, stt) = (t.iter().sum::<f64>(), t.iter().map(|t| t * t).sum::<f64>());
         let det = n * stt - st * st;
         let (va, vb) = (sigma * sigma * stt / det, sigma * sigma * n / det);
-        assert!(
-            (u.std_err[0] / va.sqrt() - 1.0).abs() < 1e-6,
-            "{} {}",
-            u.std_err[0],
-            va.sqrt()
-        );
+        assert!((u.std_err[0] / va.sqrt() - 1.0).abs() < 1e-6, "{} {}", u.std_err[0], va.sqrt());
         assert!((u.std_err[1] / vb.sqrt() - 1.0).abs() < 1e-6);
         let rho = -st / (n * stt).sqrt();
         assert!((u.correlation[1] - rho).abs() < 1e-6);

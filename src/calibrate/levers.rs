@@ -116,21 +116,9 @@ pub fn library(rings: &[String]) -> Vec<Lever> {
     )];
     for r in rings {
         for (short, key, what) in [
-            (
-                "gap",
-                "psi_end_gap",
-                "end-gap discharge coefficient ψ (thesis 2.20, 3.5)",
-            ),
-            (
-                "upper",
-                "psi_upper_flank",
-                "upper-flank discharge coefficient ψ (thesis 2.20, 3.5)",
-            ),
-            (
-                "lower",
-                "psi_lower_flank",
-                "lower-flank discharge coefficient ψ (thesis 2.20, 3.5)",
-            ),
+            ("gap", "psi_end_gap", "end-gap discharge coefficient ψ (thesis 2.20, 3.5)"),
+            ("upper", "psi_upper_flank", "upper-flank discharge coefficient ψ (thesis 2.20, 3.5)"),
+            ("lower", "psi_lower_flank", "lower-flank discharge coefficient ψ (thesis 2.20, 3.5)"),
         ] {
             out.push(num(
                 &format!("psi_{short}_{r}"),

@@ -225,9 +225,7 @@ pub fn calibrate(
         }
     }
     if objectives.is_empty() {
-        return Err(CalibrateError::Usage(
-            "no objective: choose one with --objectives".into(),
-        ));
+        return Err(CalibrateError::Usage("no objective: choose one with --objectives".into()));
     }
     let noise = {
         let n = bench.noise();
@@ -296,13 +294,7 @@ pub fn calibrate(
     let failures = std::sync::Mutex::new(Vec::<String>::new());
     let cost = |x: &[f64]| -> Option<f64> {
         match simulate(x, fidelity) {
-            Ok(s) => Some(
-                objective::residuals(&objectives, &cases, &s, &noise)
-                    .0
-                    .iter()
-                    .map(|r| r * r)
-                    .sum(),
-            ),
+            Ok(s) => Some(objective::residuals(&objectives, &cases, &s, &noise).0.iter().map(|r| r * r).sum()),
             Err(e) => {
                 failures.lock().unwrap().push(format!("at {x:?}: {e}"));
                 None
@@ -314,11 +306,7 @@ pub fn calibrate(
     let after = simulate(&x, default_fidelity).map_err(CalibrateError::FirstGuess)?;
     let fast_at_opt = simulate(&x, fidelity).map_err(CalibrateError::FirstGuess)?;
     let cost_of = |s: &[Simulated]| -> f64 {
-        objective::residuals(&objectives, &cases, s, &noise)
-            .0
-            .iter()
-            .map(|r| r * r)
-            .sum()
+        objective::residuals(&objectives, &cases, s, &noise).0.iter().map(|r| r * r).sum()
     };
     let cost_fast_vs_default = (cost_of(&fast_at_opt), cost_of(&after));
     let mut dp: f64 = 0.0;

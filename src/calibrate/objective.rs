@@ -80,14 +80,8 @@ pub struct Noise {
 pub fn misfit(objective: Objective, case: &BenchCase, sim: &Simulated) -> Option<f64> {
     match objective {
         Objective::Blowby => case.blowby.map(|b| sim.blowby / b - 1.0),
-        Objective::SecondLandRms => case
-            .second_land
-            .as_ref()
-            .map(|t| rms(&sim.second_land, &t.values) / 1e5),
-        Objective::SecondLandPeak => case
-            .second_land
-            .as_ref()
-            .map(|t| (peak(&sim.second_land) - peak(&t.values)) / 1e5),
+        Objective::SecondLandRms => case.second_land.as_ref().map(|t| rms(&sim.second_land, &t.values) / 1e5),
+        Objective::SecondLandPeak => case.second_land.as_ref().map(|t| (peak(&sim.second_land) - peak(&t.values)) / 1e5),
         Objective::Friction => case.friction.as_ref().map(|t| rms(&sim.friction, &t.values)),
     }
 }
@@ -99,23 +93,11 @@ pub fn overall(objective: Objective, cases: &[BenchCase], sims: &[Simulated]) ->
     for (c, s) in cases.iter().zip(sims) {
         match objective {
             Objective::SecondLandRms | Objective::Friction => {
-                let t = if objective == Objective::Friction {
-                    &c.friction
-                } else {
-                    &c.second_land
-                };
+                let t = if objective == Objective::Friction { &c.friction } else { &c.second_land };
                 let Some(t) = t else { continue };
-                let sim = if objective == Objective::Friction {
-                    &s.friction
-                } else {
-                    &s.second_land
-                };
+                let sim = if objective == Objective::Friction { &s.friction } else { &s.second_land };
                 let scale = if objective == Objective::Friction { 1.0 } else { 1e-5 };
-                sum += sim
-                    .iter()
-                    .zip(&t.values)
-                    .map(|(a, b)| ((a - b) * scale).powi(2))
-                    .sum::<f64>();
+                sum += sim.iter().zip(&t.values).map(|(a, b)| ((a - b) * scale).powi(2)).sum::<f64>();
                 n += t.values.len();
             }
             _ => {

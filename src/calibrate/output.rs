@@ -70,8 +70,9 @@ pub fn write(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, CalibrateErr
     unit.extend(cal.misfits.iter().map(|m| m.objective.unit().to_string()));
     let mut lp: Vec<i64> = vec![-1; n_l];
     lp.extend(cal.misfits.iter().map(|m| m.load_point.map_or(-1, i64::from)));
-    let lever_col =
-        |f: &dyn Fn(&super::LeverFit) -> f64| -> Vec<f64> { cal.levers.iter().map(f).chain(nan(n_m)).collect() };
+    let lever_col = |f: &dyn Fn(&super::LeverFit) -> f64| -> Vec<f64> {
+        cal.levers.iter().map(f).chain(nan(n_m)).collect()
+    };
     let mut before: Vec<f64> = nan(n_l).collect();
     before.extend(cal.misfits.iter().map(|m| m.before));
     let mut after: Vec<f64> = nan(n_l).collect();
@@ -79,78 +80,26 @@ pub fn write(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, CalibrateErr
     let mut noise: Vec<f64> = nan(n_l).collect();
     noise.extend(cal.misfits.iter().map(|m| noise_level(m.objective, &cal.noise)));
     let batch = TableBuilder::new()
-        .text(
-            "record",
-            "lever: a calibrated lever; misfit: an objective before and after",
-            record,
-        )
+        .text("record", "lever: a calibrated lever; misfit: an objective before and after", record)
         .text("name", "lever name (topo calibrate --params) or objective", name)
-        .text(
-            "value_unit",
-            "unit of the row's values (SI for dimensionless levers)",
-            unit,
-        )
-        .int(
-            "load_point",
-            "bench load point of a misfit row (-1: over all load points, or a lever)",
-            lp,
-        )
+        .text("value_unit", "unit of the row's values (SI for dimensionless levers)", unit)
+        .int("load_point", "bench load point of a misfit row (-1: over all load points, or a lever)", lp)
         .float("value", "SI", "calibrated value (lever rows)", lever_col(&|f| f.value))
-        .float(
-            "initial",
-            "SI",
-            "value before the calibration (lever rows)",
-            lever_col(&|f| f.initial),
-        )
-        .float(
-            "lower_bound",
-            "SI",
-            "physical lower bound (lever rows)",
-            lever_col(&|f| f.lever.lower),
-        )
-        .float(
-            "upper_bound",
-            "SI",
-            "physical upper bound (lever rows)",
-            lever_col(&|f| f.lever.upper),
-        )
-        .float(
-            "std_err",
-            "SI",
-            "Gauss-Newton standard error (inf: not constrained)",
-            lever_col(&|f| f.std_err),
-        )
-        .float(
-            "interval_low",
-            "SI",
-            "95 % interval, low end (clipped to the bounds)",
-            lever_col(&|f| f.interval.0),
-        )
-        .float(
-            "interval_high",
-            "SI",
-            "95 % interval, high end",
-            lever_col(&|f| f.interval.1),
-        )
+        .float("initial", "SI", "value before the calibration (lever rows)", lever_col(&|f| f.initial))
+        .float("lower_bound", "SI", "physical lower bound (lever rows)", lever_col(&|f| f.lever.lower))
+        .float("upper_bound", "SI", "physical upper bound (lever rows)", lever_col(&|f| f.lever.upper))
+        .float("std_err", "SI", "Gauss-Newton standard error (inf: not constrained)", lever_col(&|f| f.std_err))
+        .float("interval_low", "SI", "95 % interval, low end (clipped to the bounds)", lever_col(&|f| f.interval.0))
+        .float("interval_high", "SI", "95 % interval, high end", lever_col(&|f| f.interval.1))
         .float(
             "at_bound",
             "1",
             "1 when the value sits on a bound (lever rows)",
             lever_col(&|f| f64::from(u8::from(f.at_bound))),
         )
-        .float(
-            "misfit_before",
-            "see value_unit",
-            "objective before (misfit rows): E1 relative error, E2 bar, friction N",
-            before,
-        )
+        .float("misfit_before", "see value_unit", "objective before (misfit rows): E1 relative error, E2 bar, friction N", before)
         .float("misfit_after", "see value_unit", "objective after (misfit rows)", after)
-        .float(
-            "noise",
-            "see value_unit",
-            "the channel's noise level in the objective's unit",
-            noise,
-        )
+        .float("noise", "see value_unit", "the channel's noise level in the objective's unit", noise)
         .finish(
             "calibration",
             &[
@@ -197,19 +146,11 @@ pub fn write(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, CalibrateErr
         write_figure(&p, &fig).map_err(|e| out_err(&p, &e))?;
         written.push(p);
     }
-    let with_blowby: Vec<_> = cal
-        .cases
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.blowby.is_some())
-        .collect();
+    let with_blowby: Vec<_> = cal.cases.iter().enumerate().filter(|(_, c)| c.blowby.is_some()).collect();
     if !with_blowby.is_empty() {
         let l_min = 60e3;
         let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-            with_blowby
-                .iter()
-                .map(|(k, c)| (c.load_point.index as f64, f(*k)))
-                .collect()
+            with_blowby.iter().map(|(k, c)| (c.load_point.index as f64, f(*k))).collect()
         };
         let fig = LinePlot {
             title: "blow-by per load point (0 degC, 1.01325 bar)".into(),
@@ -244,13 +185,7 @@ pub fn write(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, CalibrateErr
         y_label: "sum of (objective / noise)^2".into(),
         series: vec![Series {
             label: "best".into(),
-            points: cal
-                .fit
-                .history
-                .iter()
-                .enumerate()
-                .map(|(i, c)| ((i + 1) as f64, *c))
-                .collect(),
+            points: cal.fit.history.iter().enumerate().map(|(i, c)| ((i + 1) as f64, *c)).collect(),
             markers: false,
         }],
         log_y: true,

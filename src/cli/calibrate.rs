@@ -59,10 +59,9 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let mut objectives = Vec::new();
     for o in &a.objectives {
-        objectives.push(
-            Objective::parse(o)
-                .ok_or_else(|| anyhow::anyhow!("--objectives: {o:?} is not an objective (e1, e2a, e2b, friction)"))?,
-        );
+        objectives.push(Objective::parse(o).ok_or_else(|| {
+            anyhow::anyhow!("--objectives: {o:?} is not an objective (e1, e2a, e2b, friction)")
+        })?);
     }
     if !(a.sigma_um.is_finite() && a.sigma_um > 0.0) {
         anyhow::bail!("--sigma-um: {} must be a positive roughness in um", a.sigma_um);

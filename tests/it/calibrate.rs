@@ -15,13 +15,7 @@ fn pipelines() -> PathBuf {
 /// ring temperature multiplier z at `z`.
 fn seated_model(dir: &Path, z: f64) {
     std::fs::create_dir_all(dir).unwrap();
-    for f in [
-        "engine.toml",
-        "ringpack.toml",
-        "lubricant.toml",
-        "loadmap.toml",
-        "simulate.toml",
-    ] {
+    for f in ["engine.toml", "ringpack.toml", "lubricant.toml", "loadmap.toml", "simulate.toml"] {
         let text = std::fs::read_to_string(pipelines().join(f)).unwrap();
         let text = if f == "simulate.toml" {
             text.replace("ring_lift = true", "ring_lift = false")
@@ -82,17 +76,8 @@ fn z_is_recovered_from_data_written_at_a_known_value() {
         e1.after
     );
     // the calibrated blow-by is within the noise (1.5 %) at every load point
-    for m in cal
-        .misfits
-        .iter()
-        .filter(|m| m.objective.name() == "e1_blowby" && m.load_point.is_some())
-    {
-        assert!(
-            m.after.abs() < 0.05,
-            "load point {:?}: blow-by off by {}",
-            m.load_point,
-            m.after
-        );
+    for m in cal.misfits.iter().filter(|m| m.objective.name() == "e1_blowby" && m.load_point.is_some()) {
+        assert!(m.after.abs() < 0.05, "load point {:?}: blow-by off by {}", m.load_point, m.after);
     }
     assert!(cal.evaluations > 5 && cal.fit.history.len() == cal.evaluations);
     // the overlay written carries the value, and the model files accept it
@@ -140,22 +125,11 @@ fn bad_input_exits_2_and_writes_nothing() {
         let out = tmp.path().join("out");
         let o = Command::new(env!("CARGO_BIN_EXE_topo"))
             .arg("calibrate")
-            .args([
-                "--config",
-                model.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
+            .args(["--config", model.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
             .args(args)
             .output()
             .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(!out.join("calibration").exists(), "{args:?} wrote output");
         String::from_utf8_lossy(&o.stderr).into_owned()
     };

@@ -44,12 +44,7 @@ impl RunContext<'_> {
     }
 
     /// The gas network's inputs at crank angle `phi`.
-    pub(super) fn gas_inputs(
-        &self,
-        phi: f64,
-        lift: [f64; GAS_NETWORK_RINGS],
-        gaps: [f64; GAS_NETWORK_RINGS],
-    ) -> RingPackInputs {
+    pub(super) fn gas_inputs(&self, phi: f64, lift: [f64; GAS_NETWORK_RINGS], gaps: [f64; GAS_NETWORK_RINGS]) -> RingPackInputs {
         gas_inputs(self.model, self.cylinder, phi, lift, gaps)
     }
 

@@ -1,10 +1,10 @@
 //! The simulation model as read from `pipelines/`: engine, ring pack, lubricant, load map and stage
 //! settings, every value resolved to SI and checked, every error naming the file, the key and the unit.
-use super::overlay::Overlay;
 use crate::physics::gas::{FixedOrifice, LoadLeak, DEFAULT_PSI};
 use crate::physics::lubricant::Lubricant;
 use crate::physics::reynolds::Supply;
 use crate::units::{read_toml, ConfigError, Dimension, Section};
+use super::overlay::Overlay;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 

@@ -557,8 +557,9 @@ pub fn simulate_case_with(
     };
     // a one-off ln p table makes every contact query cheap (the film asks per cell and Newton iteration)
     let contact = CachedContact::new(inner, surface.sigma * scale);
-    let run =
-        |m: &RingPackModel| run_ring_pack(m, cyl, surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e));
+    let run = |m: &RingPackModel| {
+        run_ring_pack(m, cyl, surface.flow.as_ref(), &contact).map_err(|e| case_err(&case, e))
+    };
     // the settling cycles at the coarse numerics, whose end state the cycles at the chosen numerics start from
     let settled = |m: &RingPackModel| -> Result<RingPackModel> {
         match settling_model(cfg, lp, surface.sigma).map_err(|e| case_err(&case, e))? {

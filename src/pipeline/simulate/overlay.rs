@@ -36,9 +36,7 @@ impl Overlay {
     }
 
     fn origin(&self) -> PathBuf {
-        self.source
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("calibration overlay"))
+        self.source.clone().unwrap_or_else(|| PathBuf::from("calibration overlay"))
     }
 
     fn check(&self) -> Result<(), ConfigError> {
@@ -134,12 +132,7 @@ fn select(items: &[toml::Value], sel: &str) -> Option<usize> {
     items
         .iter()
         .position(|it| it.get("name").and_then(|n| n.as_str()) == Some(sel))
-        .or_else(|| {
-            sel.parse::<usize>()
-                .ok()
-                .filter(|&i| i >= 1 && i <= items.len())
-                .map(|i| i - 1)
-        })
+        .or_else(|| sel.parse::<usize>().ok().filter(|&i| i >= 1 && i <= items.len()).map(|i| i - 1))
 }
 
 #[cfg(test)]
@@ -173,21 +166,12 @@ mod tests {
         assert_eq!(base["gas"]["b"].as_integer(), Some(5));
         // by position, and a ring that is not there
         let mut o = Overlay::default();
-        o.set(
-            &["ringpack", "ring", "1", "end_gap"],
-            toml::Value::String("0.4 mm".into()),
-        );
+        o.set(&["ringpack", "ring", "1", "end_gap"], toml::Value::String("0.4 mm".into()));
         o.apply("ringpack", Path::new("ringpack.toml"), &mut base).unwrap();
         assert_eq!(base["ring"][0]["end_gap"].as_str(), Some("0.4 mm"));
         let mut o = Overlay::default();
-        o.set(
-            &["ringpack", "ring", "oil", "end_gap"],
-            toml::Value::String("0.4 mm".into()),
-        );
-        let e = o
-            .apply("ringpack", Path::new("ringpack.toml"), &mut base)
-            .unwrap_err()
-            .to_string();
+        o.set(&["ringpack", "ring", "oil", "end_gap"], toml::Value::String("0.4 mm".into()));
+        let e = o.apply("ringpack", Path::new("ringpack.toml"), &mut base).unwrap_err().to_string();
         assert!(e.contains("ring.oil") && e.contains("no [[ring]] named"), "{e}");
     }
 }
