@@ -10,7 +10,9 @@ pub mod overlay;
 
 use crate::physics::contact::{CachedContact, ScaledContact};
 use crate::physics::cylinder::{CylinderGeometry, CylinderPressure, MeasuredTrace, TraceOptions, Wiebe, WiebeParams};
-use crate::physics::gas::{EndGapThermal, FixedOrifice, GasProperties, RingPackGeometry, RingTemperatureLaw};
+use crate::physics::gas::{
+    EndGapThermal, FixedOrifice, GasProperties, LeakPaths, RingPackGeometry, RingTemperatureLaw,
+};
 use crate::physics::kinematics::SliderCrank;
 use crate::physics::lubricant::LinerTemperature;
 use crate::physics::oil_consumption::Evaporation;
@@ -388,6 +390,14 @@ pub fn build_model(cfg: &ModelConfig, lp: &LoadPoint, sigma: f64) -> Result<Ring
         }),
         land_volumes: cfg.lands.volumes,
         groove_volumes: std::array::from_fn(|i| cfg.rings[i].groove_volume),
+        // the effect library's paths; bore distortion at this point's load fraction
+        leaks: LeakPaths {
+            bore_distortion: match fx.bore_distortion {
+                None => [None; 2],
+                Some(b) => [Some(b.top.at_load(lp.load)), b.second.map(|l| l.at_load(lp.load))],
+            },
+            reverse_blowby: fx.reverse_blowby,
+        },
         ..RingPackGeometry::default()
     };
     let given = &e.gas_temperatures;
