@@ -6,6 +6,7 @@ mod analyse;
 mod bench;
 mod bench_data;
 mod calibrate;
+mod diagnose;
 mod characterise;
 mod ingest;
 mod progress;
@@ -47,6 +48,8 @@ enum Command {
     BenchData(bench_data::Args),
     /// Fit the model's levers (z, gas-flow coefficients, friction) to engine-bench data -> out/calibration/.
     Calibrate(calibrate::Args),
+    /// Diagnose the sim-to-real gap against engine-bench data: where, which effect, how far -> out/diagnosis/.
+    Diagnose(diagnose::Args),
 }
 
 /// Run the chosen subcommand.
@@ -62,5 +65,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(a) => bench::run(a),
         Command::BenchData(a) => bench_data::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Diagnose(a) => diagnose::run(a),
     }
 }

@@ -8,6 +8,7 @@
 //! (empty traces, non-positive σ, mismatched lengths, NaN) returns a [`DiagnoseError`]; nothing panics.
 pub mod chain;
 pub mod closure;
+pub mod run;
 pub mod score;
 pub mod windows;
 
