@@ -35,6 +35,8 @@ pub struct FitSettings {
     pub seed: u64,
     /// Stop a simplex when the standard deviation of its costs is below this.
     pub tolerance: f64,
+    /// Polish the best start with a fresh, smaller simplex.
+    pub polish: bool,
 }
 
 impl Default for FitSettings {
@@ -43,7 +45,10 @@ impl Default for FitSettings {
             starts: 3,
             max_iters: 200,
             seed: 1,
-            tolerance: 1e-7,
+            // the calibration's cost is Σ (E_c/σ_c)², ≈ 1 per channel at the noise: a parameter's 1σ moves it by
+            // ~1/N_c (1e-4 for a 2nd-land trace of 11520 samples), so 1e-6 is 1 % of that
+            tolerance: 1e-6,
+            polish: true,
         }
     }
 }
@@ -186,7 +191,7 @@ pub fn minimise(
         }
     }
     // polish the best with a fresh, smaller simplex (Nelder–Mead restarts recover from a collapsed simplex)
-    if let Some((x, _)) = best.clone() {
+    if let Some((x, _)) = best.clone().filter(|_| settings.polish) {
         if let Some(r) = run(&x, 0.05, settings.max_iters) {
             if best.as_ref().is_none_or(|b| r.1 < b.1) {
                 best = Some(r);

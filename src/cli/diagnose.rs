@@ -1,5 +1,4 @@
 //! `topo diagnose`: where the sim-to-real gap lies, which unmodelled effect causes it, how far it shrinks.
-use super::progress;
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +30,9 @@ pub struct Args {
     /// Output directory (the diagnosis goes to OUT/diagnosis/).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Only these candidate effects, comma-separated (default: every candidate the model offers).
+    #[arg(long, value_delimiter = ',')]
+    pub candidates: Vec<String>,
     /// No progress messages.
     #[arg(long)]
     pub quiet: bool,
@@ -52,10 +54,18 @@ fn verdict_json(v: &Verdict, d: &Diagnosis) -> serde_json::Value {
 }
 
 pub fn run(a: Args) -> anyhow::Result<ExitCode> {
-    let pb = progress::bar(0, "diagnose", a.quiet);
-    let say = |m: &str| pb.set_message(m.to_string());
-    let d = diagnose(&a.bench, &a.config, &DiagnoseOptions::default(), Some(&say))?;
-    pb.finish_and_clear();
+    // a line per stage on stderr: the stages take tens of seconds each
+    let t0 = std::time::Instant::now();
+    let say = |m: &str| {
+        if !a.quiet {
+            eprintln!("[{:6.1} s] {m}", t0.elapsed().as_secs_f64());
+        }
+    };
+    let options = DiagnoseOptions {
+        only: a.candidates.clone(),
+        ..DiagnoseOptions::default()
+    };
+    let d = diagnose(&a.bench, &a.config, &options, Some(&say))?;
     let dir = a.out.join("diagnosis");
     std::fs::create_dir_all(&dir)?;
     output::write(&d.baseline, &dir.join("baseline"))?;

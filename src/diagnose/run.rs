@@ -113,22 +113,24 @@ pub struct DiagnoseOptions {
     pub fold_iters: u64,
     /// Seed of the bootstrap.
     pub seed: u64,
+    /// Only these candidates (names of [`candidate_library`]); empty: all.
+    pub only: Vec<String>,
 }
 
 impl Default for DiagnoseOptions {
     fn default() -> Self {
         DiagnoseOptions {
-            // gap and lower flank of a seated ring are in parallel and cannot be told apart (correlation
-            // −1 in `topo calibrate`): the nuisance set keeps one per ring
-            nuisance: ["psi_gap_top", "psi_upper_top", "psi_gap_second", "psi_upper_second"]
-                .map(String::from)
-                .to_vec(),
+            // the end gaps' ψ: with seated rings the gap and the lower flank are in parallel (correlation −1
+            // in `topo calibrate` on D01) and the open upper flank's ψ leaves the 2nd-land pressure and the
+            // blow-by unchanged (its interval spans the whole range), so one lever per ring carries the data
+            nuisance: ["psi_gap_top", "psi_gap_second"].map(String::from).to_vec(),
             fit: FitSettings {
                 starts: 2,
                 ..FitSettings::default()
             },
             fold_iters: 80,
             seed: 16,
+            only: Vec::new(),
         }
     }
 }
@@ -277,11 +279,25 @@ pub fn diagnose(
     let base_fold = ctx.held_out(&folds, None)?;
     let n_noise = held_out_samples(&cases, &folds);
     let mut candidates = Vec::new();
-    let lib = candidate_library(&lever_names);
+    let mut lib = candidate_library(&lever_names);
+    if !options.only.is_empty() {
+        if let Some(bad) = options.only.iter().find(|n| !lib.iter().any(|c| &c.name == *n)) {
+            return Err(CalibrateError::Usage(format!(
+                "--candidates: no candidate {bad:?}; the model offers {}",
+                lib.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        lib.retain(|c| options.only.contains(&c.name));
+    }
     for cand in &lib {
         say(&format!("candidate {}", cand.name));
         let held = ctx.held_out(&folds, Some(std::slice::from_ref(cand)))?;
-        candidates.push(score(&cand.name, cand.parameter_count(), &held, &base_fold, &n_noise, options.seed));
+        let s = score(&cand.name, cand.parameter_count(), &held, &base_fold, &n_noise, options.seed);
+        say(&format!(
+            "  {}: held-out chi2 {:.0} + {:.0}, closure {:.2}",
+            cand.name, s.misfit[0], s.misfit[1], s.closure_total.0
+        ));
+        candidates.push(s);
     }
     candidates.sort_by(|a, b| (a.misfit[0] + a.misfit[1]).total_cmp(&(b.misfit[0] + b.misfit[1])));
     let closed = |c: &CandidateResult| c.closure_total.0 >= VerdictSettings::default().closure_min;
@@ -469,13 +485,25 @@ impl FoldContext<'_> {
             &cost,
             &setup.bounds,
             &x0,
+            // from the baseline optimum, one simplex; the cost is a χ² sum (~10⁴ samples), so 1e-3 is far below
+            // its statistical resolution (~1)
             &FitSettings {
                 starts: 1,
                 max_iters: self.iters,
+                tolerance: 1e-3,
+                polish: false,
                 ..FitSettings::default()
             },
             None,
         );
+        if fit.failed > 0 {
+            eprintln!(
+                "note: {} of {} trial points failed in a fold fit ({})",
+                fit.failed,
+                fit.evaluations,
+                setup.names.join(", ")
+            );
+        }
         let named = setup
             .names
             .iter()

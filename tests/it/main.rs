@@ -23,3 +23,4 @@ mod analyse;
 mod simulate_batch;
 mod repro;
 mod calibrate;
+mod diagnose_run;
