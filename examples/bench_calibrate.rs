@@ -54,8 +54,14 @@ fn main() {
         println!("  warning: {w}");
     }
 
-    // 2. identifiability coverage on topo's own data at known ψ
-    let truth_values = [0.55, 0.80, 0.70, 0.45, 0.75, 0.60];
+    // 2. identifiability coverage on topo's own data at known ψ: the levers these channels identify (with
+    // seated rings the open upper flank's ψ is not, and the lower flank's trades off with the gap's)
+    let psi: Vec<String> = ["psi_gap_top", "psi_gap_second", "psi_crevice"].map(String::from).to_vec();
+    let options = CalibrateOptions {
+        params: psi.clone(),
+        ..CalibrateOptions::default()
+    };
+    let truth_values = [0.55, 0.75, 0.70];
     let mut truth = Overlay::default();
     let library = topo::calibrate::levers::library(&["top".into(), "second".into(), "oil".into()]);
     let chosen = topo::calibrate::levers::select(&library, &psi).unwrap();
@@ -85,7 +91,8 @@ fn main() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     println!(
-        "coverage of the 95 % intervals over {seeds} seeds x 6 psi: {inside}/{total} = {:.1} % ({:.1} s)",
+        "coverage of the 95 % intervals over {seeds} seeds x {} levers: {inside}/{total} = {:.1} % ({:.1} s)",
+        psi.len(),
         100.0 * inside as f64 / total.max(1) as f64,
         t.elapsed().as_secs_f64()
     );
