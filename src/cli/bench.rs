@@ -24,8 +24,8 @@ pub struct Args {
     /// Runs per item; the median is reported.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
-    /// Folder of instrument files for the `ingest` timing.
-    #[arg(long, default_value = "../shared/surfaces")]
+    /// Folder of instrument files for the `ingest` timing (default: the vendored instrument files).
+    #[arg(long, default_value = "tests/fixtures/scans")]
     samples: PathBuf,
     /// Time only the items whose name contains one of these words (comma separated, e.g. `height,Sk`); the
     /// ingest timing runs when `ingest` is among them. Default: everything.
