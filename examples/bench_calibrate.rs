@@ -56,7 +56,9 @@ fn main() {
 
     // 2. identifiability coverage on topo's own data at known ψ: the levers these channels identify (with
     // seated rings the open upper flank's ψ is not, and the lower flank's trades off with the gap's)
-    let psi: Vec<String> = ["psi_gap_top", "psi_gap_second", "psi_crevice"].map(String::from).to_vec();
+    let psi: Vec<String> = ["psi_gap_top", "psi_gap_second", "psi_crevice"]
+        .map(String::from)
+        .to_vec();
     let options = CalibrateOptions {
         params: psi.clone(),
         ..CalibrateOptions::default()

@@ -2,7 +2,18 @@
 //! point's measured cylinder pressure as a [`MeasuredTrace`].
 use super::{BenchData, BenchError};
 use crate::physics::cylinder::{MeasuredTrace, TraceOptions};
+use crate::physics::gas::{normal_volume_flow, GasProperties};
 use crate::pipeline::simulate::config::LoadPoint;
+
+/// Normal temperature of the bench's blow-by (`blowby.csv`: l/min at 0 °C and 1.01325 bar), K.
+pub const BLOWBY_NORMAL_TEMPERATURE: f64 = 273.15;
+/// Normal pressure of the bench's blow-by, Pa.
+pub const BLOWBY_NORMAL_PRESSURE: f64 = 101_325.0;
+
+/// A simulated blow-by mass flow (kg/s) as the bench measures it: m³/s at 0 °C and 1.01325 bar.
+pub fn bench_blowby(mass_flow: f64, gas: &GasProperties) -> f64 {
+    normal_volume_flow(mass_flow, gas, BLOWBY_NORMAL_TEMPERATURE, BLOWBY_NORMAL_PRESSURE)
+}
 
 impl BenchData {
     /// The bench's operating points as the simulator's load map, one [`LoadPoint`] per row of

@@ -3,21 +3,17 @@
 use super::levers::Lever;
 use super::CalibrateError;
 use crate::bench_data::config::{FrictionRings, Ring};
+use crate::bench_data::convert::bench_blowby;
 use crate::bench_data::{BenchData, Trace};
 use crate::physics::cylinder::{CylinderGeometry, MeasuredTrace, TraceOptions};
 use crate::physics::gas::RingPackGas;
-use crate::physics::ring_pack::{run_gas_only, AxialModel, RingPackModel};
+use crate::physics::ring_pack::{periodic_linear, run_gas_only, AxialModel, RingPackModel};
 use crate::pipeline::simulate::config::{Combustion, LoadPoint, ModelConfig};
 use crate::pipeline::simulate::overlay::Overlay;
 use crate::pipeline::simulate::{build_model, simulate_case_with, SurfaceInputs};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::path::PathBuf;
-
-/// Normal conditions of the bench's blow-by (issue 15 §1: l/min at 0 °C and 1.01325 bar).
-const BENCH_NORMAL_TEMPERATURE: f64 = 273.15;
-/// Pa.
-const BENCH_NORMAL_PRESSURE: f64 = 101_325.0;
 
 /// Periodicity of the gas model's cycle (relative change of every chamber pressure over the cycle).
 const GAS_PERIODIC_TOLERANCE: f64 = 1e-4;
@@ -157,11 +153,7 @@ impl Evaluator<'_> {
     /// # Errors
     /// The config reader's message when a value is not accepted.
     pub fn config(&self, x: &[f64]) -> Result<ModelConfig, CalibrateError> {
-        let mut o = self.base.clone();
-        for (l, v) in self.levers.iter().zip(x) {
-            l.set(&mut o, *v);
-        }
-        ModelConfig::load_with(&self.model_dir, Some(&o)).map_err(CalibrateError::Config)
+        ModelConfig::load_with(&self.model_dir, Some(&self.overlay(x))).map_err(CalibrateError::Config)
     }
 
     /// The overlay holding lever values `x` (over the base overlay).
@@ -221,9 +213,7 @@ impl Evaluator<'_> {
         let lp = &case.load_point;
         let name = format!("load point {}", lp.index);
         let sigma = self.surface.map_or(self.sigma, |s| s.sigma);
-        let normal = |m: &RingPackModel, mass_flow: f64| {
-            mass_flow * m.gas.gas_constant * BENCH_NORMAL_TEMPERATURE / BENCH_NORMAL_PRESSURE
-        };
+        let normal = |m: &RingPackModel, mass_flow: f64| bench_blowby(mass_flow, &m.gas);
         match fidelity {
             Fidelity::Gas { step } => {
                 let mut model = build_model(cfg, lp, sigma).map_err(|e| format!("{name}: {e}"))?;
@@ -268,16 +258,9 @@ impl Evaluator<'_> {
                     }
                 };
                 let r = simulate_case_with(cfg, surface, lp, &case.cylinder).map_err(|e| e.to_string())?;
-                // the run's cycle starts mid intake (−270°): its samples on [−360°, 360°), in order
-                let mut order: Vec<(f64, usize)> = r
-                    .trace
-                    .iter()
-                    .enumerate()
-                    .map(|(k, t)| ((t.crank_angle_deg + 360.0).rem_euclid(720.0) - 360.0, k))
-                    .collect();
-                order.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let angles: Vec<f64> = order.iter().map(|o| o.0).collect();
-                let p2: Vec<f64> = order.iter().map(|o| r.trace[o.1].p_lands[1]).collect();
+                // the trace's step ends, one cycle on a uniform grid (from mid intake)
+                let angles: Vec<f64> = r.trace.iter().map(|t| t.crank_angle_deg.to_radians()).collect();
+                let p2: Vec<f64> = r.trace.iter().map(|t| t.p_lands[1]).collect();
                 let rings: Vec<usize> = match &self.friction_rings {
                     FrictionRings::Pack => (0..model.rings.len()).collect(),
                     FrictionRings::Rings(v) => v
@@ -290,12 +273,15 @@ impl Evaluator<'_> {
                         .collect(),
                 };
                 // the force on the ring (+ downward) is the force on the liner toward the head
-                let f: Vec<f64> = order
+                let f: Vec<f64> = r
+                    .trace
                     .iter()
-                    .map(|o| rings.iter().map(|&i| r.trace[o.1].rings[i].friction).sum())
+                    .map(|t| rings.iter().map(|&i| t.rings[i].friction).sum())
                     .collect();
                 let sample = |y: &[f64], t: &Trace| -> Vec<f64> {
-                    (0..t.len()).map(|i| periodic_deg(&angles, y, t.angle_deg(i))).collect()
+                    (0..t.len())
+                        .map(|i| periodic_linear(&angles, y, t.angle_deg(i).to_radians()))
+                        .collect()
                 };
                 let sim = Simulated {
                     blowby: normal(&model, r.blow_by),
@@ -307,20 +293,6 @@ impl Evaluator<'_> {
             }
         }
     }
-}
-
-/// Linear interpolation on a periodic trace sampled at increasing angles `x` (deg) within one 720° cycle.
-fn periodic_deg(x: &[f64], y: &[f64], a: f64) -> f64 {
-    let n = x.len();
-    let a = x[0] + (a - x[0]).rem_euclid(720.0);
-    // x[j − 1] <= a < x[j]; past the last sample the interval wraps to the first
-    let j = x.partition_point(|&v| v <= a);
-    let (x0, y0, x1, y1) = if j < n {
-        (x[j - 1], y[j - 1], x[j], y[j])
-    } else {
-        (x[n - 1], y[n - 1], x[0] + 720.0, y[0])
-    };
-    y0 + (a - x0) / (x1 - x0) * (y1 - y0)
 }
 
 /// A smooth Gaussian surface of composite roughness `sigma`: Patir–Cheng flow factors (γ = 1) and

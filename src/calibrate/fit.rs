@@ -71,6 +71,7 @@ pub struct FitResult {
 }
 
 /// A cost on bounded x seen through u; records every evaluation.
+#[derive(Clone, Copy)]
 struct Transformed<'a> {
     cost: &'a dyn Fn(&[f64]) -> Option<f64>,
     bounds: &'a [Bounds],
@@ -160,18 +161,10 @@ pub fn minimise(
             simplex.push(v);
         }
         let solver = NelderMead::new(simplex).with_sd_tolerance(settings.tolerance).ok()?;
-        let res = Executor::new(
-            Transformed {
-                cost: problem.cost,
-                bounds: problem.bounds,
-                penalty: problem.penalty,
-                log: problem.log,
-            },
-            solver,
-        )
-        .configure(|s| s.max_iters(iters))
-        .run()
-        .ok()?;
+        let res = Executor::new(problem, solver)
+            .configure(|s| s.max_iters(iters))
+            .run()
+            .ok()?;
         let st = res.state();
         let u = st.get_best_param()?.clone();
         Some((

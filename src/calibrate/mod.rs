@@ -297,12 +297,20 @@ pub fn calibrate(
     let before = simulate(&x0, default_fidelity).map_err(CalibrateError::FirstGuess)?;
     let failures = std::sync::Mutex::new(Vec::<String>::new());
     let cycles = std::sync::atomic::AtomicUsize::new(0);
+    // the optimiser's cost: Σ (E_c/σ_c)² of the chosen objectives
+    let cost_of = |s: &[Simulated]| -> f64 {
+        objective::residuals(&objectives, &cases, s, &noise)
+            .0
+            .iter()
+            .map(|r| r * r)
+            .sum()
+    };
     let cost = |x: &[f64]| -> Option<f64> {
         match simulate(x, fidelity) {
             Ok(s) => {
                 let n: usize = s.iter().map(|c| c.cycles).sum();
                 cycles.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
-                Some(objective::residuals(&objectives, &cases, &s, &noise).0.iter().map(|r| r * r).sum())
+                Some(cost_of(&s))
             }
             Err(e) => {
                 failures.lock().unwrap().push(format!("at {x:?}: {e}"));
@@ -314,13 +322,6 @@ pub fn calibrate(
     let x = fit.x.clone();
     let after = simulate(&x, default_fidelity).map_err(CalibrateError::FirstGuess)?;
     let fast_at_opt = simulate(&x, fidelity).map_err(CalibrateError::FirstGuess)?;
-    let cost_of = |s: &[Simulated]| -> f64 {
-        objective::residuals(&objectives, &cases, s, &noise)
-            .0
-            .iter()
-            .map(|r| r * r)
-            .sum()
-    };
     let cost_fast_vs_default = (cost_of(&fast_at_opt), cost_of(&after));
     let mut dp: f64 = 0.0;
     let mut db: f64 = 0.0;

@@ -97,28 +97,12 @@ pub fn misfit(objective: Objective, case: &BenchCase, sim: &Simulated) -> Option
 pub fn overall(objective: Objective, cases: &[BenchCase], sims: &[Simulated]) -> Option<f64> {
     let (mut sum, mut n) = (0.0, 0usize);
     for (c, s) in cases.iter().zip(sims) {
-        match objective {
-            Objective::SecondLandRms | Objective::Friction => {
-                let t = if objective == Objective::Friction {
-                    &c.friction
-                } else {
-                    &c.second_land
-                };
-                let Some(t) = t else { continue };
-                let sim = if objective == Objective::Friction {
-                    &s.friction
-                } else {
-                    &s.second_land
-                };
-                let scale = if objective == Objective::Friction { 1.0 } else { 1e-5 };
-                sum += sim
-                    .iter()
-                    .zip(&t.values)
-                    .map(|(a, b)| ((a - b) * scale).powi(2))
-                    .sum::<f64>();
-                n += t.values.len();
+        match sample_residuals(objective, c, s) {
+            Some(r) => {
+                n += r.len();
+                sum += r.map(|v| v * v).sum::<f64>();
             }
-            _ => {
+            None => {
                 if let Some(m) = misfit(objective, c, s) {
                     sum += m * m;
                     n += 1;
@@ -127,6 +111,22 @@ pub fn overall(objective: Objective, cases: &[BenchCase], sims: &[Simulated]) ->
         }
     }
     (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
+/// Sample by sample, simulated − measured in the objective's unit, for the objectives that compare whole
+/// traces (E2 3.4a and friction); `None` for the others or when the load point has no such trace.
+fn sample_residuals<'a>(
+    objective: Objective,
+    case: &'a BenchCase,
+    sim: &'a Simulated,
+) -> Option<impl ExactSizeIterator<Item = f64> + 'a> {
+    // the trace's SI unit per objective unit (Pa per bar, N per N)
+    let (simulated, measured, unit) = match objective {
+        Objective::SecondLandRms => (&sim.second_land, case.second_land.as_ref()?, 1e5),
+        Objective::Friction => (&sim.friction, case.friction.as_ref()?, 1.0),
+        Objective::Blowby | Objective::SecondLandPeak => return None,
+    };
+    Some(simulated.iter().zip(&measured.values).map(move |(a, b)| (a - b) / unit))
 }
 
 /// The objective's noise level in its unit.
@@ -152,18 +152,9 @@ pub fn residuals(
         let sigma = noise_level(o, noise);
         let start = r.len();
         for (c, s) in cases.iter().zip(sims) {
-            match o {
-                Objective::SecondLandRms => {
-                    if let Some(t) = &c.second_land {
-                        r.extend(s.second_land.iter().zip(&t.values).map(|(a, b)| (a - b) / 1e5 / sigma));
-                    }
-                }
-                Objective::Friction => {
-                    if let Some(t) = &c.friction {
-                        r.extend(s.friction.iter().zip(&t.values).map(|(a, b)| (a - b) / sigma));
-                    }
-                }
-                _ => r.extend(misfit(o, c, s).map(|m| m / sigma)),
+            match sample_residuals(o, c, s) {
+                Some(samples) => r.extend(samples.map(|v| v / sigma)),
+                None => r.extend(misfit(o, c, s).map(|m| m / sigma)),
             }
         }
         let n = (r.len() - start).max(1) as f64;

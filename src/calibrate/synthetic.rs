@@ -1,5 +1,6 @@
 //! Bench folders written by topo's own gas model at known lever values, with seeded white noise: the
 //! identifiability check of a calibration (the levers must come back within their intervals).
+use crate::bench_data::convert::bench_blowby;
 use crate::physics::ring_pack::run_gas_only;
 use crate::pipeline::simulate::config::{LoadPoint, ModelConfig};
 use crate::pipeline::simulate::overlay::Overlay;
@@ -66,8 +67,7 @@ pub fn write_bench(
         let mut model = build_model(&cfg, &lp, 0.3e-6).map_err(|e| e.to_string())?;
         model.step = 0.25f64.to_radians();
         let gas = run_gas_only(&model, cyl.as_ref(), None, 40, 1e-9).map_err(|e| e.to_string())?;
-        // l/min at 0 °C and 1.01325 bar, the bench's normal conditions
-        let l_min = gas.blow_by * model.gas.gas_constant * 273.15 / 101_325.0 * 60e3;
+        let l_min = bench_blowby(gas.blow_by, &model.gas) * 60e3;
         let _ = writeln!(
             bb,
             "{},{:.0},{:.0},{:.5}",

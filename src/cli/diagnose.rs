@@ -3,7 +3,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use topo::calibrate::output;
-use topo::diagnose::run::{channel_names, diagnose, Diagnosis, DiagnoseOptions};
+use topo::diagnose::run::{channel_names, diagnose, DiagnoseOptions, Diagnosis};
 use topo::diagnose::Verdict;
 use topo::tables::builder::TableBuilder;
 use topo::tables::{write_bytes_atomic, write_parquet_atomic};
@@ -114,15 +114,58 @@ pub fn run(a: Args) -> anyhow::Result<ExitCode> {
     let json_path = dir.join("diagnosis.json");
     write_bytes_atomic(&json_path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     let batch = TableBuilder::new()
-        .text("candidate", "candidate effect (a+b: a pair)", d.candidates.iter().map(|c| c.name.clone()))
-        .int("parameters", "effect parameters fitted with the nuisance levers", d.candidates.iter().map(|c| c.parameters as i64))
-        .float("misfit_blowby", "1", "held-out chi2 of the blow-by, noise units", d.candidates.iter().map(|c| c.misfit[0]))
-        .float("misfit_p2ndland", "1", "held-out chi2 of the 2nd-land pressure, noise units", d.candidates.iter().map(|c| c.misfit[1]))
-        .float("closure_blowby", "1", "closure C of the blow-by", d.candidates.iter().map(|c| c.closure[0].0))
-        .float("closure_p2ndland", "1", "closure C of the 2nd-land pressure", d.candidates.iter().map(|c| c.closure[1].0))
-        .float("closure_total", "1", "closure C over both channels", d.candidates.iter().map(|c| c.closure_total.0))
-        .float("closure_total_low", "1", "95 % bootstrap interval over load points, low", d.candidates.iter().map(|c| c.closure_total.1))
-        .float("closure_total_high", "1", "95 % bootstrap interval, high", d.candidates.iter().map(|c| c.closure_total.2))
+        .text(
+            "candidate",
+            "candidate effect (a+b: a pair)",
+            d.candidates.iter().map(|c| c.name.clone()),
+        )
+        .int(
+            "parameters",
+            "effect parameters fitted with the nuisance levers",
+            d.candidates.iter().map(|c| c.parameters as i64),
+        )
+        .float(
+            "misfit_blowby",
+            "1",
+            "held-out chi2 of the blow-by, noise units",
+            d.candidates.iter().map(|c| c.misfit[0]),
+        )
+        .float(
+            "misfit_p2ndland",
+            "1",
+            "held-out chi2 of the 2nd-land pressure, noise units",
+            d.candidates.iter().map(|c| c.misfit[1]),
+        )
+        .float(
+            "closure_blowby",
+            "1",
+            "closure C of the blow-by",
+            d.candidates.iter().map(|c| c.closure[0].0),
+        )
+        .float(
+            "closure_p2ndland",
+            "1",
+            "closure C of the 2nd-land pressure",
+            d.candidates.iter().map(|c| c.closure[1].0),
+        )
+        .float(
+            "closure_total",
+            "1",
+            "closure C over both channels",
+            d.candidates.iter().map(|c| c.closure_total.0),
+        )
+        .float(
+            "closure_total_low",
+            "1",
+            "95 % bootstrap interval over load points, low",
+            d.candidates.iter().map(|c| c.closure_total.1),
+        )
+        .float(
+            "closure_total_high",
+            "1",
+            "95 % bootstrap interval, high",
+            d.candidates.iter().map(|c| c.closure_total.2),
+        )
         .finish("diagnosis_candidates", &[("topo:bench", d.bench.display().to_string())])?;
     let pq = dir.join("candidates.parquet");
     write_parquet_atomic(&pq, &batch)?;

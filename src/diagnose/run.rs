@@ -17,12 +17,12 @@ use super::{
     closure_interval, significant_windows, verdict, BootstrapSettings, CandidateScore, ChainEffect, Kernel,
     LoadPointMisfit, Verdict, VerdictSettings, Window, WindowSettings,
 };
+use crate::bench_data::{BenchChannel, BenchData};
 use crate::calibrate::evaluate::{BenchCase, Evaluator, Fidelity, Simulated};
 use crate::calibrate::fit::{minimise, Bounds, FitSettings};
 use crate::calibrate::levers::{self, Lever};
 use crate::calibrate::objective::{Noise, Objective};
 use crate::calibrate::{calibrate, CalibrateError, CalibrateOptions, Calibration};
-use crate::bench_data::{BenchChannel, BenchData};
 use crate::pipeline::simulate::config::ModelConfig;
 use crate::pipeline::simulate::overlay::Overlay;
 use rand::{RngExt, SeedableRng};
@@ -89,10 +89,7 @@ pub fn candidate_library(lever_names: &[String]) -> Vec<Candidate> {
     for c in [
         ChainEffect::SensorLag { tau_s: 0.0 },
         ChainEffect::CrankPhasing { delta_deg: 0.0 },
-        ChainEffect::SensorOffset {
-            gain: 1.0,
-            offset: 0.0,
-        },
+        ChainEffect::SensorOffset { gain: 1.0, offset: 0.0 },
     ] {
         out.push(Candidate {
             name: c.name().to_string(),
@@ -242,15 +239,26 @@ pub fn diagnose(
     for (c, s) in cases.iter().zip(&baseline.after) {
         if let Some(t) = &c.second_land {
             let r: Vec<f64> = t.values.iter().zip(&s.second_land).map(|(y, x)| y - x).collect();
-            let w = significant_windows(&r, noise.second_land, t.start.to_degrees(), t.step.to_degrees(), &settings)
-                .map_err(|e| CalibrateError::Usage(format!("load point {}: {e}", c.load_point.index)))?;
+            let w = significant_windows(
+                &r,
+                noise.second_land,
+                t.start.to_degrees(),
+                t.step.to_degrees(),
+                &settings,
+            )
+            .map_err(|e| CalibrateError::Usage(format!("load point {}: {e}", c.load_point.index)))?;
             windows.push((c.load_point.index as u32, w));
         }
     }
     let blowby_z: Vec<(u32, f64)> = cases
         .iter()
         .zip(&baseline.after)
-        .filter_map(|(c, s)| Some((c.load_point.index as u32, (s.blowby / c.blowby? - 1.0) / noise.blowby_rel)))
+        .filter_map(|(c, s)| {
+            Some((
+                c.load_point.index as u32,
+                (s.blowby / c.blowby? - 1.0) / noise.blowby_rel,
+            ))
+        })
         .collect();
     // family-wise over the load points (Bonferroni), α = 0.05
     let blowby_threshold = crate::special::normal_quantile(1.0 - 0.05 / (2.0 * blowby_z.len().max(1) as f64));
@@ -292,7 +300,14 @@ pub fn diagnose(
     for cand in &lib {
         say(&format!("candidate {}", cand.name));
         let held = ctx.held_out(&folds, Some(std::slice::from_ref(cand)))?;
-        let s = score(&cand.name, cand.parameter_count(), &held, &base_fold, &n_noise, options.seed);
+        let s = score(
+            &cand.name,
+            cand.parameter_count(),
+            &held,
+            &base_fold,
+            &n_noise,
+            options.seed,
+        );
         say(&format!(
             "  {}: held-out chi2 {:.0} + {:.0}, closure {:.2}",
             cand.name, s.misfit[0], s.misfit[1], s.closure_total.0
@@ -327,7 +342,10 @@ pub fn diagnose(
             .split('+')
             .filter_map(|n| lib.iter().find(|l| l.name == n).cloned())
             .collect();
-        if let Ok(fit) = ctx.fit(&cases.iter().collect::<Vec<_>>(), &parts) {
+        if let Ok(fit) = ctx
+            .setup(&parts)
+            .and_then(|s| ctx.fit(&s, &cases.iter().collect::<Vec<_>>()))
+        {
             c.fitted = fit.1;
         }
     }
@@ -371,7 +389,12 @@ pub fn diagnose(
     }
     let folds_out = folds
         .iter()
-        .map(|f| (f.name.clone(), f.held.iter().map(|&k| cases[k].load_point.index as u32).collect()))
+        .map(|f| {
+            (
+                f.name.clone(),
+                f.held.iter().map(|&k| cases[k].load_point.index as u32).collect(),
+            )
+        })
         .collect();
     Ok(Diagnosis {
         bench: bench_dir.to_path_buf(),
@@ -380,7 +403,9 @@ pub fn diagnose(
         blowby_z,
         blowby_threshold,
         gap,
-        baseline_misfit: base_fold.iter().fold([0.0; 2], |a, m| [a[0] + m.chi2[0], a[1] + m.chi2[1]]),
+        baseline_misfit: base_fold
+            .iter()
+            .fold([0.0; 2], |a, m| [a[0] + m.chi2[0], a[1] + m.chi2[1]]),
         noise_misfit: n_noise.iter().fold([0.0; 2], |a, n| [a[0] + n[0], a[1] + n[1]]),
         candidates,
         verdict: verdicts,
@@ -388,6 +413,13 @@ pub fn diagnose(
         folds: folds_out,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// The gas model at the calibration loop's crank step (`CalibrateOptions::fast_step`).
+fn fold_fidelity() -> Fidelity {
+    Fidelity::Gas {
+        step: CalibrateOptions::default().fast_step,
+    }
 }
 
 /// A fold: training and held-out case indices.
@@ -439,7 +471,6 @@ fn make_folds(cases: &[BenchCase]) -> Vec<Fold> {
 /// Held-out χ² of one load point in one fold, per channel, in noise units.
 #[derive(Debug, Clone, Copy)]
 struct HeldOut {
-    case: usize,
     chi2: [f64; 2],
 }
 
@@ -468,15 +499,13 @@ struct FoldContext<'a> {
 }
 
 impl FoldContext<'_> {
-    /// Fit nuisance levers + `candidates` on `train`; returns (x over all parameters, the candidates'
-    /// fitted (name, value)) and a closure to simulate any case set at x.
-    #[allow(clippy::type_complexity)]
-    fn fit(&self, train: &[&BenchCase], candidates: &[Candidate]) -> Result<(Vec<f64>, Vec<(String, f64)>), CalibrateError> {
-        let setup = self.setup(candidates)?;
+    /// Fit the nuisance levers and the candidates of `setup` on `train`; returns x over all parameters and
+    /// the candidates' fitted (name, value).
+    fn fit(&self, setup: &Setup, train: &[&BenchCase]) -> Result<(Vec<f64>, Vec<(String, f64)>), CalibrateError> {
         let owned: Vec<BenchCase> = train.iter().map(|c| (*c).clone()).collect();
-        let mut ev = setup.evaluator(self, &owned);
+        let mut ev = setup.evaluator(&owned);
         let x0 = setup.x0.clone();
-        ev.prime(&x0[..setup.n_levers], Fidelity::Gas { step: 0.5f64.to_radians() })?;
+        ev.prime(&x0[..setup.n_levers], fold_fidelity())?;
         let cost = |x: &[f64]| -> Option<f64> {
             let sims = setup.simulate(&ev, x).ok()?;
             Some(chi2(&owned, &sims, &self.noise).iter().map(|c| c[0] + c[1]).sum())
@@ -516,21 +545,18 @@ impl FoldContext<'_> {
 
     /// The held-out χ² of every fold with `candidates` (None: the baseline), in fold order.
     fn held_out(&self, folds: &[Fold], candidates: Option<&[Candidate]>) -> Result<Vec<HeldOut>, CalibrateError> {
-        let cands = candidates.unwrap_or(&[]);
-        let setup = self.setup(cands)?;
+        let setup = self.setup(candidates.unwrap_or(&[]))?;
         let mut out = Vec::new();
         for f in folds {
             let train: Vec<&BenchCase> = f.train.iter().map(|&k| &self.cases[k]).collect();
-            let (x, _) = self.fit(&train, cands)?;
+            let (x, _) = self.fit(&setup, &train)?;
             let held: Vec<BenchCase> = f.held.iter().map(|&k| self.cases[k].clone()).collect();
-            let mut ev = setup.evaluator(self, &held);
-            ev.prime(&x[..setup.n_levers], Fidelity::Gas { step: 0.5f64.to_radians() })?;
+            let mut ev = setup.evaluator(&held);
+            ev.prime(&x[..setup.n_levers], fold_fidelity())?;
             let sims = setup
                 .simulate(&ev, &x)
                 .map_err(|e| CalibrateError::Usage(format!("{}: {e}", f.name)))?;
-            for (k, c) in f.held.iter().zip(chi2(&held, &sims, &self.noise)) {
-                out.push(HeldOut { case: *k, chi2: c });
-            }
+            out.extend(chi2(&held, &sims, &self.noise).into_iter().map(|chi2| HeldOut { chi2 }));
         }
         Ok(out)
     }
@@ -600,8 +626,7 @@ struct Setup {
 }
 
 impl Setup {
-    fn evaluator<'a>(&'a self, ctx: &FoldContext<'_>, cases: &'a [BenchCase]) -> Evaluator<'a> {
-        let _ = ctx;
+    fn evaluator<'a>(&'a self, cases: &'a [BenchCase]) -> Evaluator<'a> {
         Evaluator {
             model_dir: self.model_dir.clone(),
             base: self.base.clone(),
@@ -618,7 +643,7 @@ impl Setup {
     /// the 2nd-land trace.
     fn simulate(&self, ev: &Evaluator<'_>, x: &[f64]) -> Result<Vec<Simulated>, String> {
         let runs = ev
-            .run(&x[..self.n_levers], Fidelity::Gas { step: 0.5f64.to_radians() })
+            .run(&x[..self.n_levers], fold_fidelity())
             .map_err(|e| e.to_string())?;
         let mut sims: Vec<Simulated> = runs.into_iter().collect::<Result<_, _>>()?;
         let mut at = self.n_levers;
@@ -644,7 +669,9 @@ fn chi2(cases: &[BenchCase], sims: &[Simulated], noise: &Noise) -> Vec<[f64; 2]>
         .iter()
         .zip(sims)
         .map(|(c, s)| {
-            let b = c.blowby.map_or(0.0, |m| ((s.blowby / m - 1.0) / noise.blowby_rel).powi(2));
+            let b = c
+                .blowby
+                .map_or(0.0, |m| ((s.blowby / m - 1.0) / noise.blowby_rel).powi(2));
             let p = c.second_land.as_ref().map_or(0.0, |t| {
                 t.values
                     .iter()
@@ -696,7 +723,6 @@ fn score(
         .collect();
     draws.sort_by(f64::total_cmp);
     let q = |p: f64| draws[((p * (draws.len() - 1) as f64).round() as usize).min(draws.len() - 1)];
-    let _ = held.iter().map(|h| h.case).count();
     CandidateResult {
         name: name.to_string(),
         parameters,

@@ -196,11 +196,18 @@ fn twin_dev_d01_is_reproduced_within_its_noise() {
     let cal = calibrate(&twin.join("D01"), &twin.join("model"), None, &options, None).unwrap();
     assert_eq!(cal.cases.len(), 8);
     let noise_bar = cal.noise.second_land / 1e5;
-    assert!((noise_bar - 0.07).abs() < 1e-9, "bench.toml gives 0.07 bar: {noise_bar}");
+    assert!(
+        (noise_bar - 0.07).abs() < 1e-9,
+        "bench.toml gives 0.07 bar: {noise_bar}"
+    );
     for m in &cal.misfits {
         match (m.objective.name(), m.load_point) {
             ("e2_p2ndland_rms", Some(lp)) => {
-                assert!(m.after < 2.0 * noise_bar, "load point {lp}: 2nd-land RMS {} bar", m.after)
+                assert!(
+                    m.after < 2.0 * noise_bar,
+                    "load point {lp}: 2nd-land RMS {} bar",
+                    m.after
+                )
             }
             ("e1_blowby", Some(lp)) => assert!(m.after.abs() < 0.045, "load point {lp}: blow-by off by {}", m.after),
             ("e1_blowby", None) => assert!(m.after < 1.5 * 0.015, "E1 = {}", m.after),

@@ -15,7 +15,15 @@ fn twin_model() -> PathBuf {
 fn run(truth: &Overlay, seed: u64) -> topo::diagnose::run::Diagnosis {
     let tmp = tempfile::tempdir().unwrap();
     let bench = tmp.path().join("bench");
-    write_bench(&twin_model(), truth, &[0, 3, 5, 7], &SyntheticNoise::default(), seed, &bench).unwrap();
+    write_bench(
+        &twin_model(),
+        truth,
+        &[0, 3, 5, 7],
+        &SyntheticNoise::default(),
+        seed,
+        &bench,
+    )
+    .unwrap();
     let options = DiagnoseOptions {
         only: vec!["reverse_blowby".into(), "sensor_offset".into()],
         fold_iters: 60,
@@ -27,24 +35,45 @@ fn run(truth: &Overlay, seed: u64) -> topo::diagnose::run::Diagnosis {
 #[test]
 fn a_withheld_reverse_blowby_path_is_explained_and_closed() {
     let mut truth = Overlay::default();
-    truth.set(&["simulate", "effects", "reverse_blowby", "area"], toml::Value::String("0.3 mm2".into()));
+    truth.set(
+        &["simulate", "effects", "reverse_blowby", "area"],
+        toml::Value::String("0.3 mm2".into()),
+    );
     let d = run(&truth, 11);
-    assert!(d.gap[1], "the 2nd-land residual must show the withheld path: {:?}", d.windows);
+    assert!(
+        d.gap[1],
+        "the 2nd-land residual must show the withheld path: {:?}",
+        d.windows
+    );
     let best = &d.candidates[0];
     assert_eq!(best.name, "reverse_blowby", "{:?}", d.candidates);
-    assert!(best.closure[1].0 >= 0.7, "closure of the 2nd-land gap {:?}", best.closure[1]);
+    assert!(
+        best.closure[1].0 >= 0.7,
+        "closure of the 2nd-land gap {:?}",
+        best.closure[1]
+    );
     match &d.verdict[1] {
         Verdict::Explained { best } => assert_eq!(d.candidates[*best].name, "reverse_blowby"),
         v => panic!("2nd land: {v:?} ({:?})", d.candidates),
     }
     // the fitted area comes back near the truth (0.3 mm2)
-    let area = best.fitted.iter().find(|(n, _)| n == "reverse_blowby_area").map(|p| p.1).unwrap();
+    let area = best
+        .fitted
+        .iter()
+        .find(|(n, _)| n == "reverse_blowby_area")
+        .map(|p| p.1)
+        .unwrap();
     assert!((area - 0.3e-6).abs() < 0.1e-6, "fitted area {area} m2");
 }
 
 #[test]
 fn the_same_engine_without_the_path_shows_no_gap() {
     let d = run(&Overlay::default(), 12);
-    assert!(!d.gap[0] && !d.gap[1], "windows {:?}, blow-by z {:?}", d.windows, d.blowby_z);
+    assert!(
+        !d.gap[0] && !d.gap[1],
+        "windows {:?}, blow-by z {:?}",
+        d.windows,
+        d.blowby_z
+    );
     assert!(matches!(d.verdict[2], Verdict::NoGap), "{:?}", d.verdict);
 }

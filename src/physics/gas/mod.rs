@@ -52,7 +52,12 @@ pub const NORMAL_TEMPERATURE: f64 = 293.15;
 /// Mass flow (kg/s) to volume flow at normal conditions (1.013 bar, 20 °C), litres per minute:
 /// V̇ = ṁ R T_n / p_n.
 pub fn normal_litres_per_minute(mass_flow: f64, gas: &GasProperties) -> f64 {
-    mass_flow * gas.gas_constant * NORMAL_TEMPERATURE / NORMAL_PRESSURE * 1e3 * 60.0
+    normal_volume_flow(mass_flow, gas, NORMAL_TEMPERATURE, NORMAL_PRESSURE) * 1e3 * 60.0
+}
+
+/// Mass flow (kg/s) to volume flow (m³/s) at the normal conditions `t_n` (K), `p_n` (Pa): V̇ = ṁ R T_n / p_n.
+pub fn normal_volume_flow(mass_flow: f64, gas: &GasProperties, t_n: f64, p_n: f64) -> f64 {
+    mass_flow * gas.gas_constant * t_n / p_n
 }
 
 /// A gas network could not be built or stepped.

@@ -324,13 +324,7 @@ impl GasNetwork {
     /// [`GasError::Parameter`] for an unknown or boundary chamber or a non-positive volume.
     pub fn set_volume(&mut self, id: ChamberId, v: f64) -> Result<(), GasError> {
         let r = self.gas.gas_constant;
-        let c = self.chamber_mut(id)?;
-        if c.boundary {
-            return Err(GasError::Parameter {
-                field: format!("chamber {}", c.name),
-                detail: "a boundary chamber has no volume".into(),
-            });
-        }
+        let c = self.volume_chamber_mut(id, "a boundary chamber has no volume")?;
         check_pos(|| format!("chamber {} volume", c.name), v)?;
         c.volume = v;
         c.pressure = c.mass * r * c.temperature / v;
@@ -344,17 +338,23 @@ impl GasNetwork {
     /// [`GasError::Parameter`] for an unknown or boundary chamber or a non-positive pressure.
     pub fn set_pressure(&mut self, id: ChamberId, p: f64) -> Result<(), GasError> {
         let r = self.gas.gas_constant;
-        let c = self.chamber_mut(id)?;
-        if c.boundary {
-            return Err(GasError::Parameter {
-                field: format!("chamber {}", c.name),
-                detail: "a boundary chamber's pressure is set with set_boundary".into(),
-            });
-        }
+        let c = self.volume_chamber_mut(id, "a boundary chamber's pressure is set with set_boundary")?;
         check_pos(|| format!("chamber {} pressure", c.name), p)?;
         c.pressure = p;
         c.mass = p * c.volume / (r * c.temperature);
         Ok(())
+    }
+
+    /// A volume chamber, or the error `boundary` for a boundary one.
+    fn volume_chamber_mut(&mut self, id: ChamberId, boundary: &str) -> Result<&mut Chamber, GasError> {
+        let c = self.chamber_mut(id)?;
+        if c.boundary {
+            return Err(GasError::Parameter {
+                field: format!("chamber {}", c.name),
+                detail: boundary.into(),
+            });
+        }
+        Ok(c)
     }
 
     fn chamber_mut(&mut self, id: ChamberId) -> Result<&mut Chamber, GasError> {

@@ -45,8 +45,9 @@ impl GasCycle {
     }
 }
 
-/// Linear interpolation of a periodic sampled function on uniform `x` (one full 4π cycle) at `phi`.
-fn periodic_linear(x: &[f64], y: &[f64], phi: f64) -> f64 {
+/// Linear interpolation of a periodic sampled function on uniform `x` (rad, one full 4π cycle, e.g. a
+/// run's step ends) at `phi` (any period: wrapped onto the cycle).
+pub fn periodic_linear(x: &[f64], y: &[f64], phi: f64) -> f64 {
     let n = x.len();
     let h = (x[n - 1] - x[0]) / (n - 1) as f64;
     let u = (phi - x[0]).rem_euclid(4.0 * PI) / h;

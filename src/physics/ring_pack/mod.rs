@@ -28,7 +28,7 @@ mod section2d;
 mod step;
 mod structure;
 
-pub use gas_only::{run_gas_only, GasCycle};
+pub use gas_only::{periodic_linear, run_gas_only, GasCycle};
 use step::GAS_NETWORK_RINGS;
 
 pub use structure::{RingStructure, Station};
